@@ -1,0 +1,1 @@
+"""ROS-free core: hysteresis models, plants, DRNN, GNNC, references, metrics, simulator."""

@@ -1,0 +1,198 @@
+"""Hysteretic actuator models: v = H[u] (thesis eq. 2.1).
+
+Every model is a small stateful step object: ``step(u)`` advances one sample and
+returns v(k); ``run(u)`` maps a whole array through the same ``step``. Optional
+command limits clamp u before it reaches the model (the actuator protects itself,
+whatever its caller sends) and optional output limits clamp v (a saturating stage).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "Limits",
+    "HystereticActuator",
+    "DuhemHysteresis",
+    "Backlash",
+    "PrandtlIshlinskii",
+]
+
+
+@dataclass(frozen=True)
+class Limits:
+    """A closed interval [low, high]; infinite bounds mean no limit."""
+
+    low: float = -math.inf
+    high: float = math.inf
+
+    def __post_init__(self) -> None:
+        if not self.low <= self.high:
+            raise ValueError(f"limits need low <= high, got [{self.low}, {self.high}]")
+
+    def clamp(self, x: float) -> float:
+        return min(self.high, max(self.low, x))
+
+
+class HystereticActuator:
+    """Common shell: command and output limits around a model's ``_advance``."""
+
+    def __init__(self, command_limits: Limits | None = None,
+                 output_limits: Limits | None = None) -> None:
+        self.command_limits = command_limits or Limits()
+        self.output_limits = output_limits or Limits()
+
+    def step(self, u: float) -> float:
+        """Apply command u(k) and return the actuator output v(k)."""
+        return self._advance(self.command_limits.clamp(float(u)))
+
+    def run(self, u: np.ndarray) -> np.ndarray:
+        """Map a whole command sequence, sample by sample, through :meth:`step`."""
+        return np.array([self.step(x) for x in np.asarray(u, dtype=float)])
+
+    def _advance(self, u: float) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def reset(self) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class DuhemHysteresis(HystereticActuator):
+    r"""Modified Duhem (Coleman–Hodgdon) hysteresis, discrete form (4.2).
+
+    .. math::
+
+        v(k) = v(k-1) + \alpha\,|u(k)-u(k-1)|\,\bigl(c\,u(k-1) - v(k-1)\bigr)
+               + B_1\,\bigl(u(k)-u(k-1)\bigr)
+
+    the forward-difference discretisation of :math:`\dot v = \alpha|\dot u|(cu-v) + B_1\dot u`
+    (4.1). The thesis's values are :math:`\alpha=1, c=3.1635, B_1=0.345, v(0)=0`.
+
+    The model is rate independent: v depends on the path of u, not on its speed,
+    up to the O(|Δu|²) error of the forward difference.
+
+    Parameters
+    ----------
+    alpha, c, b1 : float
+        Shape parameters of (4.1).
+    v0, u0 : float
+        Initial output v(0) and the command u(0) it was reached with.
+    command_limits, output_limits : Limits, optional
+    """
+
+    def __init__(self, alpha: float = 1.0, c: float = 3.1635, b1: float = 0.345,
+                 v0: float = 0.0, u0: float = 0.0,
+                 command_limits: Limits | None = None,
+                 output_limits: Limits | None = None) -> None:
+        super().__init__(command_limits, output_limits)
+        if alpha < 0.0:
+            raise ValueError(f"alpha must be >= 0, got {alpha}")
+        self.alpha, self.c, self.b1 = float(alpha), float(c), float(b1)
+        self.v0, self.u0 = float(v0), float(u0)
+        self.reset()
+
+    def reset(self) -> None:
+        self.u_prev = self.u0
+        self.v_prev = self.output_limits.clamp(self.v0)
+
+    def sensitivity(self, du_sign: float) -> float:
+        r"""One-sided slope :math:`\partial v(k)/\partial u(k)` of (4.2) for a move of sign ``du_sign``.
+
+        :math:`\alpha\,\mathrm{sgn}(\Delta u)(c\,u(k-1)-v(k-1)) + B_1`; the two sides differ,
+        and right after a reversal the slope of the new direction can be negative.
+        """
+        return self.alpha * math.copysign(1.0, du_sign) * (self.c * self.u_prev - self.v_prev) + self.b1
+
+    def _advance(self, u: float) -> float:
+        du = u - self.u_prev
+        v = (self.v_prev + self.alpha * abs(du) * (self.c * self.u_prev - self.v_prev)
+             + self.b1 * du)
+        v = self.output_limits.clamp(v)
+        self.u_prev, self.v_prev = u, v
+        return v
+
+
+class Backlash(HystereticActuator):
+    r"""Gear backlash (play) with dead-band ``width`` and output ``slope`` m.
+
+    .. math::
+
+        v(k) = \max\Bigl(m\,(u(k) - \tfrac{w}{2}),\;
+               \min\bigl(m\,(u(k) + \tfrac{w}{2}),\; v(k-1)\bigr)\Bigr)
+
+    The output stays put while the input crosses the dead band and follows the
+    input with slope m once the teeth are in contact.
+
+    Parameters
+    ----------
+    width : float
+        Total dead-band width in input units (>= 0).
+    slope : float
+        Output per input unit in contact (> 0).
+    initial_contact : {"centre", "upper", "lower"}
+        Where the teeth sit at u(0) = ``u0``: centred in the gap (v(0) = m·u0),
+        in contact pushing up (v(0) = m(u0 − w/2)) or pushing down (v(0) = m(u0 + w/2)).
+    """
+
+    _CONTACT_OFFSET = {"centre": 0.0, "upper": -0.5, "lower": 0.5}
+
+    def __init__(self, width: float = 0.2, slope: float = 1.0, initial_contact: str = "centre",
+                 u0: float = 0.0, command_limits: Limits | None = None,
+                 output_limits: Limits | None = None) -> None:
+        super().__init__(command_limits, output_limits)
+        if width < 0.0 or slope <= 0.0:
+            raise ValueError(f"backlash needs width >= 0 and slope > 0, got {width}, {slope}")
+        if initial_contact not in self._CONTACT_OFFSET:
+            raise ValueError(f"initial_contact must be one of {sorted(self._CONTACT_OFFSET)}, "
+                             f"got {initial_contact!r}")
+        self.width, self.slope = float(width), float(slope)
+        self.initial_contact, self.u0 = initial_contact, float(u0)
+        self.reset()
+
+    def reset(self) -> None:
+        offset = self._CONTACT_OFFSET[self.initial_contact] * self.width
+        self.v_prev = self.output_limits.clamp(self.slope * (self.u0 + offset))
+
+    def _advance(self, u: float) -> float:
+        half = 0.5 * self.width
+        v = max(self.slope * (u - half), min(self.slope * (u + half), self.v_prev))
+        v = self.output_limits.clamp(v)
+        self.v_prev = v
+        return v
+
+
+class PrandtlIshlinskii(HystereticActuator):
+    r"""Prandtl–Ishlinskii model: a weighted sum of play operators.
+
+    .. math::
+
+        v(k) = p_0\,u(k) + \sum_i w_i\, z_i(k),\qquad
+        z_i(k) = \max\bigl(u(k) - r_i,\ \min(u(k) + r_i,\ z_i(k-1))\bigr)
+
+    with thresholds r_i >= 0 and weights w_i. Rate independent and with the
+    wipe-out property of Preisach-type models (section 1.3): a larger excursion
+    erases the memory of all smaller ones inside it.
+    """
+
+    def __init__(self, thresholds=(0.0, 0.2, 0.4, 0.6, 0.8), weights=(1.0, 0.4, 0.3, 0.2, 0.1),
+                 linear_gain: float = 0.0, command_limits: Limits | None = None,
+                 output_limits: Limits | None = None) -> None:
+        super().__init__(command_limits, output_limits)
+        self.thresholds = np.asarray(thresholds, dtype=float)
+        self.weights = np.asarray(weights, dtype=float)
+        if self.thresholds.shape != self.weights.shape or self.thresholds.ndim != 1:
+            raise ValueError("thresholds and weights must be 1-D and of equal length")
+        if np.any(self.thresholds < 0.0):
+            raise ValueError("play thresholds must be >= 0")
+        self.linear_gain = float(linear_gain)
+        self.reset()
+
+    def reset(self) -> None:
+        self.z = np.zeros_like(self.thresholds)
+
+    def _advance(self, u: float) -> float:
+        self.z = np.clip(self.z, u - self.thresholds, u + self.thresholds)
+        return self.output_limits.clamp(self.linear_gain * u + float(self.weights @ self.z))

@@ -1,0 +1,40 @@
+"""ament_python package: ``colcon build`` installs executables to lib/hysteresis_control
+(setup.cfg) so ``ros2 run hysteresis_control <node>`` finds them; ``pip install -e .``
+puts the same entry points on a virtualenv's PATH."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "hysteresis_control"
+
+NODES = {
+    "actuator_plant": "hysteresis_control.nodes.actuator_plant:main",
+    "drnn_compensator": "hysteresis_control.nodes.drnn_compensator:main",
+    "gnnc_controller": "hysteresis_control.nodes.gnnc_controller:main",
+    "composed_loop": "hysteresis_control.nodes.composed:main",
+    "bag_recorder": "hysteresis_control.nodes.bag_recorder:main",
+    "bag_player": "hysteresis_control.nodes.bag_player:main",
+}
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.py")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="hysteresis_control maintainers",
+    description="DRNN hysteresis compensation and GNNC control as ROS 2 nodes",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [f"{name} = {target}" for name, target in NODES.items()]
+        + ["hysteresis-control = hysteresis_control.cli:main"],
+    },
+)
