@@ -1,0 +1,3 @@
+from hysteresis_control.cli import main
+
+raise SystemExit(main())

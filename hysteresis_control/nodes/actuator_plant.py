@@ -1,0 +1,172 @@
+"""``actuator_plant``: the simulated hysteretic actuator followed by the plant.
+
+Subscribes ``u``; publishes ``v``, ``y``, ``loop_stats`` and, in lock-step mode,
+``/clock``. The actuator clamps every command to its own limits and replaces a
+non-finite one by the last valid command, so no publisher on the graph can drive it
+out of range.
+
+lock-step: publish y(k) and /clock(k), wait for u(k), apply it, publish v(k), then
+y(k+1) — time advances only when the command for the current step has arrived.
+real-time: a 1 kHz wall-clock tick applies the latest command (or holds the last one),
+counting late/missing commands, period jitter and the y→u round trip.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64, String
+
+from hysteresis_control import build
+from hysteresis_control.nodes import topics
+from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
+from hysteresis_control.nodes.timing import LoopTiming
+
+__all__ = ["ActuatorPlant", "main"]
+
+
+class ActuatorPlant(LoopNode):
+    """The plant side of the loop; owns time in lock-step mode."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("actuator_plant", **kwargs)
+        p = self.values
+        self.ts = p["ts"]
+        self.lockstep = p["mode"] == "lockstep"
+        self.actuator = build.build_actuator(p)
+        self.plant = build.build_plant(p)
+        self.steps = round(p["duration"] / self.ts) if p["duration"] > 0 else None
+        self.k = 0
+        self.command = p["safe_command"]
+        self.fresh = False
+        self.rejected = 0
+        self.timing = LoopTiming(self.ts)
+        self.started = False
+        self.finished = False
+
+        loop_qos = topics.loop()
+        self.pub_y = self.create_publisher(Float64, "y", loop_qos)
+        self.pub_v = self.create_publisher(Float64, "v", loop_qos)
+        self.pub_stats = self.create_publisher(String, "loop_stats", topics.latched())
+        self.pub_clock = self.create_publisher(Clock, "/clock", topics.clock()) if self.lockstep else None
+        self.create_subscription(Float64, "u", self._on_u, loop_qos)
+        self._msg = Float64()
+        self._clock = Clock()
+        # Start once the peers are on the graph, so step 0 is not published into the void.
+        self._start_timer = self.create_timer(0.05, self._try_start)
+        self._tick_timer = None
+
+    def check_parameters(self, values: dict[str, Any]) -> str | None:
+        if values["actuator.command_min"] > values["actuator.command_max"]:
+            return (f"actuator.command_min = {values['actuator.command_min']} must not exceed "
+                    f"actuator.command_max = {values['actuator.command_max']}")
+        return None
+
+    def apply_parameter(self, name: str, value: Any) -> None:
+        if name in ("actuator.command_min", "actuator.command_max"):
+            from hysteresis_control.core.hysteresis import Limits
+            self.actuator.command_limits = Limits(self.values["actuator.command_min"],
+                                                  self.values["actuator.command_max"])
+
+    # -- start-up -------------------------------------------------------------------
+    def peers_ready(self) -> bool:
+        return self.count_subscribers("y") >= 1 and self.count_publishers("u") >= 1
+
+    def _try_start(self) -> None:
+        if not self.peers_ready():
+            return
+        self._start_timer.cancel()
+        self._start_timer = self.create_timer(max(self.values["start_delay"], 1e-3), self._start)
+
+    def _start(self) -> None:
+        self._start_timer.cancel()
+        self.started = True
+        self.create_timer(1.0, self._report_progress)
+        self.get_logger().info(
+            f"loop starting: {self.values['mode']}, ts = {self.ts * 1e3:g} ms, "
+            f"{'until shutdown' if self.steps is None else f'{self.steps} steps'}")
+        self.timing.start(time.perf_counter())
+        if self.lockstep:
+            self._publish_state()
+        else:
+            self._tick_timer = self.create_timer(self.ts, self.tick)
+
+    # -- the loop ---------------------------------------------------------------------
+    def _publish_state(self) -> None:
+        """Publish /clock(k) and y(k); the round trip to u(k) starts here."""
+        if self.pub_clock is not None:
+            ns = round(self.k * self.ts * 1e9)
+            self._clock.clock.sec, self._clock.clock.nanosec = divmod(ns, 1_000_000_000)
+            self.pub_clock.publish(self._clock)
+        self._msg.data = self.plant.output
+        self.timing.state_sent(time.perf_counter())
+        self.pub_y.publish(self._msg)
+
+    def _on_u(self, msg: Float64) -> None:
+        if not self.started or self.finished:
+            return
+        if finite(msg.data):
+            self.command, self.fresh = msg.data, True
+        else:
+            self.rejected += 1
+            self.get_logger().warn(f"step {self.k}: rejected command {msg.data!r}; holding {self.command}",
+                                   throttle_duration_sec=1.0)
+            self.fresh = True  # the peer did answer; the answer was unusable
+        self.timing.command_received(time.perf_counter())
+        if self.lockstep:
+            self._advance()
+            if not self.finished:
+                self._publish_state()
+
+    def tick(self) -> None:
+        """One real-time period: apply the latest command, whether fresh or held."""
+        if self.finished:
+            return
+        self.timing.tick(time.perf_counter(), fresh=self.fresh)
+        self._advance()
+        if not self.finished:
+            self._publish_state()
+
+    def _advance(self) -> None:
+        self.fresh = False
+        v = self.actuator.step(self.command)
+        self._msg.data = v
+        self.pub_v.publish(self._msg)
+        self.plant.step(v)
+        self.k += 1
+        if self.steps is not None and self.k >= self.steps:
+            self._finish()
+
+    def _finish(self) -> None:
+        self.finished = True
+        if self._tick_timer is not None:
+            self._tick_timer.cancel()
+        stats = self.stats()
+        self.pub_stats.publish(String(data=json.dumps(stats)))
+        self.get_logger().info("loop finished: " + json.dumps(stats))
+        # Leave time for the latched summary to reach its subscribers, then end the process:
+        # a run with a duration is a finished experiment.
+        self.create_timer(0.3, self.context.try_shutdown)
+
+    def stats(self, final: bool = True) -> dict[str, Any]:
+        return {"final": final, "steps": self.k, "planned_steps": self.steps, "mode": self.values["mode"],
+                "rejected_commands": self.rejected, **self.timing.summary(time.perf_counter())}
+
+    def _report_progress(self) -> None:
+        if not self.finished:
+            self.pub_stats.publish(String(data=json.dumps(self.stats(final=False))))
+
+    def close(self) -> None:
+        if self.started and not self.finished:
+            self.pub_stats.publish(String(data=json.dumps(self.stats(final=True))))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_nodes([ActuatorPlant], args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,150 @@
+"""What every loop node shares: parameters declared from :mod:`hysteresis_control.params`,
+live changes validated all-or-nothing, and the ``main()`` that ``ros2 run`` calls."""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any, Callable, Sequence
+
+import rclpy
+import rclpy.executors
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from hysteresis_control.params import NODE_PARAMETERS, ParameterError, ParameterSpec
+
+__all__ = ["LoopNode", "run_nodes", "finite"]
+
+
+def finite(x: float, limit: float = 1e12) -> bool:
+    """A sample a node may act on: finite and not absurdly large."""
+    return math.isfinite(x) and abs(x) <= limit
+
+
+def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    text = spec.description + (f" [{spec.unit}]" if spec.unit else "")
+    text += f"; allowed: {spec.range_text()}" + ("" if spec.live else "; read-only while running")
+    desc = ParameterDescriptor(name=spec.name, description=text, read_only=not spec.live)
+    if spec.kind is float and (spec.low is not None or spec.high is not None):
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=-math.inf if spec.low is None else float(spec.low),
+            to_value=math.inf if spec.high is None else float(spec.high), step=0.0)]
+    elif spec.kind is int and spec.low is not None and spec.high is not None:
+        desc.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=0)]
+    if spec.choices:
+        desc.additional_constraints = "one of: " + ", ".join(spec.choices)
+    return desc
+
+
+def _ros_value(spec: ParameterSpec):
+    return list(spec.default) if spec.kind is tuple else spec.default
+
+
+class LoopNode(Node):
+    """A node whose parameters come from its table in :data:`NODE_PARAMETERS`.
+
+    Subclasses read ``self.values`` (validated start-up values), may override
+    :meth:`check_parameters` for cross-parameter rules, and must implement
+    :meth:`apply_parameter` for their live parameters.
+    """
+
+    def __init__(self, node_name: str, **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        self.specs = {s.name: s for s in NODE_PARAMETERS[node_name]}
+        unknown = sorted(set(self._parameter_overrides) - set(self.specs) - {"use_sim_time"})
+        if unknown:
+            raise ParameterError(f"{self.get_name()}: unknown parameter(s) {', '.join(unknown)} "
+                                 f"(known: see the README's parameter table)")
+        self.values: dict[str, Any] = {}
+        for spec in self.specs.values():
+            try:
+                value = self.declare_parameter(spec.name, _ros_value(spec), _descriptor(spec)).value
+            except ParameterException as exc:
+                raise ParameterError(f"{self.get_name()}: {exc}; parameter '{spec.name}' allows "
+                                     f"{spec.range_text()}") from exc
+            self.values[spec.name] = spec.check(tuple(value) if spec.kind is tuple else value,
+                                                self.get_name())
+        problem = self.check_parameters(self.values)
+        if problem:
+            raise ParameterError(f"{self.get_name()}: {problem}")
+        self.add_on_set_parameters_callback(self._validate_change)
+        self.add_post_set_parameters_callback(self._apply_change)
+
+    def check_parameters(self, values: dict[str, Any]) -> str | None:
+        """Return why a full set of values is inconsistent, or None."""
+        return None
+
+    def apply_parameter(self, name: str, value: Any) -> None:  # pragma: no cover - per node
+        raise NotImplementedError
+
+    def _validate_change(self, params: Sequence[Parameter]) -> SetParametersResult:
+        candidate = dict(self.values)
+        for p in params:
+            spec = self.specs.get(p.name)
+            if spec is None:
+                if p.name == "use_sim_time":
+                    continue
+                return SetParametersResult(successful=False, reason=f"unknown parameter '{p.name}'")
+            if not spec.live:
+                return SetParametersResult(successful=False, reason=(
+                    f"parameter '{p.name}' is read-only while the loop runs (structural); "
+                    f"set it in the YAML file and restart the node"))
+            try:
+                value = p.value
+                candidate[p.name] = spec.check(tuple(value) if spec.kind is tuple else value,
+                                               self.get_name())
+            except ParameterError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        problem = self.check_parameters(candidate)
+        if problem:
+            return SetParametersResult(successful=False, reason=f"{self.get_name()}: {problem}")
+        return SetParametersResult(successful=True)
+
+    def _apply_change(self, params: Sequence[Parameter]) -> None:
+        for p in params:
+            if p.name in self.specs:
+                spec = self.specs[p.name]
+                value = spec.check(tuple(p.value) if spec.kind is tuple else p.value)
+                self.values[p.name] = value
+                self.apply_parameter(p.name, value)
+
+
+def _spin_default(nodes: Sequence[Node]) -> None:
+    executor = rclpy.executors.SingleThreadedExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    executor.spin()
+
+
+def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,
+              spin: Callable[[Sequence[Node]], None] | None = None) -> int:
+    """``main()`` body shared by the executables: init, build, spin, clean shutdown.
+
+    A parameter problem at start-up is printed once, naming node, parameter, value and
+    range, and the process exits with status 2.
+    """
+    rclpy.init(args=args)
+    nodes: list[Node] = []
+    status = 0
+    try:
+        for factory in factories:
+            nodes.append(factory())
+        (spin or _spin_default)(nodes)
+    except ParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        status = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for node in nodes:
+            close = getattr(node, "close", None)
+            if close:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status

@@ -1,0 +1,240 @@
+"""Parameter specifications shared by the ROS nodes and the in-process simulator.
+
+One table says, for every tunable of every node, its default, unit, range, whether it
+may change while the loop runs, and what it means. The nodes turn it into ROS
+parameter descriptors; ``hysteresis-control simulate`` validates the same YAML file
+against it. Nothing here imports rclpy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence, Union
+
+import yaml
+
+__all__ = ["ParameterSpec", "ParameterError", "NODE_PARAMETERS", "NODE_NAMES", "spec_for",
+           "validate", "load_parameter_file", "node_parameters"]
+
+Value = Union[bool, int, float, str, tuple]
+
+
+class ParameterError(ValueError):
+    """A parameter value that its specification refuses; the message names all of it."""
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One node parameter: name, default, meaning, unit, allowed range, live or read-only.
+
+    The type is the type of ``default``: bool, int, float, str, or a tuple of floats
+    (a ROS double array). ``low``/``high`` bound numbers (and every element of an array);
+    ``choices`` restricts strings.
+    """
+
+    name: str
+    default: Value
+    description: str
+    unit: str = ""
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] | None = None
+    live: bool = False
+
+    @property
+    def kind(self) -> type:
+        return type(self.default)
+
+    def range_text(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        if self.low is None and self.high is None:
+            return "any " + {bool: "boolean", str: "string", tuple: "list of numbers"}.get(self.kind, "number")
+        lo = "-inf" if self.low is None else f"{self.low:g}"
+        hi = "inf" if self.high is None else f"{self.high:g}"
+        return f"[{lo}, {hi}]"
+
+    def check(self, value: Any, node: str = "") -> Value:
+        """Return ``value`` coerced to this parameter's type, or raise :class:`ParameterError`."""
+        where = f"{node}: " if node else ""
+
+        def fail(why: str) -> ParameterError:
+            return ParameterError(f"{where}parameter '{self.name}' = {value!r} {why}; "
+                                  f"allowed: {self.range_text()} ({self.description})")
+
+        kind = self.kind
+        if kind is bool:
+            if not isinstance(value, bool):
+                raise fail("is not a boolean")
+            return value
+        if kind is str:
+            if not isinstance(value, str):
+                raise fail("is not a string")
+            if self.choices and value not in self.choices:
+                raise fail("is not an allowed choice")
+            return value
+        if kind is tuple:
+            if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+                raise fail("is not a list of numbers")
+            items = tuple(self._number(x, float, fail) for x in value)
+            return items
+        return self._number(value, kind, fail)
+
+    def _number(self, value: Any, kind: type, fail) -> float | int:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise fail("is not a number")
+        if kind is int and not float(value).is_integer():
+            raise fail("is not an integer")
+        x = kind(value)
+        if not math.isfinite(x):
+            raise fail("is not finite")
+        if (self.low is not None and x < self.low) or (self.high is not None and x > self.high):
+            raise fail("is out of range")
+        return x
+
+
+P = ParameterSpec
+
+_COMMON = (
+    P("mode", "lockstep", "timing mode: the plant owns time and waits for each command "
+      "(lockstep), or steps on a 1 kHz wall clock holding the latest command (realtime)",
+      choices=("lockstep", "realtime")),
+    P("ts", 0.001, "sample time of the discrete loop", "s", 1e-5, 0.1),
+)
+
+_REFERENCE = (
+    P("reference.source", "internal", "generate x_d here (internal) or follow the 'reference' topic (topic)",
+      choices=("internal", "topic")),
+    P("reference.kind", "sine", "reference signal shape",
+      choices=("sine", "sum_of_sines", "smoothed_steps", "chirp", "band_limited_random")),
+    P("reference.amplitude", 1.0, "amplitude A of the reference", "plant output units", -100.0, 100.0, live=True),
+    P("reference.omega", 1.0, "angular frequency of 'sine'", "rad/s", 1e-3, 1e3, live=True),
+    P("reference.weights", (0.5, 0.5), "weights a_i of 'sum_of_sines'", "", -10.0, 10.0),
+    P("reference.omegas", (1.0, 1.0 / 3.0), "angular frequencies ω_i of 'sum_of_sines'", "rad/s", 1e-3, 1e3),
+    P("reference.levels", (0.0, 0.5, -0.3, 0.8, 0.2), "levels of 'smoothed_steps'", "", -100.0, 100.0),
+    P("reference.dwell", 2.0, "hold time per level of 'smoothed_steps'", "s", 1e-3, 1e4),
+    P("reference.rise", 0.5, "transition time of 'smoothed_steps'", "s", 1e-3, 1e4),
+    P("reference.f0", 0.05, "start frequency of 'chirp'", "Hz", 1e-4, 100.0),
+    P("reference.f1", 0.5, "end frequency of 'chirp'", "Hz", 1e-4, 100.0),
+    P("reference.duration", 20.0, "sweep time of 'chirp'", "s", 1e-3, 1e6),
+    P("reference.bandwidth", 2.0, "highest angular frequency of 'band_limited_random'", "rad/s", 1e-3, 1e3),
+    P("reference.components", 12, "number of sines of 'band_limited_random'", "", 1, 1000),
+    P("reference.seed", 0, "random seed of 'band_limited_random'", "", 0, 2**31 - 1),
+)
+
+_ACTUATOR_PLANT = (
+    P("actuator.model", "duhem", "hysteresis model of the actuator",
+      choices=("duhem", "backlash", "prandtl_ishlinskii")),
+    P("actuator.alpha", 1.0, "Duhem α of (4.2)", "", 0.0, 1e3),
+    P("actuator.c", 3.1635, "Duhem c of (4.2)", "", -1e3, 1e3),
+    P("actuator.b1", 0.345, "Duhem B1 of (4.2)", "", -1e3, 1e3),
+    P("actuator.v0", 0.0, "initial actuator output v(0)", "actuator units", -1e6, 1e6),
+    P("actuator.backlash_width", 0.2, "backlash dead-band width", "command units", 0.0, 1e3),
+    P("actuator.backlash_slope", 1.0, "backlash slope in contact", "", 1e-6, 1e6),
+    P("actuator.initial_contact", "centre", "backlash contact at start", choices=("centre", "upper", "lower")),
+    P("actuator.pi_thresholds", (0.0, 0.2, 0.4, 0.6, 0.8), "Prandtl–Ishlinskii play radii r_i", "command units", 0.0, 1e6),
+    P("actuator.pi_weights", (1.0, 0.4, 0.3, 0.2, 0.1), "Prandtl–Ishlinskii weights w_i", "", -1e6, 1e6),
+    P("actuator.command_min", -10.0, "lowest command the actuator accepts (clamped here)", "command units",
+      -1e6, 1e6, live=True),
+    P("actuator.command_max", 10.0, "highest command the actuator accepts (clamped here)", "command units",
+      -1e6, 1e6, live=True),
+    P("plant.numerator", (5.4735, 5.464), "B(z⁻¹) coefficients b_0..b_m (or b(s) if plant.continuous)", "",
+      -1e12, 1e12),
+    P("plant.denominator", (1.0, -1.9948, 0.99478), "A(z⁻¹) coefficients 1, a_1..a_n (or a(s))", "", -1e12, 1e12),
+    P("plant.delay", 1, "pure delay d in samples (>= 1: strictly causal)", "samples", 1, 1000),
+    P("plant.gain", 1e-7, "gain g multiplying B", "", -1e12, 1e12),
+    P("plant.continuous", False, "numerator/denominator are in s and are discretised by ZOH at ts"),
+    P("duration", 0.0, "stop after this much simulated time (0: run until shut down)", "s", 0.0, 1e7),
+    P("start_delay", 0.5, "grace period between the peers appearing on the graph and step 0, so "
+      "late-matching subscribers (a recorder) miss nothing", "s", 0.0, 60.0),
+    P("command_timeout", 0.05, "without a fresh command for this long the plant applies safe_command "
+      "(realtime) or reports a stalled loop (lockstep)", "s", 1e-3, 60.0, live=True),
+    P("safe_command", 0.0, "command applied when the command stream times out", "command units", -1e6, 1e6,
+      live=True),
+)
+
+NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
+    "actuator_plant": _COMMON + _ACTUATOR_PLANT,
+    "gnnc_controller": _COMMON + _REFERENCE,
+    "drnn_compensator": _COMMON,
+}
+NODE_NAMES = tuple(NODE_PARAMETERS)
+
+
+def spec_for(node: str, name: str) -> ParameterSpec:
+    for spec in NODE_PARAMETERS[node]:
+        if spec.name == name:
+            return spec
+    raise ParameterError(f"{node}: unknown parameter '{name}'")
+
+
+def validate(node: str, values: Mapping[str, Any]) -> dict[str, Value]:
+    """All parameters of ``node``: defaults overridden by ``values``, each checked.
+
+    Unknown names are refused (a typo in a YAML file must not pass silently).
+    """
+    known = {s.name: s for s in NODE_PARAMETERS[node]}
+    unknown = sorted(set(values) - set(known) - {"use_sim_time"})
+    if unknown:
+        raise ParameterError(f"{node}: unknown parameter(s) {', '.join(repr(u) for u in unknown)}")
+    out = {name: spec.default for name, spec in known.items()}
+    for name, value in values.items():
+        if name in known:
+            out[name] = known[name].check(value, node)
+    return out
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested YAML mappings become dotted names, as the rcl YAML parser does."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(_flatten(value, name + "."))
+        else:
+            flat[name] = tuple(value) if isinstance(value, list) else value
+    return flat
+
+
+def load_parameter_file(path: str | Path) -> dict[str, dict[str, Any]]:
+    """Read a ROS 2 parameter YAML file into ``{node_name: {param: value}}``.
+
+    Sections ``/**`` (all nodes) and ``node`` or ``/namespace/node`` (one node) are
+    understood; a node's own section overrides ``/**``.
+    """
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ParameterError(f"cannot read parameter file {path}: {exc}") from exc
+    if not isinstance(doc, Mapping):
+        raise ParameterError(f"{path}: not a ROS 2 parameter file (top level must be a mapping)")
+    shared: dict[str, Any] = {}
+    per_node: dict[str, dict[str, Any]] = {}
+    for section, body in doc.items():
+        if not isinstance(body, Mapping) or "ros__parameters" not in body:
+            raise ParameterError(f"{path}: section {section!r} has no 'ros__parameters'")
+        params = _flatten(body["ros__parameters"] or {})
+        name = str(section).strip("/").split("/")[-1]
+        if str(section) in ("/**", "**"):
+            shared.update(params)
+        else:
+            per_node.setdefault(name, {}).update(params)
+    orphans = sorted(k for k in shared if not any(_known(node, k) for node in NODE_NAMES)
+                     and k != "use_sim_time")
+    if orphans:
+        raise ParameterError(f"{path}: '/**' sets parameter(s) no node has: {', '.join(orphans)}")
+    return {node: {**{k: v for k, v in shared.items() if _known(node, k)}, **per_node.get(node, {})}
+            for node in NODE_NAMES}
+
+
+def _known(node: str, name: str) -> bool:
+    return any(s.name == name for s in NODE_PARAMETERS[node])
+
+
+def node_parameters(path: str | Path | None) -> dict[str, dict[str, Value]]:
+    """Validated parameters of every node from a YAML file (or the defaults)."""
+    raw = load_parameter_file(path) if path else {node: {} for node in NODE_NAMES}
+    return {node: validate(node, raw[node]) for node in NODE_NAMES}

@@ -1,0 +1,178 @@
+"""``hysteresis-control bringup``: start the whole loop as separate processes.
+
+What ``ros2 launch hysteresis_control loop.launch.py`` does on a full ROS 2 install,
+without needing ``launch``: start the recorder, then the compensator, controller and
+actuator_plant (or the composed process), wait for discovery (the plant starts step 0
+only when its peers are on the graph), run for the duration or until Ctrl-C, stop every
+process with SIGINT (escalating to SIGTERM/SIGKILL if one hangs), and print a summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_arguments", "run", "LOOP_EXECUTABLES", "node_command"]
+
+#: Executables of the loop, in start order (consumers before the producer that owns time).
+LOOP_EXECUTABLES = ("drnn_compensator", "gnnc_controller", "actuator_plant")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", type=Path, default=_default_config(),
+                        help="parameter YAML file (default: %(default)s)")
+    parser.add_argument("--duration", type=float, default=20.0,
+                        help="simulated seconds to run; 0 runs until Ctrl-C (default: %(default)s)")
+    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                        help="lockstep: the plant waits for each command; realtime: 1 kHz wall clock")
+    parser.add_argument("--composed", action="store_true",
+                        help="run the three nodes in one process on one executor (faster)")
+    parser.add_argument("--no-record", dest="record", action="store_false",
+                        help="do not start the bag recorder")
+    parser.add_argument("--bag-dir", type=Path, default=Path("bags"), help="folder for recorded bags")
+    parser.add_argument("--run-name", default=None, help="bag name (default: <config>_<mode>_<time>)")
+    parser.add_argument("--ros-args", dest="extra", nargs=argparse.REMAINDER, default=[],
+                        help="extra ROS arguments passed to every loop node (e.g. -p k_d:=120.0)")
+
+
+def _default_config() -> Path:
+    local = Path("config/example_7_1.yaml")
+    if local.exists():
+        return local
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory("hysteresis_control")) / "config" / "example_7_1.yaml"
+    except Exception:  # noqa: BLE001 - not installed through ament: fall back to the source tree
+        return Path(__file__).resolve().parents[2] / "config" / "example_7_1.yaml"
+
+
+def node_command(executable: str, ros_args: list[str]) -> list[str]:
+    """The command line that starts one executable with this interpreter, as ``ros2 run`` would."""
+    module = {"composed_loop": "composed"}.get(executable, executable)
+    return [sys.executable, "-m", f"hysteresis_control.nodes.{module}", "--ros-args", *ros_args]
+
+
+def run(args: argparse.Namespace) -> int:
+    from hysteresis_control.params import ParameterError, node_parameters
+
+    try:
+        node_parameters(args.config)  # fail fast, in this process, on a bad file
+    except ParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    env = dict(os.environ)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    run_name = args.run_name or f"{args.config.stem}_{args.mode}_{time.strftime('%Y%m%d_%H%M%S')}"
+    common = ["--params-file", str(args.config), "-p", f"mode:={args.mode}", *args.extra]
+    plant_args = [*common, "-p", f"duration:={float(args.duration)}"]
+
+    procs: dict[str, subprocess.Popen] = {}
+    bag_path = None
+    try:
+        if args.record:
+            bag_path = args.bag_dir / run_name
+            procs["bag_recorder"] = _start("bag_recorder", [
+                "-p", f"output_dir:={args.bag_dir}", "-p", f"run_name:={run_name}",
+                "-p", f"config_file:={args.config}", "-p", f"mode:={args.mode}"], env)
+            time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
+        if args.composed:
+            procs["composed_loop"] = _start("composed_loop", plant_args, env)
+            plant = procs["composed_loop"]
+        else:
+            for exe in LOOP_EXECUTABLES:
+                procs[exe] = _start(exe, plant_args if exe == "actuator_plant" else common, env)
+            plant = procs["actuator_plant"]
+        stats = _supervise(plant, procs, args.duration)
+    except KeyboardInterrupt:
+        stats = None
+        print("\ninterrupted: stopping the loop", file=sys.stderr)
+    finally:
+        codes = _stop_all(procs)
+    failed = {name: code for name, code in codes.items() if code not in (0, -signal.SIGINT)}
+    _print_summary(stats, bag_path, failed)
+    return 1 if failed else 0
+
+
+def _start(executable: str, ros_args: list[str], env: dict[str, str]) -> subprocess.Popen:
+    return subprocess.Popen(node_command(executable, ros_args), env=env, start_new_session=True)
+
+
+def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], duration: float) -> dict | None:
+    """Wait for the plant to finish (or a node to die), showing progress from ``loop_stats``."""
+    import rclpy
+    from rclpy.node import Node
+    from std_msgs.msg import String
+
+    from hysteresis_control.nodes.topics import latched
+
+    rclpy.init(args=[])
+    node = Node("bringup_supervisor")
+    latest: dict[str, Any] = {}
+
+    def on_stats(msg: String) -> None:
+        latest.clear()
+        latest.update(json.loads(msg.data))
+        if duration > 0 and latest.get("planned_steps"):
+            frac = latest["steps"] / latest["planned_steps"]
+            bar = "#" * int(30 * frac)
+            print(f"\r[{bar:<30}] {100 * frac:5.1f} %  step {latest['steps']}  "
+                  f"wall {latest.get('wall_time_s', 0):.1f} s", end="", file=sys.stderr, flush=True)
+
+    node.create_subscription(String, "loop_stats", on_stats, latched())
+    try:
+        while plant.poll() is None:
+            rclpy.spin_once(node, timeout_sec=0.2)
+            dead = [n for n, p in procs.items() if p is not plant and p.poll() is not None]
+            if dead:
+                print(f"\nerror: {', '.join(dead)} exited early (status "
+                      f"{', '.join(str(procs[n].returncode) for n in dead)})", file=sys.stderr)
+                break
+        deadline = time.monotonic() + 1.0
+        while not latest.get("final") and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    print(file=sys.stderr)
+    return dict(latest) or None
+
+
+def _stop_all(procs: dict[str, subprocess.Popen]) -> dict[str, int]:
+    """SIGINT the loop first and the recorder last, so it records the final samples."""
+    order = [n for n in procs if n != "bag_recorder"] + [n for n in procs if n == "bag_recorder"]
+    for name in order:
+        proc = procs[name]
+        for sig, wait in ((signal.SIGINT, 5.0), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            if proc.poll() is not None:
+                break
+            proc.send_signal(sig)
+            try:
+                proc.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                print(f"warning: {name} ignored {sig.name}", file=sys.stderr)
+    return {name: proc.returncode for name, proc in procs.items()}
+
+
+def _print_summary(stats: dict | None, bag_path: Path | None, failed: dict[str, int]) -> None:
+    print("== loop summary ==")
+    if stats:
+        rt = stats["steps"] * 1e-3 / stats["wall_time_s"] if stats.get("wall_time_s") else float("nan")
+        print(f"steps: {stats['steps']}  mode: {stats['mode']}  wall time: {stats['wall_time_s']:.2f} s  "
+              f"({rt:.2f}x real time)")
+        for key in ("round_trip_p50_us", "round_trip_p99_us", "jitter_p99_us", "stale_fraction",
+                    "rejected_commands"):
+            if key in stats:
+                print(f"{key}: {stats[key]:.4g}")
+    if bag_path is not None and bag_path.exists():
+        from hysteresis_control.bag.inspect import loop_metrics_text
+        print(loop_metrics_text(bag_path))
+        print(f"bag: {bag_path}")
+    for name, code in failed.items():
+        print(f"error: {name} exited with status {code}")

@@ -1,0 +1,44 @@
+"""``hysteresis-control params``: the parameter table, or a check of a YAML file."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from hysteresis_control.params import NODE_PARAMETERS, ParameterError, node_parameters
+
+__all__ = ["add_arguments", "run", "markdown_table"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--check", type=Path, metavar="YAML",
+                        help="validate a parameter file against every node's table and exit")
+    parser.add_argument("--node", choices=sorted(NODE_PARAMETERS), help="only this node")
+
+
+def markdown_table(nodes=None) -> str:
+    """One Markdown table per node: name, default, range, unit, live or read-only, meaning."""
+    out = []
+    for node in nodes or NODE_PARAMETERS:
+        out += [f"#### `{node}`", "", "| parameter | default | range | unit | live | meaning |",
+                "|---|---|---|---|---|---|"]
+        for s in NODE_PARAMETERS[node]:
+            default = ", ".join(f"{x:g}" for x in s.default) if s.kind is tuple else s.default
+            out.append(f"| `{s.name}` | `{default}` | {s.range_text()} | {s.unit} | "
+                       f"{'live' if s.live else 'read-only'} | {s.description} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.check:
+        try:
+            values = node_parameters(args.check)
+        except ParameterError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        print(f"{args.check}: OK ({sum(len(v) for v in values.values())} parameters checked)")
+        return 0
+    print(markdown_table([args.node] if args.node else None))
+    return 0
