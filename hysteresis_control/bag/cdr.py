@@ -1,0 +1,116 @@
+"""Bulk CDR codec for the two fixed-size messages we record at 1 kHz.
+
+Measured (rclpy ``serialize_message`` and rosbags agree byte for byte): a Float64 is 12
+bytes, the 4-byte encapsulation header ``00 01 00 00`` (CDR, little endian) followed
+directly by the IEEE-754 double. There is no padding: CDR aligns relative to the end of
+the encapsulation header, where offset 0 is already 8-aligned. A Clock is the header plus
+``int32 sec`` and ``uint32 nanosec`` (12 bytes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CDR_LE_HEADER = b"\x00\x01\x00\x00"
+HEADER_SIZE = len(CDR_LE_HEADER)
+FLOAT64_SIZE = HEADER_SIZE + 8
+CLOCK_SIZE = HEADER_SIZE + 8
+
+_HEADER_WORD = np.frombuffer(CDR_LE_HEADER, dtype="<u4")[0]
+
+
+def encode_float64(values: np.ndarray) -> list[bytes]:
+    """Serialize each value as one ``std_msgs/msg/Float64`` CDR message.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        1-D array of floats.
+
+    Returns
+    -------
+    list of bytes
+        One 12-byte message per value.
+    """
+    rows = np.empty((len(values), FLOAT64_SIZE), dtype=np.uint8)
+    rows[:, :HEADER_SIZE] = np.frombuffer(CDR_LE_HEADER, dtype=np.uint8)
+    rows[:, HEADER_SIZE:] = np.ascontiguousarray(values, dtype="<f8").view(np.uint8).reshape(-1, 8)
+    blob = rows.tobytes()
+    return [blob[i : i + FLOAT64_SIZE] for i in range(0, len(blob), FLOAT64_SIZE)]
+
+
+def encode_clock(stamp_ns: int) -> bytes:
+    """Serialize a ``rosgraph_msgs/msg/Clock`` message.
+
+    Parameters
+    ----------
+    stamp_ns : int
+        Non-negative time in nanoseconds.
+
+    Returns
+    -------
+    bytes
+        12-byte CDR message.
+    """
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return CDR_LE_HEADER + np.array([sec], "<i4").tobytes() + np.array([nanosec], "<u4").tobytes()
+
+
+def _gather(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, size: int) -> np.ndarray:
+    """Rows of ``size`` bytes at ``offsets``, after checking size and CDR header."""
+    if np.any(sizes != size):
+        raise ValueError(f"expected {size}-byte messages, found sizes {sorted(set(sizes.tolist()))[:5]}")
+    rows = buf[offsets[:, None] + np.arange(size)]
+    if np.any(rows[:, :HEADER_SIZE].copy().view("<u4")[:, 0] != _HEADER_WORD):
+        raise ValueError("message without a little-endian CDR encapsulation header")
+    return rows
+
+
+def decode_float64(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Decode many Float64 messages lying in one byte buffer.
+
+    Parameters
+    ----------
+    buf : numpy.ndarray
+        uint8 buffer (e.g. a decompressed MCAP chunk).
+    offsets, sizes : numpy.ndarray
+        Start and length of each serialized message in ``buf``.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 values, one per message.
+
+    Raises
+    ------
+    ValueError
+        A message is not a 12-byte little-endian CDR Float64.
+    """
+    rows = _gather(buf, offsets, sizes, FLOAT64_SIZE)
+    return rows[:, HEADER_SIZE:].copy().view("<f8")[:, 0]
+
+
+def decode_clock(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Decode many Clock messages lying in one byte buffer.
+
+    Parameters
+    ----------
+    buf : numpy.ndarray
+        uint8 buffer.
+    offsets, sizes : numpy.ndarray
+        Start and length of each serialized message in ``buf``.
+
+    Returns
+    -------
+    numpy.ndarray
+        int64 clock times in nanoseconds.
+
+    Raises
+    ------
+    ValueError
+        A message is not a 12-byte little-endian CDR Clock.
+    """
+    rows = _gather(buf, offsets, sizes, CLOCK_SIZE)
+    sec = rows[:, HEADER_SIZE : HEADER_SIZE + 4].copy().view("<i4")[:, 0].astype(np.int64)
+    nanosec = rows[:, HEADER_SIZE + 4 :].copy().view("<u4")[:, 0].astype(np.int64)
+    return sec * 1_000_000_000 + nanosec

@@ -1,0 +1,89 @@
+"""Message types that appear in our bags: names, definitions, RIHS01 hashes, topic mapping.
+
+Definitions and type hashes come from the rosbags Jazzy typestore; a test checks the
+hashes against the ``.json`` type descriptions that the installed ROS packages ship.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+from rosbags.typesys import Stores, get_typestore
+
+FLOAT64 = "std_msgs/msg/Float64"
+CLOCK = "rosgraph_msgs/msg/Clock"
+STRING = "std_msgs/msg/String"
+
+LOOP_TOPICS = (
+    "reference",
+    "y",
+    "w",
+    "u",
+    "v",
+    "tracking_error",
+    "compensation_error",
+    "sliding_surface",
+    "modulation",
+)
+"""Relative names of the Float64 loop topics (the nodes' topic contract)."""
+
+CLOCK_TOPIC = "/clock"
+RUN_INFO_TOPIC = "/run_info"
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+"""Typestore used to (de)serialize the few messages not decoded in bulk."""
+
+
+@dataclass(frozen=True)
+class MessageType:
+    """What a rosbag2 connection needs to know about a message type.
+
+    Attributes
+    ----------
+    name : str
+        ROS type name, e.g. ``std_msgs/msg/Float64``.
+    msgdef : str
+        Concatenated ``ros2msg`` definition (stored as the MCAP schema).
+    rihs01 : str
+        ``RIHS01_…`` type description hash.
+    """
+
+    name: str
+    msgdef: str
+    rihs01: str
+
+
+@cache
+def message_type(name: str) -> MessageType:
+    """Look up definition and hash of a ROS 2 Jazzy message type.
+
+    Parameters
+    ----------
+    name : str
+        ROS type name.
+
+    Returns
+    -------
+    MessageType
+        Definition and hash.
+    """
+    msgdef, _ = TYPESTORE.generate_msgdef(name, ros_version=2)
+    return MessageType(name, msgdef, TYPESTORE.hash_rihs01(name))
+
+
+def topic_type(topic: str) -> str:
+    """Message type of one of our topics.
+
+    Parameters
+    ----------
+    topic : str
+        Topic name, relative or absolute.
+
+    Returns
+    -------
+    str
+        ``rosgraph_msgs/msg/Clock`` for ``/clock``, ``std_msgs/msg/String`` for
+        ``/run_info``, else ``std_msgs/msg/Float64`` (every loop signal is a Float64).
+    """
+    return {CLOCK_TOPIC: CLOCK, RUN_INFO_TOPIC: STRING}.get(topic, FLOAT64)

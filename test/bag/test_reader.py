@@ -1,0 +1,121 @@
+"""``read_bag`` against independent readers, on intact, truncated and non-bag paths."""
+
+import shutil
+from io import BytesIO
+
+import numpy as np
+import pytest
+from mcap.records import Channel, Message
+from mcap.stream_reader import StreamReader
+
+from hysteresis_control.bag.errors import BagError
+from hysteresis_control.bag.msgtypes import LOOP_TOPICS
+from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.bag.writer import write_trajectory
+
+
+def test_values_times_and_run_info(written_bag, trajectory, run_metadata):
+    bag = read_bag(written_bag)
+    assert bag.damage is None
+    steps = len(trajectory["t"])
+    for name in LOOP_TOPICS:
+        topic = bag.topics["/" + name]
+        assert topic.values.view(np.uint64).tolist() == trajectory[name].view(np.uint64).tolist()
+        assert topic.log_time_ns.tolist() == [k * 1_000_000 for k in range(steps)]
+    assert bag.topics["/clock"].values.tolist() == bag.topics["/clock"].log_time_ns.tolist()
+    assert bag.run_info["parameters"] == run_metadata["parameters"]
+    assert bag.message_count == steps * (len(LOOP_TOPICS) + 1) + 1
+
+
+def test_keep_raw_returns_the_file_bytes_in_file_order(written_bag):
+    bag = read_bag(written_bag, keep_raw=True)
+    expected: dict[str, list[bytes]] = {}
+    with open(next(written_bag.glob("*.mcap")), "rb") as f:
+        channels = {}
+        for record in StreamReader(f).records:
+            if isinstance(record, Channel):
+                channels[record.id] = record.topic
+            elif isinstance(record, Message):
+                expected.setdefault(channels[record.channel_id], []).append(record.data)
+    assert {name: topic.raw for name, topic in bag.topics.items()} == expected
+    order = np.concatenate([t.sequence for t in bag.topics.values()])
+    assert sorted(order.tolist()) == list(range(bag.message_count))
+
+
+def _messages_before_damage(data: bytes) -> dict[str, int]:
+    """What the plain mcap stream reader yields from a truncated file before it fails."""
+    channels, counts = {}, {}
+    try:
+        for record in StreamReader(BytesIO(data)).records:
+            if isinstance(record, Channel):
+                channels[record.id] = record.topic
+            elif isinstance(record, Message):
+                counts[channels[record.channel_id]] = counts.get(channels[record.channel_id], 0) + 1
+    except Exception:  # noqa: BLE001 - any failure marks the end of the readable part
+        pass
+    return counts
+
+
+@pytest.fixture(scope="module")
+def killed_bag(tmp_path_factory, trajectory):
+    """A 3-chunk bag as a SIGKILLed recorder leaves it: no metadata.yaml, file cut short."""
+    long = {name: np.tile(values, 3) for name, values in trajectory.items() if name != "t"}
+    bag = write_trajectory(tmp_path_factory.mktemp("killed") / "run", long, 1e-3, {"mode": "real-time"})
+    (bag / "metadata.yaml").unlink()
+    mcap = next(bag.glob("*.mcap"))
+    data = mcap.read_bytes()
+    cut = int(len(data) * 0.6)
+    mcap.write_bytes(data[:cut])
+    return bag, data[:cut], len(data) - cut
+
+
+def test_truncated_bag_recovers_every_complete_chunk(killed_bag):
+    path, data, _ = killed_bag
+    expected = _messages_before_damage(data)
+    bag = read_bag(path)
+    assert {name: t.count for name, t in bag.topics.items()} == expected
+    assert 0 < bag.topics["/y"].count < 7500
+    assert bag.run_info["mode"] == "real-time"  # from /run_info, metadata.yaml is gone
+    problems = " ".join(bag.damage.problems)
+    assert "metadata.yaml missing" in problems and "without MCAP summary/footer" in problems
+    assert 0 < bag.damage.lost_bytes < len(data)
+    assert bag.damage.readable_until_ns == bag.topics["/clock"].log_time_ns.max()
+
+
+def test_lost_footer_and_wrong_counts_are_reported(tmp_path, written_bag):
+    bag = tmp_path / "bag"
+    shutil.copytree(written_bag, bag)
+    mcap = next(bag.glob("*.mcap"))
+    mcap.write_bytes(mcap.read_bytes()[:-200])  # lose the footer only: every chunk is intact
+    meta = bag / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("message_count: 1\n", "message_count: 2\n", 1))
+    result = read_bag(bag)
+    assert result.topics["/y"].count == len(read_bag(written_bag).topics["/y"].values)
+    problems = " ".join(result.damage.problems)
+    assert "without MCAP summary/footer" in problems
+    assert "lists 2 messages on /run_info, the file holds 1" in problems
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda p: p / "nothing", "no such file"),
+        (lambda p: (p / "empty").mkdir() or p / "empty", "not a bag"),
+        (lambda p: (p / "x.mcap").write_text("hello") and p / "x.mcap", "not an MCAP file"),
+        (lambda p: (p / "metadata.yaml").write_text("- [") and p, "not a rosbag2 metadata"),
+        (lambda p: (p / "b.mcap").write_bytes(b"\x89MCAP0\r\n" + bytes(5)) and p / "b.mcap", "nothing could be"),
+    ],
+)
+def test_unusable_paths_raise_bag_error_naming_the_file(tmp_path, make, message):
+    path = make(tmp_path)
+    with pytest.raises(BagError, match=message) as info:
+        read_bag(path)
+    assert str(path.name) in str(info.value)
+
+
+def test_sqlite_bags_are_refused_clearly(tmp_path):
+    (tmp_path / "metadata.yaml").write_text(
+        "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths: [a.db3]\n"
+    )
+    with pytest.raises(BagError, match="sqlite3"):
+        read_bag(tmp_path)
