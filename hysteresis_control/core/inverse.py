@@ -1,0 +1,169 @@
+r"""Reference compensators: the exact Duhem model inverse and the open loop.
+
+``DuhemInverse`` knows α, c, B1 of :class:`~hysteresis_control.core.hysteresis.DuhemHysteresis`
+and tracks the model state from the measured v. It is the upper bound for any learned inverse.
+
+Solving (4.2) for u(k)
+----------------------
+With z = c u(k−1) − v(k−1) and d = w(k) − v(k−1), a move of sign s gives
+Δv = (α s z + B1) Δu, so each direction has one candidate Δu_s = d / (α s z + B1), valid when
+sgn(Δu_s) = s. Hence 0, 1 or 2 solutions:
+
+* |α z| < B1: exactly one (the "natural" direction s = sgn d);
+* α z sgn(d) > B1: two — the natural one and a *reversal* one (u moves against d while v still
+  moves with it, and |z| shrinks);
+* α z sgn(d) < −B1: none — v cannot move towards w this step.
+
+Branch choice (turning points). After a long up-branch, z ≫ B1/α and v cannot fall until z has
+been brought down to B1/α; doing so on the reversal branch raises v by
+
+    R(ζ) = (ζ − B1/α) − (c/α) ln((α ζ + c − B1)/c),   ζ = z sgn(d) >= B1/α,
+
+(the integral of dv/dz along that branch). So the inverse takes the reversal branch — reverses u
+early while w still rises — as soon as the predicted remaining travel of w before its turning
+point, ẇ²/(2|ẅ|) from the last three samples, is <= R(ζ) + margin; z then reaches B1/α when w
+peaks and v follows w over the top without overshoot. Once on the reversal branch the choice is
+latched until that branch is no longer available or d changes sign (no chattering). Reversing too
+early costs nothing (v still equals w; z merely reaches B1/α early and the natural branch resumes).
+
+No solution: move u towards w (sign of d) by the step that brings |z| back to the feasible
+boundary (B1 − 2 slope_min)/α, in steps of at most ``du_recover`` — the only way to regain control — clamped to ``du_max``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .compensator import Compensator, duhem_branch_step, predicted_travel, reversal_rise
+
+__all__ = ["DuhemInverse", "PassThrough", "reversal_rise"]  # reversal_rise re-exported
+
+
+class PassThrough(Compensator):
+    """u = w: the loop without compensator (fig. 2.2). Non-finite w holds the last valid u."""
+
+    name = "none"
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self.u = 0.0
+        self.w = 0.0
+        self.residual = 0.0
+
+    def step(self, w: float) -> float:
+        w = float(w)
+        if math.isfinite(w):
+            self.w = self.u = w
+        return self.u
+
+    def learn(self, v: float) -> None:
+        v = float(v)
+        if math.isfinite(v):
+            self.residual = self.w - v
+
+    def diagnostics(self) -> dict:
+        return {"residual": self.residual, "u": self.u, "diverged": False}
+
+    def state_dict(self) -> dict:
+        return {"kind": self.name, "u": self.u}
+
+    def load_state_dict(self, state: dict) -> None:
+        u = float(state.get("u", 0.0))
+        if not math.isfinite(u):
+            raise ValueError("non-finite u in state")
+        self.u = u
+
+
+class DuhemInverse(Compensator):
+    """Exact inverse of the discrete Duhem model (4.2) with turning-point anticipation.
+
+    Parameters
+    ----------
+    alpha, c, b1 : float
+        The actuator's parameters (thesis: 1, 3.1635, 0.345).
+    u0, v0 : float
+        Initial state, as the actuator's.
+    du_max : float
+        Largest command change per step (protects against huge Δu near zero slopes).
+    slope_min : float
+        A branch whose |slope| is below this is treated as unavailable.
+    anticipate : bool
+        Use the turning-point rule (False: always the natural branch — shows the overshoot).
+    margin, safety : float
+        Reverse when the predicted travel <= (1 + safety) R(ζ) + margin. The quadratic travel
+        predictor overestimates a sine's remaining rise by up to ~10 % at the switch point, and
+        reversing early is free, so the default safety is 0.3.
+    du_recover : float
+        Largest |Δu| per step in the no-solution case: small steps keep the forward-Euler path
+        close to R(ζ) (one big step raises v by more).
+    """
+
+    name = "duhem_inverse"
+
+    def __init__(self, alpha: float = 1.0, c: float = 3.1635, b1: float = 0.345,
+                 u0: float = 0.0, v0: float = 0.0, du_max: float = 0.1, slope_min: float = 1e-3,
+                 anticipate: bool = True, margin: float = 1e-4, safety: float = 0.3,
+                 du_recover: float = 0.01) -> None:
+        self.alpha, self.c, self.b1 = float(alpha), float(c), float(b1)
+        self.u0, self.v0 = float(u0), float(v0)
+        self.du_max, self.slope_min = float(du_max), float(slope_min)
+        self.anticipate, self.margin, self.safety = bool(anticipate), float(margin), float(safety)
+        self.du_recover = float(du_recover)
+        self.reset()
+
+    def reset(self) -> None:
+        self.u_prev, self.v_prev = self.u0, self.v0
+        self.u = self.u0
+        self.w_hist = [math.nan, math.nan, math.nan]
+        self.latched = False
+        self.branch = "natural"
+        self.residual = 0.0
+        self.w = 0.0
+        self.n_infeasible = 0
+
+    def step(self, w: float) -> float:
+        w = float(w)
+        if not math.isfinite(w):
+            return self.u
+        self.w = w
+        self.w_hist = [w, self.w_hist[0], self.w_hist[1]]
+        z = self.c * self.u_prev - self.v_prev
+        d = w - self.v_prev
+        travel = predicted_travel(*self.w_hist, 1.0 if d >= 0.0 else -1.0)
+        du, self.branch, self.latched, _ = duhem_branch_step(
+            d, z, self.alpha, self.c, self.b1, travel, self.latched, anticipate=self.anticipate,
+            safety=self.safety, margin=self.margin, slope_min=self.slope_min,
+            du_recover=self.du_recover)
+        if self.branch == "infeasible":
+            self.n_infeasible += 1
+        du = max(-self.du_max, min(self.du_max, du))
+        self.u = self.u_prev + du
+        # open-loop model prediction; learn() replaces it with the measurement
+        self._v_model = self.v_prev + self.alpha * abs(du) * z + self.b1 * du
+        return self.u
+
+    def learn(self, v: float) -> None:
+        v = float(v)
+        if not math.isfinite(v):
+            v = self._v_model if hasattr(self, "_v_model") else self.v_prev
+        self.residual = self.w - v
+        self.u_prev, self.v_prev = self.u, v
+
+    def diagnostics(self) -> dict:
+        return {"residual": self.residual, "u": self.u, "branch": self.branch,
+                "infeasible_steps": self.n_infeasible, "diverged": False}
+
+    def state_dict(self) -> dict:
+        return {"kind": self.name, "alpha": self.alpha, "c": self.c, "b1": self.b1,
+                "u_prev": self.u_prev, "v_prev": self.v_prev}
+
+    def load_state_dict(self, state: dict) -> None:
+        vals = [float(state[k]) for k in ("u_prev", "v_prev")]
+        if not all(math.isfinite(x) for x in vals):
+            raise ValueError("non-finite state")
+        self.u_prev, self.v_prev = vals
+        self.u = self.u_prev

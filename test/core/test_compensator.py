@@ -1,0 +1,97 @@
+"""DRNN compensator (chapter 5): residual bound, boundedness, NaN safety, persistence."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator
+from hysteresis_control.core.hysteresis import DuhemHysteresis
+
+
+def _loop(comp, w):
+    h = DuhemHysteresis()
+    v = np.empty_like(w)
+    for i, x in enumerate(w):
+        v[i] = h.step(comp.step(x))
+        comp.learn(v[i])
+    return v
+
+
+def _sine(amp, seconds):
+    return amp * np.sin(np.arange(1, int(seconds / 1e-3) + 1) * 1e-3)
+
+
+@pytest.mark.parametrize("amp", [1.0, 3.0])
+def test_normalised_rule_residual_bound_short_run(amp):
+    w = _sine(amp, 2 * math.pi)            # one period, learning from scratch
+    v = _loop(DRNNCompensator(), w)
+    second_half = slice(len(w) // 2, None)
+    span = v[second_half].max() - v[second_half].min()
+    assert np.max(np.abs(w - v)[second_half]) <= 0.005 * span
+
+
+def test_bounded_weights_and_no_nan_at_a8_both_rules():
+    w = _sine(8.0, 7.0)
+    for rule in ("normalised", "thesis"):
+        comp = DRNNCompensator(learning_rule=rule)
+        v = _loop(comp, w)
+        assert np.all(np.isfinite(v))
+        assert comp.net.weight_norm() <= comp.net.weight_limit
+        d = comp.diagnostics()
+        assert all(math.isfinite(d[k]) for k in ("residual", "u", "weight_norm", "eta"))
+
+
+def test_nonfinite_input_holds_last_valid_output():
+    comp = DRNNCompensator()
+    w = _sine(1.0, 0.3)
+    _loop(comp, w)
+    u_last = comp.u
+    assert comp.step(float("nan")) == u_last
+    comp.learn(float("nan"))
+    assert comp.step(float("inf")) == u_last
+    assert math.isfinite(comp.step(0.3))
+    assert comp.diagnostics()["nonfinite_inputs"] == 3
+
+
+def test_runaway_flag():
+    comp = DRNNCompensator(diverge_steps=10)
+    for k in range(1, 400):
+        comp.step(math.sin(k * 1e-2))
+        comp.learn(5.0)                    # an actuator stuck far away
+    assert comp.diagnostics()["diverged"]
+
+
+def test_state_dict_roundtrip_and_wrong_shape_rejected():
+    comp = DRNNCompensator()
+    _loop(comp, _sine(1.0, 0.5))
+    other = DRNNCompensator()
+    other.load_state_dict(comp.state_dict())
+    assert np.array_equal(other.net.W_o, comp.net.W_o)
+    assert np.array_equal(other.slopes.p, comp.slopes.p)
+    with pytest.raises(ValueError):
+        DRNNCompensator(n_hidden=5).load_state_dict(comp.state_dict())
+    bad = comp.state_dict(); bad["slope_p"] = [1.0, 2.0]
+    with pytest.raises(ValueError):
+        other.load_state_dict(bad)
+
+
+def test_slope_estimator_identifies_duhem_parameters():
+    h, est = DuhemHysteresis(), SlopeEstimator()
+    u_prev = v_prev = 0.0
+    for k in range(1, 4000):
+        u = 1.5 * math.sin(k * 2e-3)
+        v = h.step(u)
+        est.update(u - u_prev, u_prev, v_prev, v - v_prev)
+        u_prev, v_prev = u, v
+    a, c, b1 = est.params()
+    assert (a, c, b1) == pytest.approx((1.0, 3.1635, 0.345), rel=1e-3)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError):
+        DRNNCompensator(learning_rule="bogus")
+    with pytest.raises(ValueError):
+        DRNNCompensator(mu=2.5)
+    with pytest.raises(ValueError):
+        DRNNCompensator(sensitivity="model")
