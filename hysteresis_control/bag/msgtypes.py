@@ -30,6 +30,8 @@ LOOP_TOPICS = (
 
 CLOCK_TOPIC = "/clock"
 RUN_INFO_TOPIC = "/run_info"
+LOOP_STATS_TOPIC = "loop_stats"
+"""``std_msgs/msg/String`` JSON with the plant's timing figures (latched)."""
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 """Typestore used to (de)serialize the few messages not decoded in bulk."""
@@ -84,6 +86,11 @@ def topic_type(topic: str) -> str:
     -------
     str
         ``rosgraph_msgs/msg/Clock`` for ``/clock``, ``std_msgs/msg/String`` for
-        ``/run_info``, else ``std_msgs/msg/Float64`` (every loop signal is a Float64).
+        ``/run_info`` and ``loop_stats``, else ``std_msgs/msg/Float64`` (every loop
+        signal is a Float64).
     """
-    return {CLOCK_TOPIC: CLOCK, RUN_INFO_TOPIC: STRING}.get(topic, FLOAT64)
+    if topic == CLOCK_TOPIC:
+        return CLOCK
+    if topic.rsplit("/", 1)[-1] in (RUN_INFO_TOPIC.lstrip("/"), LOOP_STATS_TOPIC):
+        return STRING
+    return FLOAT64

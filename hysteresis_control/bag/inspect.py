@@ -1,0 +1,176 @@
+"""``hysteresis-control inspect BAG``: summary, loop metrics, damage report, plots.
+
+CLI glue: :func:`add_inspect_arguments` and :func:`run_inspect` (exit status 0, or 2
+when the path is not a usable bag).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import BagError
+from .loop_metrics import loop_metrics
+from .msgtypes import LOOP_TOPICS
+from .reader import BagContents, read_bag
+from .summary import bag_summary
+
+DEFAULT_TS = 1e-3
+
+
+def sample_time(bag: BagContents) -> float:
+    """The run's sample time: from its description, else the loop topics' median period.
+
+    Parameters
+    ----------
+    bag : BagContents
+        The bag.
+
+    Returns
+    -------
+    float
+        Seconds; 1 ms when nothing tells.
+    """
+    if "ts" in bag.run_info:
+        return float(bag.run_info["ts"])
+    periods = [
+        np.median(np.diff(t.log_time_ns)) * 1e-9
+        for t in bag.topics.values()
+        if t.name.rsplit("/", 1)[-1] in LOOP_TOPICS and t.count > 2
+    ]
+    positive = [p for p in periods if p > 0]
+    return float(np.median(positive)) if positive else DEFAULT_TS
+
+
+def inspect_bag(path: str | Path, settle: float | None = None, plot_dir: Path | None = None) -> dict[str, Any]:
+    """Everything ``inspect`` reports, as a JSON-able dict.
+
+    Parameters
+    ----------
+    path : str or Path
+        Bag directory or ``.mcap`` file.
+    settle : float, optional
+        Seconds skipped before the error metrics (default: one reference period).
+    plot_dir : Path, optional
+        Write PNG figures there.
+
+    Returns
+    -------
+    dict
+        ``summary``, ``run_info``, ``ts``, ``metrics``, ``damage`` (None if intact) and,
+        with ``plot_dir``, ``plots``.
+
+    Raises
+    ------
+    BagError
+        Not a bag, or nothing readable.
+    """
+    bag = read_bag(path, keep_raw=False)
+    ts = sample_time(bag)
+    report: dict[str, Any] = {
+        "summary": bag_summary(bag),
+        "run_info": bag.run_info,
+        "ts": ts,
+        "metrics": loop_metrics(bag, ts, settle),
+        "damage": None,
+    }
+    if bag.damage is not None:
+        report["damage"] = {
+            "problems": list(bag.damage.problems),
+            "lost_bytes": bag.damage.lost_bytes,
+            "readable_until_s": None if bag.damage.readable_until_ns is None else bag.damage.readable_until_ns * 1e-9,
+        }
+    if plot_dir is not None:
+        from .plots import write_plots  # matplotlib only when figures are asked for
+
+        report["plots"] = write_plots(bag, Path(plot_dir), ts)
+    return report
+
+
+def _fmt(value: Any, spec: str = ".6g") -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def format_report(report: dict[str, Any]) -> str:
+    """Human-readable text of :func:`inspect_bag`'s report.
+
+    Parameters
+    ----------
+    report : dict
+        From :func:`inspect_bag`.
+
+    Returns
+    -------
+    str
+        Multi-line text.
+    """
+    summary, metrics = report["summary"], report["metrics"]
+    lines = [
+        f"bag:      {summary['path']}",
+        f"duration: {summary['duration_s']:.3f} s   messages: {summary['message_count']}   ts: {report['ts']:g} s",
+    ]
+    for key in ("mode", "config_file", "package_version"):
+        if key in report["run_info"]:
+            lines.append(f"{key}: {report['run_info'][key]}")
+    lines.append(f"{'topic':<28}{'type':<26}{'count':>8}{'rate Hz':>10}{'gaps':>6}{'max gap s':>11}")
+    for name, t in summary["topics"].items():
+        lines.append(
+            f"{name:<28}{t['type']:<26}{t['count']:>8}{_fmt(t.get('rate_hz'), '.1f'):>10}"
+            f"{_fmt(t.get('gaps'), 'd'):>6}{_fmt(t.get('max_gap_s'), '.4f'):>11}"
+        )
+    lines.append(f"loop metrics after {metrics['settle_s']:.3f} s settling ({metrics['steps']} steps):")
+    for key in ("tracking_error", "compensation_error"):
+        stats = metrics[key]
+        text = "not recorded" if stats is None else f"rms {stats['rms']:.6g}  max |e| {stats['max_abs']:.6g}"
+        lines.append(f"  {key:<20}{text}")
+    missed = {k: v for k, v in metrics["missed_steps"].items() if v}
+    lines.append(f"  missed steps: {missed or 'none'}")
+    if report["damage"]:
+        lines.append(f"DAMAGED: {report['damage']['lost_bytes']} bytes lost; "
+                     f"readable until t = {_fmt(report['damage']['readable_until_s'], '.3f')} s")
+        lines += [f"  - {problem}" for problem in report["damage"]["problems"]]
+    for name, where in report.get("plots", {}).items():
+        lines.append(f"plot {name}: {where}")
+    return "\n".join(lines)
+
+
+def add_inspect_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``inspect``'s arguments to a (sub)parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        Parser to extend.
+    """
+    parser.add_argument("bag", type=Path, help="bag directory or .mcap file")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    parser.add_argument("--plot", type=Path, metavar="DIR", help="write PNG figures to DIR")
+    parser.add_argument("--settle", type=float, metavar="SECONDS",
+                        help="skip this long before error metrics (default: one reference period)")
+
+
+def run_inspect(args: argparse.Namespace) -> int:
+    """Run ``inspect`` with parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        From a parser set up by :func:`add_inspect_arguments`.
+
+    Returns
+    -------
+    int
+        0, or 2 when the path is not a usable bag (the reason goes to stderr).
+    """
+    try:
+        report = inspect_bag(args.bag, settle=args.settle, plot_dir=args.plot)
+    except BagError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(report, indent=2, sort_keys=True) if args.json else format_report(report))
+    return 0
