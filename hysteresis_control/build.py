@@ -13,7 +13,7 @@ from hysteresis_control.core.hysteresis import (Backlash, DuhemHysteresis, Hyste
 from hysteresis_control.core.plant import DiscreteTransferFunction
 from hysteresis_control.core.references import Reference, make_reference
 
-__all__ = ["build_actuator", "build_plant", "build_reference"]
+__all__ = ["build_actuator", "build_plant", "build_reference", "build_controller", "build_compensator", "build_loop", "set_live"]
 
 _REFERENCE_FIELDS = {
     "sine": ("amplitude", "omega"),
@@ -48,3 +48,45 @@ def build_plant(p: Mapping[str, Any]) -> DiscreteTransferFunction:
 def build_reference(p: Mapping[str, Any]) -> Reference:
     kind = p["reference.kind"]
     return make_reference(kind, **{f: p[f"reference.{f}"] for f in _REFERENCE_FIELDS[kind]})
+
+
+def _section(p: Mapping[str, Any], prefix: str) -> dict[str, Any]:
+    """``prefix.name`` parameters as constructor keywords ``name``."""
+    return {k[len(prefix) + 1:]: v for k, v in p.items() if k.startswith(prefix + ".")}
+
+
+def build_controller(p: Mapping[str, Any]):
+    """The tracking controller of ``gnnc_controller``: GNNC (chapter 6) or the PID baseline."""
+    if p["controller.kind"] == "pid":
+        from hysteresis_control.core.baselines import PIDController
+        return PIDController(ts=p["ts"], **_section(p, "pid"))
+    from hysteresis_control.core.gnnc import GaussianNetworkController
+    return GaussianNetworkController(ts=p["ts"], **_section(p, "gnnc"))
+
+
+def set_live(component: Any, name: str, value: Any) -> None:
+    """Apply a live parameter ``section.attribute`` to its step object; effective next step."""
+    setattr(component, name.split(".", 1)[1], value)
+
+
+def build_compensator(p: Mapping[str, Any]):
+    """The inverse compensator of ``drnn_compensator``."""
+    kind = p["compensator.kind"]
+    if kind == "none":
+        from hysteresis_control.core.inverse import PassThrough
+        return PassThrough()
+    if kind == "duhem_inverse":
+        from hysteresis_control.core.inverse import DuhemInverse
+        return DuhemInverse(**_section(p, "inverse"))
+    from hysteresis_control.core.compensator import DRNNCompensator
+    return DRNNCompensator(**_section(p, "drnn"))
+
+
+def build_loop(params: Mapping[str, Mapping[str, Any]]):
+    """The in-process loop of a whole parameter file (``{node: values}``, see ``params.node_parameters``)."""
+    from hysteresis_control.core.simulator import ClosedLoop
+
+    plant_p, ctrl_p = params["actuator_plant"], params["gnnc_controller"]
+    return ClosedLoop(build_controller(ctrl_p), build_compensator(params["drnn_compensator"]),
+                      build_actuator(plant_p), build_plant(plant_p), build_reference(ctrl_p),
+                      ts=plant_p["ts"])

@@ -147,6 +147,8 @@ _ACTUATOR_PLANT = (
     P("plant.gain", 1e-7, "gain g multiplying B", "", -1e12, 1e12),
     P("plant.continuous", False, "numerator/denominator are in s and are discretised by ZOH at ts"),
     P("duration", 0.0, "stop after this much simulated time (0: run until shut down)", "s", 0.0, 1e7),
+    P("wait_for_subscribers", 1, "step 0 waits until y and v each have this many subscribers "
+      "(2 with a recorder: the loop peer and the recorder)", "", 1, 100),
     P("start_delay", 0.5, "grace period between the peers appearing on the graph and step 0, so "
       "late-matching subscribers (a recorder) miss nothing", "s", 0.0, 60.0),
     P("command_timeout", 0.05, "without a fresh command for this long the plant applies safe_command "
@@ -155,10 +157,41 @@ _ACTUATOR_PLANT = (
       live=True),
 )
 
+_CONTROLLER = (
+    P("controller.kind", "gnnc", "tracking controller: the chapter-6 GNNC, or the PID baseline",
+      choices=("gnnc", "pid")),
+    P("gnnc.order", 2, "plant order n (dimension of the error state and of the Gaussian lattice)", "", 2, 3),
+    P("gnnc.k_d", 100.0, "feedback gain k_d of (6.16)", "", 1e-9, 1e7, live=True),
+    P("gnnc.k_a", 50.0, "adaptation rate k_a of the network weights (6.32)", "", 0.0, 1e7, live=True),
+    P("gnnc.k_sl", 10.0, "sliding-mode gain k_sl of (6.18)", "", 0.0, 1e7, live=True),
+    P("gnnc.phi", 0.005, "boundary layer Φ of (6.18) and dead zone of (6.25)", "", 1e-9, 1e3, live=True),
+    P("gnnc.gamma", 1.0, "adaptation rate γ of the input gain ĥ (6.17)", "", 0.0, 1e6, live=True),
+    P("gnnc.psi", 0.2, "transition width Ψ of the modulation m(k) (6.19)", "", 1e-6, 1e3, live=True),
+    P("gnnc.lam", 10.0, "λ of the sliding surface s = Λᵀx̃ (6.6)", "rad/s", 1e-6, 1e5),
+    P("gnnc.h_hat0", 1.0, "initial input gain estimate ĥ(0) = 1/b", "", 1e-9, 1e9),
+    P("gnnc.h_min", 0.01, "lower projection bound of ĥ (keeps sgn ĥ > 0)", "", 1e-12, 1e9),
+    P("gnnc.h_max", 100.0, "upper projection bound of ĥ", "", 1e-12, 1e12),
+    P("gnnc.beta", 2.0, "smoothness (band-limit) parameter β; σ² = πβ² (6.28)", "", 1e-6, 1e3),
+    P("gnnc.theta", 2.0, "oversampling θ; mesh Δ = 1/(2θβ) (6.29)", "", 1e-6, 1e3),
+    P("gnnc.truncation", 4, "truncation radius l in mesh steps (6.30)", "", 1, 50),
+    P("gnnc.region_nodes", 11, "half-width m of the region A in mesh steps (N = (2(m+l)+1)^n, 6.31)", "",
+      1, 1000),
+    P("gnnc.c_max", 100.0, "projection bound |ĉ_i| <= c_max of the network weights", "", 1e-9, 1e12),
+)
+
+_COMPENSATOR = (
+    P("compensator.kind", "drnn", "inverse compensator: the on-line DRNN (chapter 5), the exact Duhem model "
+      "inverse (an upper bound; needs the actuator's parameters) or none (u = w, hysteresis ignored)",
+      choices=("drnn", "duhem_inverse", "none")),
+    P("inverse.alpha", 1.0, "α the duhem_inverse assumes", "", 0.0, 1e3),
+    P("inverse.c", 3.1635, "c the duhem_inverse assumes", "", -1e3, 1e3),
+    P("inverse.b1", 0.345, "B1 the duhem_inverse assumes", "", -1e3, 1e3),
+)
+
 NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
     "actuator_plant": _COMMON + _ACTUATOR_PLANT,
-    "gnnc_controller": _COMMON + _REFERENCE,
-    "drnn_compensator": _COMMON,
+    "gnnc_controller": _COMMON + _REFERENCE + _CONTROLLER,
+    "drnn_compensator": _COMMON + _COMPENSATOR,
 }
 NODE_NAMES = tuple(NODE_PARAMETERS)
 

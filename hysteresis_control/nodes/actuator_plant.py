@@ -54,7 +54,7 @@ class ActuatorPlant(LoopNode):
         self.pub_clock = self.create_publisher(Clock, "/clock", topics.clock()) if self.lockstep else None
         self.create_subscription(Float64, "u", self._on_u, loop_qos)
         self._msg = Float64()
-        self._clock = Clock()
+        self._clock_msg = Clock()
         # Start once the peers are on the graph, so step 0 is not published into the void.
         self._start_timer = self.create_timer(0.05, self._try_start)
         self._tick_timer = None
@@ -73,7 +73,9 @@ class ActuatorPlant(LoopNode):
 
     # -- start-up -------------------------------------------------------------------
     def peers_ready(self) -> bool:
-        return self.count_subscribers("y") >= 1 and self.count_publishers("u") >= 1
+        n = self.values["wait_for_subscribers"]
+        return (self.count_subscribers("y") >= n and self.count_subscribers("v") >= n
+                and self.count_publishers("u") >= 1)
 
     def _try_start(self) -> None:
         if not self.peers_ready():
@@ -99,8 +101,8 @@ class ActuatorPlant(LoopNode):
         """Publish /clock(k) and y(k); the round trip to u(k) starts here."""
         if self.pub_clock is not None:
             ns = round(self.k * self.ts * 1e9)
-            self._clock.clock.sec, self._clock.clock.nanosec = divmod(ns, 1_000_000_000)
-            self.pub_clock.publish(self._clock)
+            self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(ns, 1_000_000_000)
+            self.pub_clock.publish(self._clock_msg)
         self._msg.data = self.plant.output
         self.timing.state_sent(time.perf_counter())
         self.pub_y.publish(self._msg)

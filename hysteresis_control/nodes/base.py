@@ -16,7 +16,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from hysteresis_control.params import NODE_PARAMETERS, ParameterError, ParameterSpec
+from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
+                                       load_parameter_file, validate)
 
 __all__ = ["LoopNode", "run_nodes", "finite"]
 
@@ -56,10 +57,6 @@ class LoopNode(Node):
     def __init__(self, node_name: str, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self.specs = {s.name: s for s in NODE_PARAMETERS[node_name]}
-        unknown = sorted(set(self._parameter_overrides) - set(self.specs) - {"use_sim_time"})
-        if unknown:
-            raise ParameterError(f"{self.get_name()}: unknown parameter(s) {', '.join(unknown)} "
-                                 f"(known: see the README's parameter table)")
         self.values: dict[str, Any] = {}
         for spec in self.specs.values():
             try:
@@ -114,6 +111,25 @@ class LoopNode(Node):
                 self.apply_parameter(p.name, value)
 
 
+def check_command_line(argv: Sequence[str]) -> None:
+    """Refuse what rclpy would silently ignore: unknown names in ``--params-file`` files and ``-p``.
+
+    Each file is checked section by section against the nodes' tables; a ``-p`` name must
+    belong to at least one node, since it applies to every node of the process.
+    """
+    argv = list(argv)
+    known = {s.name for specs in NODE_PARAMETERS.values() for s in specs} | {"use_sim_time"}
+    for i, arg in enumerate(argv[:-1]):
+        if arg == "--params-file":
+            for node, values in load_parameter_file(argv[i + 1]).items():
+                validate(node, values)
+        elif arg in ("-p", "--param"):
+            name = argv[i + 1].split(":=", 1)[0]
+            if name not in known:
+                raise ParameterError(f"-p {argv[i + 1]}: no node has a parameter '{name}' "
+                                     f"(list them with 'hysteresis-control params')")
+
+
 def _spin_default(nodes: Sequence[Node]) -> None:
     executor = rclpy.executors.SingleThreadedExecutor()
     for node in nodes:
@@ -132,6 +148,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
     nodes: list[Node] = []
     status = 0
     try:
+        check_command_line(sys.argv if args is None else args)
         for factory in factories:
             nodes.append(factory())
         (spin or _spin_default)(nodes)

@@ -40,7 +40,7 @@ class DRNNCompensatorNode(LoopNode):
         self._msg = Float64()
 
     def apply_parameter(self, name: str, value: Any) -> None:
-        build.set_compensator_parameter(self.compensator, name, value)
+        build.set_live(self.compensator, name, value)
 
     def _on_w(self, msg: Float64) -> None:
         self.pending_w.append(msg.data)

@@ -41,7 +41,7 @@ class GNNCController(LoopNode):
         if name.startswith("reference."):
             self.reference = build.build_reference(self.values)
         else:
-            build.set_controller_parameter(self.controller, name, value)
+            build.set_live(self.controller, name, value)
 
     def _on_reference(self, msg: Float64) -> None:
         if finite(msg.data):

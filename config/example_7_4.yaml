@@ -1,0 +1,44 @@
+# Example 7.4: third-order plant tracking 0.5 sin(t) + 0.5 sin(t/3) (thesis chapter 7).
+# Standard ROS 2 parameter file: `ros2 run hysteresis_control <node> --ros-args --params-file THIS`,
+# `hysteresis-control simulate --config THIS` and `hysteresis-control bringup --config THIS` read it alike.
+# Every parameter, its range and whether it can change at run time: `hysteresis-control params`.
+/**:
+  ros__parameters:
+    ts: 0.001            # s, the thesis's sample time
+    mode: lockstep       # or realtime
+
+actuator_plant:
+  ros__parameters:
+    actuator.model: duhem          # modified Duhem model (4.2), thesis parameters
+    actuator.alpha: 1.0
+    actuator.c: 3.1635
+    actuator.b1: 0.345
+    actuator.v0: 0.0
+    actuator.command_min: -10.0
+    actuator.command_max: 10.0
+    plant.numerator: [0.0333, 0.1330, 0.0332]
+    plant.denominator: [1.0, -2.9950, 2.9900, -0.9950]
+    plant.delay: 1
+    plant.gain: 1.0e-8
+
+gnnc_controller:
+  ros__parameters:
+    reference.source: internal
+    reference.kind: sum_of_sines
+    reference.amplitude: 1.0
+    reference.weights: [0.5, 0.5]
+    reference.omegas: [1.0, 0.3333333333333333]
+    controller.kind: gnnc
+    gnnc.order: 3
+    gnnc.k_d: 220.0
+    gnnc.k_a: 10.0
+    gnnc.k_sl: 30.0
+    gnnc.phi: 0.005
+    gnnc.beta: 2.0
+    gnnc.theta: 2.0
+    gnnc.truncation: 4
+    gnnc.region_nodes: 11      # N = (2(11+4)+1)^2 = 961 nodes for n = 2
+
+drnn_compensator:
+  ros__parameters:
+    compensator.kind: drnn

@@ -1,0 +1,32 @@
+"""A lock-step run of the three node processes is the in-process simulation, bit for bit."""
+
+import numpy as np
+import pytest
+
+from hysteresis_control import build
+from hysteresis_control.params import node_parameters
+from loop_harness import CONFIG, collector, start, stop
+
+TOPICS = ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error",
+          "sliding_surface", "modulation")
+STEPS = 600
+
+
+@pytest.mark.parametrize("config", ["/tmp/ex71_inv.yaml"])
+def test_three_processes_match_simulator_bit_for_bit(config):
+    path = CONFIG / config
+    expected = build.build_loop(node_parameters(path)).run(steps=STEPS)
+    args = ("--params-file", str(path))
+    with collector(TOPICS) as got:
+        procs = [start("drnn_compensator", *args), start("gnnc_controller", *args),
+                 start("actuator_plant", *args, "-p", f"duration:={STEPS * 1e-3}",
+                       "-p", "wait_for_subscribers:=2")]
+        try:
+            done = got.wait_for("compensation_error", STEPS, timeout=90)
+        finally:
+            outputs = stop(*procs)
+        assert done, "loop did not finish:\n" + "\n".join(outputs)
+        for name in TOPICS:
+            values = np.array(got.samples[name])
+            assert values.shape == (STEPS,), name
+            np.testing.assert_array_equal(values, expected[name], err_msg=name)
