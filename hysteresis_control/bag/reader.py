@@ -245,7 +245,8 @@ def _scan_file(path: Path, keep_raw: bool) -> _FileScan:
     if not footer:
         scan.problems.append(
             f"{path.name} ends without MCAP summary/footer after byte {last_good} of {size} "
-            f"(writer did not close it); {size - last_good} trailing bytes of an unfinished chunk are lost"
+            f"(writer did not close it); {size - last_good} trailing bytes of an unfinished chunk are lost, "
+            "and so is whatever the writer still held in memory for its next chunk"
         )
         scan.lost_bytes += size - last_good
     elif data[pos : pos + len(MAGIC)] != MAGIC:

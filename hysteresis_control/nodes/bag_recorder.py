@@ -8,7 +8,8 @@ Parameters
 ----------
 topics : string[]
     Topics to record (relative names resolve in the node's namespace). Default: the
-    loop topics, ``loop_stats`` and ``/clock``.
+    loop topics, ``loop_stats`` and ``/clock``. Quote names on the command line
+    (``-p "topics:=['y','u']"``): YAML reads a bare ``y`` as ``true``.
 output_dir : string
     Parent folder of the bag (default ``bags``).
 run_name : string

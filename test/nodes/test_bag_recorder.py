@@ -29,7 +29,8 @@ def start_recorder(tmp_path, run_name, env):
     command = [
         sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args",
         "-p", f"output_dir:={tmp_path}", "-p", f"run_name:={run_name}",
-        "-p", f"topics:=[{','.join(TOPICS)}]", "-p", 'metadata_json:={"mode": "real-time"}',
+        "-p", f"topics:=[{','.join(repr(t) for t in TOPICS)}]",  # quoted: YAML reads a bare y as true
+        "-p", "metadata_json:='{\"mode\": \"real-time\"}'",  # quoted: a JSON object is YAML too
     ]
     return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
@@ -83,5 +84,6 @@ def test_sigkill_recovers_a_prefix_and_reports_the_loss(tmp_path, ros_context):
     assert all(0 < len(recovered[t]) < len(sent[t]) for t in TOPICS)
     assert all(recovered[t] == sent[t][: len(recovered[t])] for t in TOPICS)
     report = inspect_bag(tmp_path / "run")
-    assert report["damage"]["lost_bytes"] > 0
-    assert any("metadata.yaml missing" in p for p in report["damage"]["problems"])
+    problems = " ".join(report["damage"]["problems"])
+    assert "metadata.yaml missing" in problems and "without MCAP summary/footer" in problems
+    assert report["summary"]["topics"]["/y"]["count"] == len(recovered["y"])
