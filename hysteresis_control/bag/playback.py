@@ -1,0 +1,225 @@
+"""What to republish from a bag and when: the replay plan and its wall-clock scheduler.
+
+No ROS here: :func:`play` calls a ``publish(topic_index, cdr_bytes)`` function, so the
+node, the CLI and the tests share one scheduler. Timing: the scheduler sleeps until
+1 ms before a message's due time, then spins on ``time.perf_counter`` — ``time.sleep``
+alone overshoots by 50–100 µs on Linux, and the p99 target at ×1 is 0.2 ms.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cdr import encode_clock
+from .msgtypes import CLOCK, CLOCK_TOPIC
+from .reader import BagContents
+
+SPIN_MARGIN_S = 1e-3
+"""Sleep until this long before a due time, then busy-wait."""
+
+
+@dataclass(frozen=True)
+class PlaybackPlan:
+    """Messages to publish, in bag-time order.
+
+    Attributes
+    ----------
+    topics : tuple of str
+        Output topic names (after remapping); a message's topic is an index into this.
+    msgtypes : tuple of str
+        ROS type of each output topic.
+    times_ns : numpy.ndarray
+        int64 bag time of each message, non-decreasing.
+    topic_index : numpy.ndarray
+        Output topic of each message.
+    data : list of bytes
+        CDR of each message.
+    """
+
+    topics: tuple[str, ...]
+    msgtypes: tuple[str, ...]
+    times_ns: np.ndarray
+    topic_index: np.ndarray
+    data: list[bytes]
+
+
+@dataclass(frozen=True)
+class PlaybackStats:
+    """How a replay went.
+
+    Attributes
+    ----------
+    messages : int
+        Messages published.
+    wall_s : float
+        Wall time from first to last publish.
+    lateness_s : numpy.ndarray
+        Per message: publish instant minus due instant (empty when unpaced).
+    """
+
+    messages: int
+    wall_s: float
+    lateness_s: np.ndarray
+
+    def as_dict(self) -> dict[str, float | int | None]:
+        """Figures for a report: count, wall time, msgs/s, lateness p50/p99/max in ms."""
+        lateness = self.lateness_s * 1e3
+
+        def pct(q: float) -> float | None:
+            return float(np.percentile(lateness, q)) if len(lateness) else None
+
+        return {
+            "messages": self.messages,
+            "wall_s": self.wall_s,
+            "messages_per_s": self.messages / self.wall_s if self.wall_s > 0 else None,
+            "lateness_p50_ms": pct(50),
+            "lateness_p99_ms": pct(99),
+            "lateness_max_ms": float(lateness.max()) if len(lateness) else None,
+        }
+
+
+def parse_remap(rules: Sequence[str]) -> dict[str, str]:
+    """``["from:=to", …]`` → ``{"/from": "/to"}`` (names made absolute).
+
+    Parameters
+    ----------
+    rules : sequence of str
+        Remapping rules.
+
+    Returns
+    -------
+    dict of str to str
+        Recorded name → published name.
+
+    Raises
+    ------
+    ValueError
+        A rule without ``:=``.
+    """
+    remap = {}
+    for rule in rules:
+        source, sep, target = rule.partition(":=")
+        if not sep or not source or not target:
+            raise ValueError(f"remap rule {rule!r} must look like from:=to")
+        remap["/" + source.lstrip("/")] = "/" + target.lstrip("/")
+    return remap
+
+
+def build_plan(
+    bag: BagContents,
+    topics: Sequence[str] = (),
+    remap: Mapping[str, str] | None = None,
+    start_offset: float = 0.0,
+    clock: bool = True,
+) -> PlaybackPlan:
+    """Choose, rename and order a bag's messages for replay.
+
+    Parameters
+    ----------
+    bag : BagContents
+        Read with ``keep_raw=True``.
+    topics : sequence of str
+        Recorded topics to replay (relative names are taken as absolute); empty: all.
+    remap : Mapping, optional
+        Recorded name → published name (see :func:`parse_remap`).
+    start_offset : float
+        Skip the first seconds of the bag.
+    clock : bool
+        Publish ``/clock`` with the bag time of each message group, unless ``/clock``
+        itself is among the replayed topics.
+
+    Returns
+    -------
+    PlaybackPlan
+        The plan.
+
+    Raises
+    ------
+    ValueError
+        A requested topic is not in the bag.
+    """
+    wanted = ["/" + t.lstrip("/") for t in topics] or list(bag.topics)
+    missing = sorted(set(wanted) - set(bag.topics))
+    if missing:
+        raise ValueError(f"topics not in {bag.path}: {missing}; it has {sorted(bag.topics)}")
+    remap = remap or {}
+    chosen = [bag.topics[name] for name in wanted]
+    times = np.concatenate([t.log_time_ns for t in chosen])
+    order_in_file = np.concatenate([t.sequence for t in chosen])
+    index = np.concatenate([np.full(t.count, i, dtype=np.int64) for i, t in enumerate(chosen)])
+    data = [raw for t in chosen for raw in t.raw]
+    first = int(min(t.log_time_ns.min() for t in bag.topics.values() if t.count))
+    keep = times >= first + round(start_offset * 1e9)
+    # Bag time first, file order within equal stamps: /clock(k) stays ahead of step k.
+    order = np.flatnonzero(keep)[np.lexsort((order_in_file[keep], times[keep]))]
+    names = [remap.get(t.name, t.name) for t in chosen]
+    msgtypes = [t.msgtype for t in chosen]
+    times, index, data = times[order], index[order], [data[i] for i in order.tolist()]
+    if clock and CLOCK_TOPIC not in wanted and len(times):
+        stamps, starts = np.unique(times, return_index=True)
+        clock_index = len(names)
+        names.append(remap.get(CLOCK_TOPIC, CLOCK_TOPIC))
+        msgtypes.append(CLOCK)
+        insert_at = np.repeat(starts, 1)
+        times = np.insert(times, insert_at, stamps)
+        index = np.insert(index, insert_at, clock_index)
+        for offset, (position, stamp) in enumerate(zip(starts.tolist(), stamps.tolist())):
+            data.insert(position + offset, encode_clock(stamp))
+    return PlaybackPlan(tuple(names), tuple(msgtypes), times, index, data)
+
+
+def play(
+    plan: PlaybackPlan,
+    publish: Callable[[int, bytes], None],
+    rate: float | None = 1.0,
+    repeat: int | None = 1,
+) -> PlaybackStats:
+    """Publish a plan at ``rate`` × bag time.
+
+    Parameters
+    ----------
+    plan : PlaybackPlan
+        From :func:`build_plan`.
+    publish : callable
+        ``publish(topic_index, cdr_bytes)``.
+    rate : float or None
+        Speed factor (0.1 … any); None, 0 or inf: as fast as possible.
+    repeat : int or None
+        Passes over the plan; None: until interrupted.
+
+    Returns
+    -------
+    PlaybackStats
+        Count, wall time and lateness.
+    """
+    paced = bool(rate) and math.isfinite(rate)
+    times_s = (plan.times_ns - (plan.times_ns[0] if len(plan.times_ns) else 0)) * 1e-9
+    due_offsets = (times_s / rate).tolist() if paced else []
+    topics, data = plan.topic_index.tolist(), plan.data
+    lateness: list[float] = []
+    clock = time.perf_counter
+    start = clock()
+    passes = 0
+    while repeat is None or passes < repeat:
+        if not paced:
+            for i, raw in zip(topics, data):
+                publish(i, raw)
+        else:
+            origin = clock()
+            for i, raw, offset in zip(topics, data, due_offsets):
+                due = origin + offset
+                remaining = due - clock()
+                if remaining > SPIN_MARGIN_S:
+                    time.sleep(remaining - SPIN_MARGIN_S)
+                now = clock()
+                while now < due:
+                    now = clock()
+                lateness.append(now - due)
+                publish(i, raw)
+        passes += 1
+    return PlaybackStats(passes * len(data), clock() - start, np.asarray(lateness))

@@ -1,0 +1,196 @@
+"""``bag_player``: republish a bag's topics (pre-serialized CDR) with ``/clock``.
+
+Parameters
+----------
+bag : string
+    Bag directory or ``.mcap`` file (required).
+rate : double
+    Speed factor (default 1.0); 0 publishes as fast as possible.
+topics : string[]
+    Recorded topics to replay (default: all).
+remap : string[]
+    ``from:=to`` rules applied to the recorded names.
+loop : bool
+    Replay until interrupted.
+start_offset : double
+    Skip the first seconds of the bag.
+clock : bool
+    Publish ``/clock`` with bag time unless the bag's own ``/clock`` is replayed (default true).
+wait_for_subscribers : double
+    Wait up to this many seconds for every topic to have a subscriber before starting
+    (reliable topics only deliver to subscribers already matched).
+
+The CLI's ``play`` is :func:`add_play_arguments` / :func:`run_play`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import Any
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from hysteresis_control.bag.errors import BagError
+from hysteresis_control.bag.playback import PlaybackStats, build_plan, parse_remap, play
+from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
+from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
+
+__all__ = ["BagPlayer", "add_play_arguments", "main", "run_play"]
+
+ACK_TIMEOUT_S = 5.0
+"""At the end, wait this long for reliable subscribers to acknowledge everything."""
+
+
+class BagPlayer(Node):
+    """Node that replays one bag; :meth:`run` does the publishing.
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (e.g. ``parameter_overrides``).
+
+    Raises
+    ------
+    BagError
+        The bag cannot be read.
+    ValueError
+        Unknown topic or malformed remap rule.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("bag_player", **kwargs)
+        path = self.declare_parameter("bag", "").value
+        self.rate = self.declare_parameter("rate", 1.0).value
+        topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY).value or []
+        remap = self.declare_parameter("remap", Parameter.Type.STRING_ARRAY).value or []
+        self.loop = self.declare_parameter("loop", False).value
+        start_offset = self.declare_parameter("start_offset", 0.0).value
+        clock = self.declare_parameter("clock", True).value
+        self.wait_s = self.declare_parameter("wait_for_subscribers", 0.0).value
+        if not path:
+            raise ValueError("parameter 'bag' is required")
+        self.plan = build_plan(read_bag(path, keep_raw=True), topics, parse_remap(remap), start_offset, clock)
+        self._publishers = [
+            self.create_publisher(
+                message_class(msgtype), topic, rclpy_qos(LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS)
+            )
+            for topic, msgtype in zip(self.plan.topics, self.plan.msgtypes)
+        ]
+
+    def _wait_for_subscribers(self) -> None:
+        deadline = time.monotonic() + self.wait_s
+        while time.monotonic() < deadline and any(p.get_subscription_count() < 1 for p in self._publishers):
+            time.sleep(0.02)
+
+    def run(self) -> PlaybackStats:
+        """Wait for subscribers (if asked), replay, then wait for acknowledgements.
+
+        Returns
+        -------
+        PlaybackStats
+            Count, wall time and lateness of the replay.
+        """
+        self._wait_for_subscribers()
+        publishers = [p.publish for p in self._publishers]
+        stats = play(
+            self.plan,
+            lambda index, data: publishers[index](data),
+            rate=self.rate or None,
+            repeat=None if self.loop else 1,
+        )
+        for publisher in self._publishers:
+            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+        return stats
+
+
+def _replay(args: list[str] | None, overrides: list[Parameter]) -> int:
+    """Shared body of :func:`main` and :func:`run_play`."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = BagPlayer(parameter_overrides=overrides)
+        stats = node.run()
+        print(json.dumps(stats.as_dict()))
+        return 0
+    except (BagError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console entry point (``ros2 run hysteresis_control bag_player --ros-args -p bag:=…``).
+
+    Parameters
+    ----------
+    args : list of str, optional
+        Command line; default ``sys.argv``.
+
+    Returns
+    -------
+    int
+        0, or 2 for an unusable bag or parameter.
+    """
+    return _replay(args, [])
+
+
+def add_play_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``play``'s arguments to a (sub)parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        Parser to extend.
+    """
+    parser.add_argument("bag", help="bag directory or .mcap file")
+    parser.add_argument("--rate", type=float, default=1.0, help="speed factor; 0 = as fast as possible")
+    parser.add_argument("--topics", nargs="+", default=[], help="recorded topics to replay (default all)")
+    parser.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="rename topics")
+    parser.add_argument("--loop", action="store_true", help="replay until Ctrl-C")
+    parser.add_argument("--start-offset", type=float, default=0.0, metavar="SECONDS", help="skip the bag's start")
+    parser.add_argument("--no-clock", action="store_true", help="do not publish /clock")
+    parser.add_argument("--wait", type=float, default=2.0, metavar="SECONDS",
+                        help="wait up to this long for subscribers before starting (default 2)")
+
+
+def run_play(args: argparse.Namespace) -> int:
+    """Run ``play`` with parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        From a parser set up by :func:`add_play_arguments`.
+
+    Returns
+    -------
+    int
+        0, or 2 for an unusable bag or option (the reason goes to stderr).
+    """
+    overrides = [
+        Parameter("bag", value=str(args.bag)),
+        Parameter("rate", value=float(args.rate)),
+        Parameter("loop", value=bool(args.loop)),
+        Parameter("start_offset", value=float(args.start_offset)),
+        Parameter("clock", value=not args.no_clock),
+        Parameter("wait_for_subscribers", value=float(args.wait)),
+    ]
+    overrides += [Parameter(name, Parameter.Type.STRING_ARRAY, list(values))
+                  for name, values in (("topics", args.topics), ("remap", args.remap)) if values]
+    return _replay(None, overrides)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,88 @@
+"""The player as a real process: a subscriber here receives exactly the recorded sequence."""
+
+import json
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
+
+from hysteresis_control.bag.writer import write_trajectory
+
+from bag_ros_helpers import ros_env, start_context
+
+STEPS = 300
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    rng = np.random.default_rng(3)
+    trajectory = {"y": rng.normal(size=STEPS), "u": rng.normal(size=STEPS)}
+    return write_trajectory(tmp_path_factory.mktemp("play") / "run", trajectory, 1e-3, {}), trajectory
+
+
+class Listener:
+    """Subscribes in a background executor and keeps what arrives."""
+
+    def __init__(self, topics):
+        self.context = start_context()
+        self.node = Node("test_listener", context=self.context)
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.received = {t: [] for t in topics}
+        for topic, msgtype in topics.items():
+            self.node.create_subscription(msgtype, topic, self.received[topic].append, qos)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+        self.thread.join(timeout=5)
+
+
+def replay(bag_path, *params):
+    command = [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
+               "-p", f"bag:={bag_path}", "-p", "wait_for_subscribers:=20.0", *sum((["-p", p] for p in params), [])]
+    done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("rate", ["0.0", "1.0"], ids=["fast", "x1"])
+def test_replay_reproduces_the_recorded_sequence(bag, rate):
+    path, trajectory = bag
+    listener = Listener({"/y": Float64, "/renamed_u": Float64, "/clock": Clock})
+    try:
+        stats = replay(path, f"rate:={rate}", "topics:=['y','u']", "remap:=['u:=renamed_u']")
+        deadline = threading.Event()
+        for _ in range(100):
+            if len(listener.received["/renamed_u"]) == STEPS:
+                break
+            deadline.wait(0.05)
+    finally:
+        listener.close()
+    assert [m.data for m in listener.received["/y"]] == trajectory["y"].tolist()
+    assert [m.data for m in listener.received["/renamed_u"]] == trajectory["u"].tolist()
+    clock = [m.clock.sec * 10**9 + m.clock.nanosec for m in listener.received["/clock"]]
+    assert clock == [k * 1_000_000 for k in range(STEPS)]
+    assert stats["messages"] == 3 * STEPS
+    if rate == "1.0":
+        assert 0.29 <= stats["wall_s"] < 1.0
+
+
+def test_unusable_bag_exits_2_with_the_reason(tmp_path):
+    command = [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
+               "-p", f"bag:={tmp_path / 'missing'}"]
+    done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "missing: no such file or directory" in done.stderr
