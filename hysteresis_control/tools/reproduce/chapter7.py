@@ -70,10 +70,11 @@ class Example:
 
 
 # Tuned settings (see the report in run_chapter7's docstring):
-# * n = 2: k_a = 500. With the thesis's k_a = 50 the network needs several periods to
-#   learn f(x, ẋ) ≈ 4.8ẋ − 18x of the unstable plant (|f| ~ 20 against k_d = 100), and
-#   the first periods stay at ~5e-3; ten times the rate converges inside one period and
-#   is still far from the stability limit (ts·k_a·Σg² ≈ 1.3 per unit s_Δ).
+# * n = 2: k_a = 2000, λ = 20. With the thesis's k_a = 50 the network needs several
+#   periods to learn f(x, ẋ) ≈ 4.8ẋ − 18x of the unstable plant (|f| ~ 20 against
+#   k_d = 100) and the first periods stay at ~5e-3; a faster rate converges inside a
+#   period, and λ = 20 halves the floor Φ/λ. Measured with the exact inverse (3 periods):
+#   k_a = 500: 2.6e-3; 2000: 1.8e-3; 500 & λ = 20: 1.3e-3; 2000 & λ = 20: 8.9e-4.
 # * n = 3: A stretched along ẍ (m_3 = 16, |ẍ| <= 1.67 in A_d) so the faded-in
 #   reference's ẍ_d (up to ~1.2) stays out of the sliding band, where k_sl/Φ = 4000
 #   with ts/h = 2e-3 gives a loop gain of 8 per sample and chatters.
@@ -84,9 +85,9 @@ _PID_3 = {"k_p": 4.9, "k_i": 1.2, "k_d": 4.7, "derivative_filter": 1e-3}
 
 EXAMPLES = {
     "7.1": Example("second_order", 2, Sine, {"k_d": 100.0, "k_a": 50.0, "k_sl": 10.0},
-                   {**_COMMON_TUNED, "k_a": 500.0}, _PID_2),
+                   {**_COMMON_TUNED, "k_a": 2000.0, "lam": 20.0}, _PID_2),
     "7.2": Example("second_order", 2, SumOfSines, {"k_d": 100.0, "k_a": 50.0, "k_sl": 10.0},
-                   {**_COMMON_TUNED, "k_a": 500.0}, _PID_2),
+                   {**_COMMON_TUNED, "k_a": 2000.0, "lam": 20.0}, _PID_2),
     "7.3": Example("third_order", 3, Sine, {"k_d": 220.0, "k_a": 0.01, "k_sl": 20.0},
                    {**_COMMON_TUNED, "region_nodes": (11, 11, 16)}, _PID_3),
     "7.4": Example("third_order", 3, SumOfSines, {"k_d": 220.0, "k_a": 10.0, "k_sl": 30.0},
