@@ -54,8 +54,10 @@ import abc
 import math
 
 import numpy as np
+from numba import njit
 
-from .drnn import DiagonalRecurrentNet, lr_compensator_thesis, normalised_rate
+from .drnn import (DiagonalRecurrentNet, drnn_forward, drnn_grad_norm_sq, drnn_update,
+                   lr_compensator_thesis, normalised_rate)
 
 __all__ = ["Compensator", "DRNNCompensator", "duhem_branch_step", "reversal_rise",
            "predicted_travel", "SlopeEstimator"]
@@ -92,6 +94,7 @@ class Compensator(abc.ABC):
 
 
 # ----------------------------------------------------------------------------- Duhem branch logic
+@njit(cache=True)
 def reversal_rise(zeta: float, alpha: float, c: float, b1: float) -> float:
     """R(ζ) = (ζ − B1/α) − (c/α) ln((αζ + c − B1)/c): rise of v on the reversal branch while
     ζ = s·z falls from ``zeta`` to B1/α (the integral of dv/dζ = (αζ − B1)/(αζ + c − B1))."""
@@ -104,6 +107,7 @@ def reversal_rise(zeta: float, alpha: float, c: float, b1: float) -> float:
     return (zeta - z0) - (c / alpha) * math.log(arg) if arg > 0.0 else 0.0
 
 
+@njit(cache=True)
 def predicted_travel(w0: float, w1: float, w2: float, direction: float) -> float:
     """Remaining travel of w in ``direction`` before it turns: ẇ²/(2|ẅ|) from w(k), w(k−1), w(k−2).
 
@@ -120,6 +124,39 @@ def predicted_travel(w0: float, w1: float, w2: float, direction: float) -> float
     return wd * wd / (2.0 * abs(wdd))
 
 
+BRANCHES = ("hold", "natural", "reversal", "infeasible")
+
+
+@njit(cache=True)
+def _branch_kernel(d, z, alpha, c, b1, travel, latched, anticipate, safety, margin, slope_min,
+                   du_recover):
+    """Numeric core of :func:`duhem_branch_step`; branch as an index into ``BRANCHES``."""
+    if d == 0.0 or not math.isfinite(d):
+        return 0.0, 0, latched, b1
+    s = 1.0 if d > 0.0 else -1.0
+    slope_nat = alpha * s * z + b1      # Δv/Δu for a move in direction s
+    slope_rev = b1 - alpha * s * z      # Δv/Δu for a move in direction −s
+    nat_ok = slope_nat >= slope_min
+    rev_ok = slope_rev <= -slope_min
+    if nat_ok and rev_ok:
+        take_rev = latched
+        if not take_rev and anticipate:
+            take_rev = travel <= (1.0 + safety) * reversal_rise(s * z, alpha, c, b1) + margin
+        if take_rev:
+            return d / slope_rev, 2, True, slope_rev
+        return d / slope_nat, 1, False, slope_nat
+    if nat_ok:
+        return d / slope_nat, 1, False, slope_nat
+    if rev_ok:
+        return d / slope_rev, 2, latched, slope_rev
+    # no solution: move u towards w until s·z is back inside the feasible region
+    target = (b1 - 2.0 * slope_min) / alpha if alpha > 0.0 else 0.0
+    gain = c + alpha * abs(z) - b1
+    mag = (abs(z) - target) / gain if gain > 0.0 else du_recover
+    mag = min(du_recover, max(mag, slope_min))
+    return s * mag, 3, False, slope_nat
+
+
 def duhem_branch_step(d: float, z: float, alpha: float, c: float, b1: float, travel: float,
                       latched: bool, *, anticipate: bool = True, safety: float = 0.3,
                       margin: float = 1e-4, slope_min: float = 1e-3,
@@ -130,32 +167,36 @@ def duhem_branch_step(d: float, z: float, alpha: float, c: float, b1: float, tra
     "infeasible"} and slope = Δv/Δu of the chosen move (the one-sided sensitivity y_s).
     See :mod:`hysteresis_control.core.inverse` for the case analysis.
     """
-    if d == 0.0 or not math.isfinite(d):
-        return 0.0, "hold", latched, b1
-    s = 1.0 if d > 0.0 else -1.0
-    slope_nat = alpha * s * z + b1      # Δv/Δu for a move in direction s
-    slope_rev = b1 - alpha * s * z      # Δv/Δu for a move in direction −s
-    nat_ok = slope_nat >= slope_min
-    rev_ok = slope_rev <= -slope_min
-    if nat_ok and rev_ok:
-        take_rev = latched
-        if not take_rev and anticipate:
-            take_rev = travel <= (1.0 + safety) * reversal_rise(s * z, alpha, c, b1) + margin
-        return d / (slope_rev if take_rev else slope_nat), ("reversal" if take_rev else "natural"), \
-            take_rev, (slope_rev if take_rev else slope_nat)
-    if nat_ok:
-        return d / slope_nat, "natural", False, slope_nat
-    if rev_ok:
-        return d / slope_rev, "reversal", latched, slope_rev
-    # no solution: move u towards w until s·z is back inside the feasible region
-    target = (b1 - 2.0 * slope_min) / alpha if alpha > 0.0 else 0.0
-    gain = c + alpha * abs(z) - b1
-    mag = (abs(z) - target) / gain if gain > 0.0 else du_recover
-    mag = min(du_recover, max(mag, slope_min))
-    return s * mag, "infeasible", False, slope_nat
+    du, code, latched, slope = _branch_kernel(d, z, alpha, c, b1, travel, latched, anticipate,
+                                              safety, margin, slope_min, du_recover)
+    return du, BRANCHES[code], latched, slope
 
 
 # ----------------------------------------------------------------------------- slope estimator
+@njit(cache=True)
+def rls_update(p, P, du, u_prev, v_prev, dv, lam, du_ref, du_min, p_cov):
+    """One RLS step (in place) on Δv = p1|Δu|u(k−1) − p2|Δu|v(k−1) + p3Δu; False if skipped."""
+    if not abs(du) >= du_min or not math.isfinite(dv):
+        return False
+    a = abs(du) / du_ref
+    phi = np.array([a * u_prev, -a * v_prev, du / du_ref])
+    Pphi = P @ phi
+    den = lam + phi @ Pphi
+    err = dv / du_ref - phi @ p
+    k = Pphi / den
+    p_new = p + k * err
+    if not np.all(np.isfinite(p_new)):
+        return False
+    p[:] = p_new
+    Pn = (P - np.outer(k, Pphi)) / lam
+    Pn = 0.5 * (Pn + Pn.T)
+    tr = np.trace(Pn)
+    if tr > 3.0 * p_cov:     # bound P against wind-up under poor excitation
+        Pn *= 3.0 * p_cov / tr
+    P[:, :] = Pn
+    return True
+
+
 class SlopeEstimator:
     """RLS estimate of p = (αc, α, B1) in Δv = p1|Δu|u(k−1) − p2|Δu|v(k−1) + p3 Δu (4.2).
 
@@ -176,24 +217,8 @@ class SlopeEstimator:
         self.n = 0
 
     def update(self, du: float, u_prev: float, v_prev: float, dv: float) -> None:
-        if not abs(du) >= self.du_min or not math.isfinite(dv):
-            return
-        a = abs(du) / self.du_ref
-        phi = np.array([a * u_prev, -a * v_prev, du / self.du_ref])
-        y = dv / self.du_ref
-        Pphi = self.P @ phi
-        den = self.lam + float(phi @ Pphi)
-        k = Pphi / den
-        err = y - float(phi @ self.p)
-        p_new = self.p + k * err
-        if np.all(np.isfinite(p_new)):
-            self.p = p_new
-            self.P = (self.P - np.outer(k, Pphi)) / self.lam
-            # keep P symmetric and bounded (windup under poor excitation)
-            self.P = 0.5 * (self.P + self.P.T)
-            tr = np.trace(self.P)
-            if tr > 3 * self.p_cov:
-                self.P *= 3 * self.p_cov / tr
+        if rls_update(self.p, self.P, du, u_prev, v_prev, dv, self.lam, self.du_ref, self.du_min,
+                      self.p_cov):
             self.n += 1
 
     def params(self) -> tuple[float, float, float]:
@@ -209,6 +234,37 @@ class SlopeEstimator:
 
 
 # ----------------------------------------------------------------------------- DRNNC
+@njit(cache=True)
+def _normalised_learn(W_I, W_o, X, Q, p, P, v, u, u_prev, v_prev, w0, w1, w2, latched,
+                      model_alpha, model_c, model_b1, use_model, anticipate, predict_target, safety,
+                      mu, eps, du_max, limit, lam, du_ref, du_min, p_cov):
+    """Fused learn() of the normalised rule (one numba call per step, see DRNNCompensator)."""
+    rls_update(p, P, u - u_prev, u_prev, v_prev, v - v_prev, lam, du_ref, du_min, p_cov)
+    if use_model:
+        alpha, c, b1 = model_alpha, model_c, model_b1
+    else:
+        alpha = max(0.0, p[1])
+        c = p[0] / p[1] if p[1] > 1e-6 else 0.0
+        b1 = p[2]
+    target = w0
+    if predict_target and math.isfinite(w1):
+        target = 2.0 * w0 - w1                                   # ŵ(k+1)
+    d = target - v
+    if alpha > 0.0 and c > 0.0:
+        sgn = 1.0 if d >= 0.0 else -1.0
+        travel = predicted_travel(w0, w1, w2, sgn)
+        du, code, latched, slope = _branch_kernel(d, c * u - v, alpha, c, b1, travel, latched,
+                                                  anticipate, safety, 1e-4, 1e-3, 0.01)
+    else:   # no hysteresis memory identified (yet): a single slope B̂1
+        slope = b1 if abs(b1) > 1e-3 else 1.0
+        du, code = d / slope, 1
+    du = min(du_max, max(-du_max, du))
+    go, gi = drnn_grad_norm_sq(W_o, X, Q, True)
+    eta = normalised_rate(mu, go + gi, 1.0, eps)                 # (5.10) scaled by μ, y_s folded in δu*
+    wmax = drnn_update(W_I, W_o, X, Q, du, eta, eta, True, limit)
+    return code, latched, slope, eta, wmax
+
+
 class DRNNCompensator(Compensator):
     """DRNN hysteresis inverse compensator (fig. 5.3).
 
@@ -284,7 +340,7 @@ class DRNNCompensator(Compensator):
         self.w = 0.0
         self.w_hist = [math.nan, math.nan, math.nan]
         self.latched = False
-        self.branch = "hold"
+        self.branch_code = 0
         self.residual = 0.0
         self.y_s = 1.0
         self.theta_run = 1.0
@@ -295,13 +351,6 @@ class DRNNCompensator(Compensator):
         self.n_large = 0
         self._stepped = False
 
-    def _inputs(self, w: float) -> list:
-        inp = [w, self.v_prev, self.bias]
-        if self.trend_input:
-            w1 = self.w_hist[1]
-            inp.append(0.0 if not math.isfinite(w1) else (w - w1) / self.ts_scale)
-        return inp
-
     def step(self, w: float) -> float:
         w = float(w)
         if not math.isfinite(w):
@@ -309,18 +358,26 @@ class DRNNCompensator(Compensator):
             self._stepped = False
             return self.u
         self.w = w
-        self.w_hist = [w, self.w_hist[0], self.w_hist[1]]
-        self.w_min, self.w_max = min(self.w_min, w), max(self.w_max, w)
-        saved = (self.net.X.copy(), self.net.S.copy(), self.net.Q.copy(), self.net.I.copy())
-        o = self.net.forward(self._inputs(w))
-        if not math.isfinite(o):
-            self.net.X, self.net.S, self.net.Q, self.net.I = saved
+        wh = self.w_hist
+        wh[2], wh[1], wh[0] = wh[1], wh[0], w
+        if w < self.w_min:
+            self.w_min = w
+        if w > self.w_max:
+            self.w_max = w
+        net, inp = self.net, self.net.I
+        inp[0], inp[1], inp[2] = w, self.v_prev, self.bias
+        if self.trend_input:
+            inp[3] = 0.0 if not math.isfinite(wh[1]) else (w - wh[1]) / self.ts_scale
+        o = drnn_forward(net.W_I, net.W_o, net.X, net.S, net.Q, inp)
+        if not math.isfinite(o):     # cannot happen with bounded weights; never pass it on
+            net.reset_state()
             self.n_nonfinite += 1
             self.diverged = True
             self._stepped = False
             return self.u
+        net.output = o
         self.u_applied_prev = self.u
-        self.u = max(-self.command_limit, min(self.command_limit, o))
+        self.u = min(self.command_limit, max(-self.command_limit, o))
         self._stepped = True
         return self.u
 
@@ -335,10 +392,8 @@ class DRNNCompensator(Compensator):
         self._stepped = False
         e = self.w - v
         self.residual = e
-        du, dv = self.u - self.u_applied_prev, v - self.v_prev
-        self.slopes.update(du, self.u_applied_prev, self.v_prev, dv)
-        self.theta_run = max(self.theta_run, abs(self.w), abs(v), abs(self.u))
         if self.learning_rule == "thesis":
+            self.theta_run = max(self.theta_run, abs(self.w), abs(v), abs(self.u))
             self._learn_thesis(e)
         else:
             self._learn_normalised(v)
@@ -352,36 +407,15 @@ class DRNNCompensator(Compensator):
         self.y_s = 1.0
         self.net.update(e, self.eta, self.eta)                                    # (5.34a/b)
 
-    def _model(self) -> tuple[float, float, float]:
-        if self.sensitivity == "model":
-            return self.model_params
-        return self.slopes.params()
-
     def _learn_normalised(self, v: float) -> None:
-        alpha, c, b1 = self._model()
+        n, sl, mp = self.net, self.slopes, self.model_params or (0.0, 0.0, 0.0)
         w0, w1, w2 = self.w_hist
-        target = w0
-        if self.predict_target and math.isfinite(w1):
-            target = 2.0 * w0 - w1                                   # ŵ(k+1)
-        d = target - v
-        u = self.u
-        if alpha > 0.0 and c > 0.0:
-            z = c * u - v
-            s = 1.0 if d >= 0.0 else -1.0
-            travel = predicted_travel(w0, w1, w2, s)
-            du, self.branch, self.latched, slope = duhem_branch_step(
-                d, z, alpha, c, b1, travel, self.latched, anticipate=self.anticipate,
-                safety=self.safety)
-        else:   # no hysteresis memory identified (yet): a single slope B̂1
-            slope = b1 if abs(b1) > 1e-3 else 1.0
-            du, self.branch = d / slope, "natural"
-        du = max(-self.du_max, min(self.du_max, du))
-        go, gi = self.net.grad_norm_sq()
-        g2 = go + gi
-        # (5.9) with y_s := d/δu* and η_k of (5.10) scaled by μ: O moves by μ δu*
-        self.y_s = slope
-        self.eta = normalised_rate(self.mu, g2, 1.0, self.eps)
-        self.net.update(du, self.eta, self.eta)
+        code, self.latched, self.y_s, self.eta, n.max_abs_weight = _normalised_learn(
+            n.W_I, n.W_o, n.X, n.Q, sl.p, sl.P, v, self.u, self.u_applied_prev, self.v_prev,
+            w0, w1, w2, self.latched, mp[0], mp[1], mp[2], self.sensitivity == "model",
+            self.anticipate, self.predict_target, self.safety, self.mu, self.eps, self.du_max,
+            n.weight_limit, sl.lam, sl.du_ref, sl.du_min, sl.p_cov)
+        self.branch_code = code
 
     def _check(self, e: float) -> None:
         lim = self.net.weight_limit
@@ -391,32 +425,33 @@ class DRNNCompensator(Compensator):
         else:
             self.n_large = 0
         if self.n_large > self.diverge_steps or (
-                math.isfinite(lim) and self.net.weight_norm() >= lim):
+                math.isfinite(lim) and self.net.max_abs_weight >= lim):
             self.diverged = True
 
     def diagnostics(self) -> dict:
         alpha, c, b1 = self.slopes.params()
         return {"residual": self.residual, "u": self.u, "diverged": self.diverged,
                 "weight_norm": self.net.weight_norm(), "eta": self.eta, "y_s": self.y_s,
-                "branch": self.branch, "nonfinite_inputs": self.n_nonfinite,
+                "branch": BRANCHES[self.branch_code], "nonfinite_inputs": self.n_nonfinite,
                 "alpha_hat": alpha, "c_hat": c, "b1_hat": b1}
 
     def state_dict(self) -> dict:
-        return {"kind": self.name, "learning_rule": self.learning_rule, "net": self.net.state_dict(),
-                "slope_p": self.slopes.p.tolist(), "slope_P": self.slopes.P.tolist(),
-                "v_prev": self.v_prev, "u": self.u}
+        """Weights, recurrent state and slope estimate as float64 arrays."""
+        d = {k: np.asarray(x) for k, x in self.net.state_dict().items()}
+        d.update(slope_p=self.slopes.p.copy(), slope_P=self.slopes.P.copy(),
+                 v_prev=np.array(self.v_prev), u=np.array(self.u))
+        return d
 
     def load_state_dict(self, state: dict) -> None:
-        self.net.load_state_dict(state["net"])
-        if "slope_p" in state:
-            p = np.array(state["slope_p"], dtype=float)
-            P = np.array(state.get("slope_P", np.eye(3) * self.slopes.p_cov), dtype=float)
-            if p.shape != (3,) or P.shape != (3, 3) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(P))):
-                raise ValueError("slope estimator state needs finite p (3,) and P (3, 3)")
-            self.slopes.p, self.slopes.P = p, P
-        for key in ("v_prev", "u"):
-            if key in state:
-                val = float(state[key])
-                if not math.isfinite(val):
-                    raise ValueError(f"non-finite {key} in state")
-                setattr(self, key, val)
+        """Restore :meth:`state_dict`; ValueError on a wrong network size or non-finite values."""
+        self.net.load_state_dict(state)
+        p = np.array(state.get("slope_p", self.slopes.p), dtype=float)
+        P = np.array(state.get("slope_P", self.slopes.P), dtype=float)
+        if p.shape != (3,) or P.shape != (3, 3) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(P))):
+            raise ValueError(f"slope estimator state needs finite slope_p (3,) and slope_P (3, 3), "
+                             f"got {p.shape} and {P.shape}")
+        vals = {k: float(state.get(k, getattr(self, k))) for k in ("v_prev", "u")}
+        if not all(math.isfinite(x) for x in vals.values()):
+            raise ValueError(f"non-finite v_prev/u in state: {vals}")
+        self.slopes.p, self.slopes.P = p, P
+        self.v_prev, self.u = vals["v_prev"], vals["u"]
