@@ -18,7 +18,10 @@ metadata_json : string
     JSON object describing the run (mode, config file, every node's parameters, …),
     stored in the bag's ``custom_data`` and ``/run_info``.
 executor : string
-    ``single_threaded`` (default) or ``events`` (rclpy's experimental EventsExecutor).
+    ``events`` (default: rclpy's experimental EventsExecutor) or ``single_threaded``.
+    Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on a loaded 2-core machine:
+    events kept all 45 000 messages at ~39 % of a core; single_threaded took ~47 % and
+    fell so far behind that keep-last queues overflowed (22 251 of 45 000 recorded).
 
 On SIGINT or SIGTERM the recorder stops waiting for new work, drains what is already
 queued in its subscriptions, then closes the bag (metadata.yaml + MCAP summary).
@@ -90,7 +93,7 @@ class BagRecorder(Node):
         output_dir = self.declare_parameter("output_dir", "bags").value
         run_name = self.declare_parameter("run_name", "").value
         metadata = json.loads(self.declare_parameter("metadata_json", "{}").value)
-        self.executor_kind = self.declare_parameter("executor", "single_threaded").value
+        self.executor_kind = self.declare_parameter("executor", "events").value
         resolved = [self.resolve_topic_name(topic) for topic in topics]
         metadata.setdefault("recorder", {"topics": resolved, "namespace": self.get_namespace()})
         self.path = default_bag_path(run_name or None, Path(output_dir))
