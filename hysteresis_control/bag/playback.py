@@ -155,21 +155,22 @@ def build_plan(
     data = [raw for t in chosen for raw in t.raw]
     first = int(min(t.log_time_ns.min() for t in bag.topics.values() if t.count))
     keep = times >= first + round(start_offset * 1e9)
-    # Bag time first, file order within equal stamps: /clock(k) stays ahead of step k.
-    order = np.flatnonzero(keep)[np.lexsort((order_in_file[keep], times[keep]))]
+    times, order_in_file, index = times[keep], order_in_file[keep], index[keep]
+    data = [raw for raw, kept in zip(data, keep.tolist()) if kept]
     names = [remap.get(t.name, t.name) for t in chosen]
     msgtypes = [t.msgtype for t in chosen]
-    times, index, data = times[order], index[order], [data[i] for i in order.tolist()]
     if clock and CLOCK_TOPIC not in wanted and len(times):
-        stamps, starts = np.unique(times, return_index=True)
-        clock_index = len(names)
+        stamps = np.unique(times)
         names.append(remap.get(CLOCK_TOPIC, CLOCK_TOPIC))
         msgtypes.append(CLOCK)
-        insert_at = np.repeat(starts, 1)
-        times = np.insert(times, insert_at, stamps)
-        index = np.insert(index, insert_at, clock_index)
-        for offset, (position, stamp) in enumerate(zip(starts.tolist(), stamps.tolist())):
-            data.insert(position + offset, encode_clock(stamp))
+        times = np.concatenate([times, stamps])
+        # File order -1 puts each generated /clock ahead of the messages of its stamp.
+        order_in_file = np.concatenate([order_in_file, np.full(len(stamps), -1)])
+        index = np.concatenate([index, np.full(len(stamps), len(names) - 1)])
+        data += [encode_clock(stamp) for stamp in stamps.tolist()]
+    # Bag time first, file order within equal stamps: /clock(k) stays ahead of step k.
+    order = np.lexsort((order_in_file, times))
+    times, index, data = times[order], index[order], [data[i] for i in order.tolist()]
     return PlaybackPlan(tuple(names), tuple(msgtypes), times, index, data)
 
 
