@@ -37,7 +37,7 @@ gnnc_controller:
     gnnc.beta: 2.0
     gnnc.theta: 2.0
     gnnc.truncation: 4
-    gnnc.region_nodes: 11      # N = (2(11+4)+1)^2 = 961 nodes for n = 2
+    gnnc.region_nodes: [11.0]  # N = (2(11+4)+1)^2 = 961 nodes for n = 2
 
 drnn_compensator:
   ros__parameters:

@@ -11,7 +11,7 @@ from typing import Any, Mapping
 from hysteresis_control.core.hysteresis import (Backlash, DuhemHysteresis, HystereticActuator,
                                                 Limits, PrandtlIshlinskii)
 from hysteresis_control.core.plant import DiscreteTransferFunction
-from hysteresis_control.core.references import Reference, make_reference
+from hysteresis_control.core.references import FadeIn, Reference, make_reference
 
 __all__ = ["build_actuator", "build_plant", "build_reference", "build_controller", "build_compensator", "build_loop", "set_live"]
 
@@ -47,7 +47,8 @@ def build_plant(p: Mapping[str, Any]) -> DiscreteTransferFunction:
 
 def build_reference(p: Mapping[str, Any]) -> Reference:
     kind = p["reference.kind"]
-    return make_reference(kind, **{f: p[f"reference.{f}"] for f in _REFERENCE_FIELDS[kind]})
+    ref = make_reference(kind, **{f: p[f"reference.{f}"] for f in _REFERENCE_FIELDS[kind]})
+    return FadeIn(ref, p["reference.fade_in"]) if p["reference.fade_in"] > 0 else ref
 
 
 def _section(p: Mapping[str, Any], prefix: str) -> dict[str, Any]:
@@ -61,7 +62,11 @@ def build_controller(p: Mapping[str, Any]):
         from hysteresis_control.core.baselines import PIDController
         return PIDController(ts=p["ts"], **_section(p, "pid"))
     from hysteresis_control.core.gnnc import GaussianNetworkController
-    return GaussianNetworkController(ts=p["ts"], **_section(p, "gnnc"))
+    kw = _section(p, "gnnc")
+    kw["region_nodes"] = tuple(int(m) for m in kw["region_nodes"])
+    if len(kw["region_nodes"]) == 1:
+        kw["region_nodes"] = kw["region_nodes"] * kw["order"]
+    return GaussianNetworkController(ts=p["ts"], **kw)
 
 
 def set_live(component: Any, name: str, value: Any) -> None:
@@ -79,7 +84,9 @@ def build_compensator(p: Mapping[str, Any]):
         from hysteresis_control.core.inverse import DuhemInverse
         return DuhemInverse(**_section(p, "inverse"))
     from hysteresis_control.core.compensator import DRNNCompensator
-    return DRNNCompensator(**_section(p, "drnn"))
+    from hysteresis_control.core.supervisor import SupervisedCompensator
+    return SupervisedCompensator(DRNNCompensator(**_section(p, "drnn")),
+                                 holdoff_steps=max(1, round(p["fallback.holdoff"] / p["ts"])))
 
 
 def build_loop(params: Mapping[str, Mapping[str, Any]]):

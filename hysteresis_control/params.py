@@ -109,6 +109,8 @@ _REFERENCE = (
       choices=("internal", "topic")),
     P("reference.kind", "sine", "reference signal shape",
       choices=("sine", "sum_of_sines", "smoothed_steps", "chirp", "band_limited_random")),
+    P("reference.fade_in", 2.0, "the reference is faded in from rest over this time (0: start at full "
+      "amplitude; the thesis's sin(t) then asks for a huge first command)", "s", 0.0, 1e4),
     P("reference.amplitude", 1.0, "amplitude A of the reference", "plant output units", -100.0, 100.0, live=True),
     P("reference.omega", 1.0, "angular frequency of 'sine'", "rad/s", 1e-3, 1e3, live=True),
     P("reference.weights", (0.5, 0.5), "weights a_i of 'sum_of_sines'", "", -10.0, 10.0),
@@ -153,8 +155,19 @@ _ACTUATOR_PLANT = (
       "late-matching subscribers (a recorder) miss nothing", "s", 0.0, 60.0),
     P("command_timeout", 0.05, "without a fresh command for this long the plant applies safe_command "
       "(realtime) or reports a stalled loop (lockstep)", "s", 1e-3, 60.0, live=True),
+    P("lockstep_timeout", 2.0, "lock-step: report a stalled loop after this long without the command "
+      "for the current step (the plant keeps waiting and resumes when a peer comes back)", "s", 0.01, 3600.0,
+      live=True),
     P("safe_command", 0.0, "command applied when the command stream times out", "command units", -1e6, 1e6,
       live=True),
+)
+
+_CHECKPOINT = (
+    P("checkpoint.file", "", "learned weights: loaded at start if the file exists (warm start; a damaged "
+      "file is refused and the node starts cold), saved every checkpoint.period and at shutdown; "
+      "empty: no checkpoints"),
+    P("checkpoint.period", 10.0, "wall time between periodic checkpoints (0: only at shutdown)", "s",
+      0.0, 86400.0),
 )
 
 _CONTROLLER = (
@@ -174,8 +187,8 @@ _CONTROLLER = (
     P("gnnc.beta", 2.0, "smoothness (band-limit) parameter β; σ² = πβ² (6.28)", "", 1e-6, 1e3),
     P("gnnc.theta", 2.0, "oversampling θ; mesh Δ = 1/(2θβ) (6.29)", "", 1e-6, 1e3),
     P("gnnc.truncation", 4, "truncation radius l in mesh steps (6.30)", "", 1, 50),
-    P("gnnc.region_nodes", 11, "half-width m of the region A in mesh steps (N = (2(m+l)+1)^n, 6.31)", "",
-      1, 1000),
+    P("gnnc.region_nodes", (11.0,), "half-widths m_i of the region A in mesh steps, one per state "
+      "dimension or one for all (N = Π(2(m_i+l)+1), 6.31)", "", 1, 1000),
     P("gnnc.c_max", 100.0, "projection bound |ĉ_i| <= c_max of the network weights", "", 1e-9, 1e12),
 )
 
@@ -183,6 +196,25 @@ _COMPENSATOR = (
     P("compensator.kind", "drnn", "inverse compensator: the on-line DRNN (chapter 5), the exact Duhem model "
       "inverse (an upper bound; needs the actuator's parameters) or none (u = w, hysteresis ignored)",
       choices=("drnn", "duhem_inverse", "none")),
+    P("fallback.holdoff", 1.0, "after the DRNN runs away: time in pass-through (u = w) before the reset "
+      "network takes over again", "s", 1e-3, 3600.0),
+    P("drnn.n_hidden", 7, "hidden neurons of the DRNNC (thesis 3×7×1)", "", 1, 100),
+    P("drnn.learning_rule", "normalised", "thesis: the fixed rate of (5.33)/(5.34), which drops y_s and "
+      "fails for A >= 3; normalised: η_k = μ/(ε + y_s²‖∂O/∂W‖²), keeping (5.10) with an on-line "
+      "one-sided slope estimate", choices=("normalised", "thesis")),
+    P("drnn.init_weight", 1e-5, "uniform initial weight (thesis 1e-5)", "", -10.0, 10.0),
+    P("drnn.mu", 1.0, "normalised step μ; (5.16) needs 0 < μ < 2", "", 1e-6, 1.999, live=True),
+    P("drnn.omega", 0.9, "Ω of (5.33), thesis rule", "", 1e-6, 0.999999, live=True),
+    P("drnn.anticipate", True, "reverse u early before a turning point of w (the Duhem loop's "
+      "after-reversal rise)"),
+    P("drnn.safety", 0.3, "anticipation margin: reverse when the predicted rise of w <= (1 + safety)·R(z)", "",
+      0.0, 10.0, live=True),
+    P("drnn.weight_limit", 100.0, "projection bound of every network weight", "", 1e-6, 1e9),
+    P("drnn.du_max", 0.1, "largest command change per step", "command units", 1e-9, 1e6, live=True),
+    P("drnn.command_limit", 1e3, "|u| is clipped to this", "command units", 1e-9, 1e9, live=True),
+    P("drnn.diverge_residual", 0.5, "run-away test: |w − v| above this fraction of the range of w ...", "",
+      1e-6, 1e6, live=True),
+    P("drnn.diverge_steps", 200, "... for more than this many consecutive steps", "", 1, 10**9, live=True),
     P("inverse.alpha", 1.0, "α the duhem_inverse assumes", "", 0.0, 1e3),
     P("inverse.c", 3.1635, "c the duhem_inverse assumes", "", -1e3, 1e3),
     P("inverse.b1", 0.345, "B1 the duhem_inverse assumes", "", -1e3, 1e3),
@@ -190,8 +222,8 @@ _COMPENSATOR = (
 
 NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
     "actuator_plant": _COMMON + _ACTUATOR_PLANT,
-    "gnnc_controller": _COMMON + _REFERENCE + _CONTROLLER,
-    "drnn_compensator": _COMMON + _COMPENSATOR,
+    "gnnc_controller": _COMMON + _REFERENCE + _CONTROLLER + _CHECKPOINT,
+    "drnn_compensator": _COMMON + _COMPENSATOR + _CHECKPOINT,
 }
 NODE_NAMES = tuple(NODE_PARAMETERS)
 

@@ -12,7 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["Reference", "Sine", "SumOfSines", "SmoothedSteps", "Chirp", "BandLimitedRandom",
+__all__ = ["Reference", "Sine", "SumOfSines", "SmoothedSteps", "Chirp", "BandLimitedRandom", "FadeIn",
            "make_reference", "REFERENCE_KINDS"]
 
 
@@ -158,6 +158,28 @@ class BandLimitedRandom(Reference):
         t = np.asarray(t, dtype=float)
         s = np.sin(np.multiply.outer(t, self._omegas) + self._phases).sum(axis=-1)
         return self.amplitude * s / self.components
+
+
+@dataclass
+class FadeIn(Reference):
+    """x_d(t) = φ(t/T)·r(t) with φ the C² quintic smoothstep: a reference that starts at rest.
+
+    The thesis's sin(t) starts with ẋ_d(0) = 1 against a plant at rest; the backward
+    differences of section 6.4 turn that step in velocity into a huge first w (|w| ≈ 4400
+    for example 7.3), which no real actuator takes. Fading in over T (inside the first,
+    excluded, reference period) removes the kick.
+    """
+
+    reference: Reference
+    duration: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not self.duration > 0.0:
+            raise ValueError(f"fade-in duration = {self.duration!r} is outside (0, inf)")
+        self.period = self.reference.period
+
+    def value(self, t):
+        return _smoothstep(np.asarray(t, dtype=float) / self.duration) * self.reference.value(t)
 
 
 REFERENCE_KINDS = {

@@ -23,6 +23,7 @@ from std_msgs.msg import Float64, String
 from hysteresis_control import build
 from hysteresis_control.nodes import topics
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
+from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import LoopTiming
 
 __all__ = ["ActuatorPlant", "main"]
@@ -43,6 +44,9 @@ class ActuatorPlant(LoopNode):
         self.command = p["safe_command"]
         self.fresh = False
         self.rejected = 0
+        self.timed_out = False
+        self.last_command_time = 0.0
+        self.health = Health(self)
         self.timing = LoopTiming(self.ts)
         self.started = False
         self.finished = False
@@ -58,6 +62,8 @@ class ActuatorPlant(LoopNode):
         # Start once the peers are on the graph, so step 0 is not published into the void.
         self._start_timer = self.create_timer(0.05, self._try_start)
         self._tick_timer = None
+        self.create_timer(0.01, self._watchdog)
+        self.on_peer_return(self.resolve_topic_name("y"), "gnnc_controller", self._resend_state)
 
     def check_parameters(self, values: dict[str, Any]) -> str | None:
         if values["actuator.command_min"] > values["actuator.command_max"]:
@@ -110,18 +116,45 @@ class ActuatorPlant(LoopNode):
     def _on_u(self, msg: Float64) -> None:
         if not self.started or self.finished:
             return
+        now = time.perf_counter()
         if finite(msg.data):
-            self.command, self.fresh = msg.data, True
+            self.command = msg.data
         else:
             self.rejected += 1
-            self.get_logger().warn(f"step {self.k}: rejected command {msg.data!r}; holding {self.command}",
-                                   throttle_duration_sec=1.0)
-            self.fresh = True  # the peer did answer; the answer was unusable
-        self.timing.command_received(time.perf_counter())
+            self.health.count("rejected_command", f"u = {msg.data!r} at step {self.k}; holding {self.command}")
+        self.fresh = True  # the peer did answer, even if the answer was unusable
+        self.last_command_time = now
+        if self.timed_out:
+            self.timed_out = False
+            self.health.set_state(Health.OK, f"commands resumed at step {self.k}")
+        self.timing.command_received(now)
         if self.lockstep:
             self._advance()
             if not self.finished:
                 self._publish_state()
+
+    def _watchdog(self) -> None:
+        """A dead peer: real time applies safe_command; lock-step reports the stall and waits."""
+        if not self.started or self.finished or self.timed_out:
+            return
+        silent = time.perf_counter() - max(self.last_command_time, self.timing.started_at)
+        limit = self.values["lockstep_timeout" if self.lockstep else "command_timeout"]
+        if silent > limit:
+            self.timed_out = True
+            if self.lockstep:
+                self.health.set_state(Health.ERROR, f"loop stalled at step {self.k}: no command for "
+                                      f"{silent:.2f} s (is drnn_compensator running?); waiting")
+            else:
+                self.command = self.values["safe_command"]
+                self.health.set_state(Health.ERROR, f"no command for {silent * 1e3:.0f} ms at step {self.k}: "
+                                      f"applying safe_command = {self.command}")
+            self.health.count("command_timeout", f"step {self.k}")
+
+    def _resend_state(self) -> None:
+        """A restarted controller missed y(k): send the pending state again (lock-step)."""
+        if self.lockstep and self.started and not self.finished:
+            self.health.count("peer_returned", f"gnnc_controller came back at step {self.k}; re-sending y")
+            self._publish_state()
 
     def tick(self) -> None:
         """One real-time period: apply the latest command, whether fresh or held."""
@@ -162,6 +195,7 @@ class ActuatorPlant(LoopNode):
             self.pub_stats.publish(String(data=json.dumps(self.stats(final=False))))
 
     def close(self) -> None:
+        super().close()
         if self.started and not self.finished:
             self.pub_stats.publish(String(data=json.dumps(self.stats(final=True))))
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import sys
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import rclpy
@@ -16,6 +17,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
                                        load_parameter_file, validate)
 
@@ -71,6 +73,51 @@ class LoopNode(Node):
             raise ParameterError(f"{self.get_name()}: {problem}")
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
+
+    def on_peer_return(self, topic: str, peer: str, callback: Callable[[], None],
+                       period: float = 0.2) -> None:
+        """Call ``callback`` when node ``peer`` subscribes to ``topic`` again after it went away.
+
+        A restarted node has missed the sample it was waiting for (volatile QoS): its
+        upstream re-sends the pending sample, and the loop resumes where it stopped. Only
+        the named peer counts, so a recorder or viewer coming and going changes nothing.
+        """
+        def present() -> bool:
+            return any(i.node_name == peer for i in self.get_subscriptions_info_by_topic(topic))
+
+        state = {"seen": present()}
+
+        def check() -> None:
+            now = present()
+            if now and not state["seen"]:
+                callback()
+            state["seen"] = now
+
+        self.create_timer(period, check)
+
+    def setup_checkpoint(self, component: Any, kind: str) -> None:
+        """Warm-start ``component`` from ``checkpoint.file`` and save it periodically and in close()."""
+        self._learner, self._learner_kind = component, kind
+        path = self.values["checkpoint.file"]
+        if not path:
+            return
+        if Path(path).exists():
+            try:
+                component.load_state_dict(load_checkpoint(path, kind))
+                self.get_logger().info(f"warm start from checkpoint {path}")
+            except (CheckpointError, ValueError) as exc:
+                self.get_logger().error(f"{exc}; starting cold")
+        if self.values["checkpoint.period"] > 0:
+            self.create_timer(self.values["checkpoint.period"], self.save_checkpoint)
+
+    def save_checkpoint(self) -> None:
+        path = self.values.get("checkpoint.file")
+        if path and getattr(self, "_learner", None) is not None:
+            save_checkpoint(path, self._learner_kind, self._learner.state_dict())
+
+    def close(self) -> None:
+        """Called once at shutdown, before the node is destroyed."""
+        self.save_checkpoint()
 
     def check_parameters(self, values: dict[str, Any]) -> str | None:
         """Return why a full set of values is inconsistent, or None."""
@@ -159,9 +206,8 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
         pass
     finally:
         for node in nodes:
-            close = getattr(node, "close", None)
-            if close:
-                close()
+            if isinstance(node, LoopNode):
+                node.close()
             node.destroy_node()
         rclpy.try_shutdown()
     return status

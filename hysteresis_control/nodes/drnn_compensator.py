@@ -3,7 +3,9 @@
 Subscribes ``w`` and ``v``; publishes ``u`` and ``compensation_error`` (w − v).
 Float64 carries no sequence number and DDS does not order samples across topics, so
 samples are paired by count: w(k) is turned into u(k) only after v(k−1) has been
-learned, exactly the order of the in-process loop.
+learned, exactly the order of the in-process loop. If the network runs away it falls
+back to pass-through (see :mod:`hysteresis_control.core.supervisor`) and reports it
+on ``/diagnostics``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from std_msgs.msg import Float64
 from hysteresis_control import build
 from hysteresis_control.nodes import topics
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
+from hysteresis_control.nodes.health import Health
 
 __all__ = ["DRNNCompensatorNode", "main"]
 
@@ -30,8 +33,11 @@ class DRNNCompensatorNode(LoopNode):
         self.stepped = 0   # u(k) sent for k < stepped
         self.learned = 0   # v(k) learned for k < learned
         self.w_last = 0.0
-        self.late_v = 0
-        self._last_v = 0.0
+        self.v_last = 0.0
+        self.fallbacks_seen = 0
+        self.in_fallback = False
+        self.health = Health(self)
+        self.setup_checkpoint(self.compensator, p["compensator.kind"])
         qos = topics.loop()
         self.pub_u = self.create_publisher(Float64, "u", qos)
         self.pub_e = self.create_publisher(Float64, "compensation_error", qos)
@@ -46,33 +52,47 @@ class DRNNCompensatorNode(LoopNode):
         self.pending_w.append(msg.data)
         if not self.lockstep and self.learned < self.stepped:
             # Real time: v(k-1) is late; the network must not skip a learning step.
-            self.late_v += 1
-            self._learn(self._last_v)
+            self.health.count("late_v", f"v({self.learned}) missing when w({self.stepped}) arrived")
+            self._learn(self.v_last)
         self._drain()
 
     def _on_v(self, msg: Float64) -> None:
         if self.learned < self.stepped:
-            self._learn(msg.data)
+            v = msg.data
+            if not finite(v):
+                self.health.count("rejected_v", f"v = {v!r}; learning from the last valid v")
+                v = self.v_last
+            self._learn(v)
             self._drain()
         # A v without a pending step (real time: the plant repeated a held command) is not new data.
 
     def _learn(self, v: float) -> None:
-        self._last_v = v
+        self.v_last = v
         self.compensator.learn(v)
         self.learned += 1
         self._msg.data = self.w_last - v
         self.pub_e.publish(self._msg)
+        fallbacks = getattr(self.compensator, "fallbacks", 0)
+        if fallbacks != self.fallbacks_seen:
+            self.fallbacks_seen = fallbacks
+            self.health.count("fallback", f"compensator ran away at step {self.learned}; pass-through "
+                                          f"for {self.values['fallback.holdoff']} s, then relearning")
 
     def _drain(self) -> None:
         while self.pending_w and self.learned == self.stepped:
             w = self.pending_w.popleft()
-            if not finite(w):
-                self.get_logger().warn(f"rejected w = {w!r}; holding the last command",
-                                       throttle_duration_sec=1.0)
-            self.w_last = w if finite(w) else self.w_last
+            if finite(w):
+                self.w_last = w
+            else:
+                self.health.count("rejected_w", f"w = {w!r}; holding the last command")
             self._msg.data = self.compensator.step(w)
             self.stepped += 1
             self.pub_u.publish(self._msg)
+        in_fallback = getattr(self.compensator, "in_fallback", False)
+        if in_fallback != self.in_fallback:
+            self.in_fallback = in_fallback
+            self.health.set_state(self.health.WARN if in_fallback else self.health.OK,
+                                  "fallback: pass-through (u = w)" if in_fallback else "compensating")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,22 +1,27 @@
 """``gnnc_controller``: the Gaussian-network + sliding-mode controller (chapter 6).
 
-Subscribes ``y`` (and ``reference`` when ``reference.source`` is ``topic``);
+Subscribes ``y`` (and ``reference_in`` when ``reference.source`` is ``topic``);
 publishes ``w``, ``reference``, ``tracking_error`` (y − x_d), ``sliding_surface`` (s)
 and ``modulation`` (m). Step k is the k-th sample of ``y``: x_d(k) = x_d(k·ts), so
-a lock-step run is the in-process simulation, sample for sample.
+a lock-step run is the in-process simulation, sample for sample. A controller
+restarted in the middle of a lock-step run picks k up from ``/clock``.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from hysteresis_control import build
 from hysteresis_control.nodes import topics
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
+from hysteresis_control.nodes.health import Health
 
 __all__ = ["GNNCController", "main"]
+
+OUTPUTS = ("w", "reference", "tracking_error", "sliding_surface", "modulation")
 
 
 class GNNCController(LoopNode):
@@ -26,28 +31,39 @@ class GNNCController(LoopNode):
         self.ts = p["ts"]
         self.controller = build.build_controller(p)
         self.reference = build.build_reference(p)
-        self.k = 0
+        self.k: int | None = None
+        self.clock_k = 0
         self.x_d_external = 0.0
-        self.rejected = 0
+        self.health = Health(self)
+        self.setup_checkpoint(self.controller, p["controller.kind"])
         qos = topics.loop()
-        self.pub = {name: self.create_publisher(Float64, name, qos)
-                    for name in ("w", "reference", "tracking_error", "sliding_surface", "modulation")}
+        self.pub = {name: self.create_publisher(Float64, name, qos) for name in OUTPUTS}
         self.create_subscription(Float64, "y", self._on_y, qos)
+        self.create_subscription(Clock, "/clock", self._on_clock, topics.clock())
         if p["reference.source"] == "topic":
             self.create_subscription(Float64, "reference_in", self._on_reference, qos)
+        self.on_peer_return(self.resolve_topic_name("w"), "drnn_compensator", self._resend)
         self._msg = Float64()
+        self._last = {name: 0.0 for name in OUTPUTS}
 
     def apply_parameter(self, name: str, value: Any) -> None:
         if name.startswith("reference."):
             self.reference = build.build_reference(self.values)
-        else:
+        elif name.startswith(self.values["controller.kind"] + "."):
             build.set_live(self.controller, name, value)
+
+    def _on_clock(self, msg: Clock) -> None:
+        self.clock_k = round((msg.clock.sec + msg.clock.nanosec * 1e-9) / self.ts)
 
     def _on_reference(self, msg: Float64) -> None:
         if finite(msg.data):
             self.x_d_external = msg.data
+        else:
+            self.health.count("rejected_reference", f"reference = {msg.data!r}; holding {self.x_d_external}")
 
     def _on_y(self, msg: Float64) -> None:
+        if self.k is None:  # first sample: step 0 of a fresh run, or where a restart joined
+            self.k = self.clock_k
         y = msg.data
         if self.values["reference.source"] == "topic":
             x_d = self.x_d_external
@@ -55,20 +71,22 @@ class GNNCController(LoopNode):
             x_d = float(self.reference.value(self.k * self.ts))
         self.k += 1
         if not finite(y):
-            self.rejected += 1
-            self.get_logger().warn(f"rejected y = {y!r}; the controller holds its output",
-                                   throttle_duration_sec=1.0)
+            self.health.count("rejected_y", f"y = {y!r} at step {self.k - 1}; holding w")
         w = self.controller.step(x_d, y)
         d = self.controller.diagnostics()
-        self._publish("w", w)
-        self._publish("reference", x_d)
-        self._publish("tracking_error", y - x_d)
-        self._publish("sliding_surface", d.get("s", 0.0))
-        self._publish("modulation", d.get("m", 0.0))
+        for name, value in zip(OUTPUTS, (w, x_d, y - x_d, d.get("s", 0.0), d.get("m", 0.0))):
+            self._publish(name, value)
 
     def _publish(self, name: str, value: float) -> None:
-        self._msg.data = float(value)
+        self._msg.data = self._last[name] = float(value)
         self.pub[name].publish(self._msg)
+
+    def _resend(self) -> None:
+        """A restarted compensator missed w(k): send it again so the loop resumes."""
+        if self.k:
+            self.health.count("peer_returned", f"drnn_compensator came back at step {self.k}; re-sending w")
+            self._msg.data = self._last["w"]
+            self.pub["w"].publish(self._msg)
 
 
 def main(args: list[str] | None = None) -> int:

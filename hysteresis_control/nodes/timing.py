@@ -27,6 +27,10 @@ class LoopTiming:
         self._sent = None
         self._t0 = None
 
+    @property
+    def started_at(self) -> float:
+        return self._t0 or 0.0
+
     def start(self, now: float) -> None:
         self._t0 = now
 

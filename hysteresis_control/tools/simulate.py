@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -40,7 +41,7 @@ def progress_bar(label: str):
 
 def run(args: argparse.Namespace) -> int:
     from hysteresis_control import __version__, build
-    from hysteresis_control.core.metrics import loop_summary
+    from hysteresis_control.core.metrics import tracking_summary
     from hysteresis_control.core.simulator import DivergenceError
     from hysteresis_control.params import ParameterError, node_parameters
 
@@ -59,10 +60,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         traj, status = exc.trajectory, 1
     wall = time.perf_counter() - start
-    period = loop.reference.period
+    period = loop.reference.period or 2.0 * math.pi
     summary = {"config": str(args.config), "steps": traj.steps, "wall_time_s": wall,
                "x_real_time": traj.steps * loop.ts / wall if wall > 0 else float("inf"),
-               **loop_summary(traj, period)}
+               **tracking_summary(traj, settle_time=period, residual_window=period)}
     if args.bag:
         from hysteresis_control.bag.writer import write_trajectory
         write_trajectory(args.bag, traj, loop.ts, {"mode": "simulate", "config_file": str(args.config),

@@ -1,0 +1,69 @@
+"""Safe mode for a learning compensator that runs away.
+
+When the wrapped compensator reports ``diverged`` (its residual or weights ran away,
+see :class:`~hysteresis_control.core.compensator.DRNNCompensator`), the loop falls
+back to pass-through (u = w: the controller's sliding term alone fights the
+hysteresis, as in Fig. 2.2), the learner is reset to its initial weights, and after
+``holdoff_steps`` it takes over again and relearns. The simulator and the node use
+this same object, so a lock-step run and a simulation fall back at the same step.
+"""
+
+from __future__ import annotations
+
+from hysteresis_control.core.inverse import PassThrough
+
+__all__ = ["SupervisedCompensator"]
+
+
+class SupervisedCompensator:
+    """Compensator interface around ``inner``, with pass-through fallback.
+
+    Parameters
+    ----------
+    inner : Compensator
+        The learning compensator; must report ``diagnostics()['diverged']``.
+    holdoff_steps : int
+        Steps in pass-through before the reset learner takes over again (>= 1).
+    """
+
+    def __init__(self, inner, holdoff_steps: int = 1000) -> None:
+        if holdoff_steps < 1:
+            raise ValueError(f"holdoff_steps must be >= 1, got {holdoff_steps}")
+        self.inner, self.holdoff_steps = inner, int(holdoff_steps)
+        self.fallback = PassThrough()
+        self.reset()
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.fallback.reset()
+        self.remaining = 0
+        self.fallbacks = 0
+
+    @property
+    def in_fallback(self) -> bool:
+        return self.remaining > 0
+
+    def step(self, w: float) -> float:
+        return self.fallback.step(w) if self.remaining else self.inner.step(w)
+
+    def learn(self, v: float) -> None:
+        if self.remaining:
+            self.fallback.learn(v)
+            self.remaining -= 1
+            return
+        self.inner.learn(v)
+        if self.inner.diagnostics().get("diverged"):
+            self.fallbacks += 1
+            self.inner.reset()
+            self.remaining = self.holdoff_steps
+
+    def diagnostics(self) -> dict:
+        d = dict(self.fallback.diagnostics() if self.remaining else self.inner.diagnostics())
+        d.update(fallback=self.in_fallback, fallbacks=self.fallbacks)
+        return d
+
+    def state_dict(self) -> dict:
+        return self.inner.state_dict()
+
+    def load_state_dict(self, state: dict) -> None:
+        self.inner.load_state_dict(state)

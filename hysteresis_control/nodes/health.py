@@ -1,0 +1,54 @@
+"""Fault reporting of a loop node on ``/diagnostics`` (diagnostic_msgs/DiagnosticArray).
+
+Each node counts what it refused or replaced — non-finite inputs, late or missing
+samples, fallbacks — logs the first occurrence of each kind (then at most once a
+second), and publishes its counters once a second, as ``rqt_robot_monitor`` and the
+ROS diagnostic aggregator expect.
+"""
+
+from __future__ import annotations
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+__all__ = ["Health"]
+
+
+class Health:
+    """Counters plus a level (OK, WARN, ERROR) and a message, published periodically."""
+
+    OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+    def __init__(self, node: Node, period: float = 1.0) -> None:
+        self.node = node
+        self.counts: dict[str, int] = {}
+        self.level = self.OK
+        self.message = "running"
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        node.create_timer(period, self.publish)
+
+    def count(self, kind: str, detail: str) -> None:
+        """Record one event of ``kind``; warn in the log (throttled per kind)."""
+        self.counts[kind] = self.counts.get(kind, 0) + 1
+        self.node.get_logger().warn(f"{kind}: {detail} (total {self.counts[kind]})",
+                                    throttle_duration_sec=1.0)
+
+    def set_state(self, level: bytes, message: str) -> None:
+        if (level, message) != (self.level, self.message):
+            # rclpy ties a severity to each logging call site, hence one call per level.
+            log = self.node.get_logger()
+            if level == self.OK:
+                log.info(message)
+            elif level == self.WARN:
+                log.warn(message)
+            else:
+                log.error(message)
+        self.level, self.message = level, message
+
+    def publish(self) -> None:
+        status = DiagnosticStatus(level=self.level, name=self.node.get_fully_qualified_name(),
+                                  message=self.message, hardware_id="hysteresis_control",
+                                  values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self._pub.publish(msg)
