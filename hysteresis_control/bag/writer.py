@@ -86,8 +86,10 @@ class BagWriter:
         ``path`` exists already.
     """
 
-    def __init__(self, path: Path, metadata: Mapping[str, Any], ts: float | None = None) -> None:
+    def __init__(self, path: Path, metadata: Mapping[str, Any], ts: float | None = None,
+                 start_ns: int = 0) -> None:
         self.path = Path(path)
+        self.start_ns = int(start_ns)
         if self.path.exists():
             raise BagError(self.path, "exists already; bags are never overwritten, choose a new run name")
         self.run_info = build_run_info(metadata, ts)
@@ -101,7 +103,7 @@ class BagWriter:
         self._writer.open()
         info = self.add_topic(RUN_INFO_TOPIC, STRING, LATCHED_QOS)
         text = TYPESTORE.types[STRING](data=json.dumps(self.run_info, sort_keys=True))
-        self.write(info, 0, TYPESTORE.serialize_cdr(text, STRING).tobytes())
+        self.write(info, self.start_ns, TYPESTORE.serialize_cdr(text, STRING).tobytes())
         return self
 
     def __exit__(

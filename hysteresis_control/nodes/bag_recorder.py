@@ -98,8 +98,10 @@ class BagRecorder(Node):
         metadata.setdefault("recorder", {"topics": resolved, "namespace": self.get_namespace()})
         self.path = default_bag_path(run_name or None, Path(output_dir))
         self.received = 0
-        self._bag = BagWriter(self.path, metadata).__enter__()
         self._clock = self.get_clock()
+        # /run_info is stamped with the start of the recording, so the bag's time span is the run's.
+        self._bag = BagWriter(self.path, metadata, metadata.get("ts"),
+                              start_ns=self._clock.now().nanoseconds).__enter__()
         for topic in resolved:
             msgtype = topic_type(topic)
             qos = LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS

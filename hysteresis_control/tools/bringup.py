@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     from hysteresis_control.params import ParameterError, node_parameters
 
     try:
-        node_parameters(args.config)  # fail fast, in this process, on a bad file
+        params = node_parameters(args.config)  # fail fast, in this process, on a bad file
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -80,8 +80,8 @@ def run(args: argparse.Namespace) -> int:
         if args.record:
             bag_path = args.bag_dir / run_name
             procs["bag_recorder"] = _start("bag_recorder", [
-                "-p", f"output_dir:={args.bag_dir}", "-p", f"run_name:={run_name}",
-                "-p", f"config_file:={args.config}", "-p", f"mode:={args.mode}"], env)
+                "--params-file", str(_recorder_params(args, run_name, params)),
+                "-p", f"output_dir:={args.bag_dir}", "-p", f"run_name:={run_name}"], env)
             time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
         if args.composed:
             procs["composed_loop"] = _start("composed_loop", plant_args, env)
@@ -99,6 +99,23 @@ def run(args: argparse.Namespace) -> int:
     failed = {name: code for name, code in codes.items() if code not in (0, -signal.SIGINT)}
     _print_summary(stats, bag_path, failed)
     return 1 if failed else 0
+
+
+def _recorder_params(args: argparse.Namespace, run_name: str, params: dict) -> Path:
+    """A parameter file carrying the run's description into the bag (JSON in a YAML string)."""
+    import tempfile
+
+    import yaml
+
+    from hysteresis_control import __version__
+
+    info = {"mode": args.mode, "ts": params["actuator_plant"]["ts"], "config_file": str(args.config), "package_version": __version__,
+            "duration_s": args.duration, "composed": args.composed, "extra_ros_args": args.extra,
+            "parameters": {node: {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
+                           for node, values in params.items()}}
+    path = Path(tempfile.mkdtemp(prefix="hysteresis_bringup_")) / f"{run_name}_recorder.yaml"
+    path.write_text(yaml.safe_dump({"bag_recorder": {"ros__parameters": {"metadata_json": json.dumps(info)}}}))
+    return path
 
 
 def _start(executable: str, ros_args: list[str], env: dict[str, str]) -> subprocess.Popen:
@@ -172,8 +189,12 @@ def _print_summary(stats: dict | None, bag_path: Path | None, failed: dict[str, 
             if key in stats:
                 print(f"{key}: {stats[key]:.4g}")
     if bag_path is not None and bag_path.exists():
-        from hysteresis_control.bag.inspect import loop_metrics_text
-        print(loop_metrics_text(bag_path))
+        from hysteresis_control.bag.errors import BagError
+        from hysteresis_control.bag.inspect import format_report, inspect_bag
+        try:
+            print(format_report(inspect_bag(bag_path)))
+        except BagError as exc:
+            print(f"error: {exc}")
         print(f"bag: {bag_path}")
     for name, code in failed.items():
         print(f"error: {name} exited with status {code}")
