@@ -1,0 +1,111 @@
+"""``hysteresis-control identify BAG``: learn the actuator from a recorded run.
+
+1. Trains the DRNN identifier of chapter 4 (DRNNI, inputs u(k), v(k−1), bias) on the
+   bag's ``u`` and ``v`` and reports the Table 4.1 metric: max |v − y_m| over the last
+   reference period (or the last fifth of the data), as % of the range of v.
+2. Fits the Duhem parameters (α, c, B1) of (4.2) by recursive least squares — (4.2) is
+   linear in (αc, α, B1) — the slope model the compensator's learning rule uses.
+3. Trains the inverse compensator (DRNNC, chapter 5) in closed loop against that fitted
+   actuator on the recorded w (or v) and saves its weights as a checkpoint, so
+   ``drnn_compensator`` starts warm: ``-p checkpoint.file:=<that file>``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["add_arguments", "run", "identify"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", type=Path, help="bag directory or .mcap file with u and v topics")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="compensator checkpoint to write (default: <bag>_drnn.json)")
+    parser.add_argument("--variant", choices=("fixed", "adaptive"), default="fixed",
+                        help="DRNNI variant of chapter 4 (default: fixed input weights, 4.25–4.40)")
+    parser.add_argument("--passes", type=int, default=2, help="passes of the compensator over the data")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def _signal(bag, name: str) -> np.ndarray | None:
+    for topic in bag.topics.values():
+        if topic.name.rsplit("/", 1)[-1] == name and topic.values is not None and topic.count:
+            return np.asarray(topic.values, dtype=float)
+    return None
+
+
+def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, variant: str = "fixed",
+             passes: int = 2, period: float | None = None) -> tuple[dict[str, Any], dict]:
+    """Identifier metric, fitted Duhem parameters and a trained compensator state from data."""
+    from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator
+    from hysteresis_control.core.drnn import DRNNIdentifier
+    from hysteresis_control.core.hysteresis import DuhemHysteresis
+
+    n = min(len(u), len(v))
+    u, v = u[:n], v[:n]
+    ident = DRNNIdentifier(variant=variant, theta=max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v)))))
+    y_m = np.array([ident.step(a, b) for a, b in zip(u.tolist(), v.tolist())])
+    tail = max(1, min(n, round(period / ts)) if period else n // 5)
+    v_range = float(np.ptp(v)) or 1.0
+    ident_error = float(np.max(np.abs(v[-tail:] - y_m[-tail:])))
+
+    slopes = SlopeEstimator()
+    for k in range(1, n):
+        slopes.update(u[k] - u[k - 1], u[k - 1], v[k - 1], v[k] - v[k - 1])
+    alpha, c, b1 = slopes.params()
+
+    target = (w if w is not None and len(w) >= n else v)[:n]
+    actuator = DuhemHysteresis(alpha, c, b1) if alpha > 0 else DuhemHysteresis(0.0, 0.0, b1 or 1.0)
+    comp = DRNNCompensator()
+    residual = np.empty(n)
+    for _ in range(passes):
+        actuator.reset()
+        for k, wk in enumerate(target.tolist()):
+            vk = actuator.step(comp.step(wk))
+            comp.learn(vk)
+            residual[k] = wk - vk
+    report = {"samples": n, "identifier_variant": variant,
+              "identifier_max_error": ident_error,
+              "identifier_max_error_percent": 100.0 * ident_error / v_range,
+              "table_4_1_target_percent": 0.05,
+              "duhem_fit": {"alpha": alpha, "c": c, "b1": b1},
+              "compensator_residual_percent": 100.0 * float(np.max(np.abs(residual[-tail:]))) / v_range}
+    return report, comp.state_dict()
+
+
+def run(args: argparse.Namespace) -> int:
+    from hysteresis_control.bag.errors import BagError
+    from hysteresis_control.bag.inspect import sample_time
+    from hysteresis_control.bag.loop_metrics import dominant_period
+    from hysteresis_control.bag.reader import read_bag
+    from hysteresis_control.core.checkpoint import save_checkpoint
+
+    try:
+        bag = read_bag(args.bag)
+    except BagError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    u, v, w = _signal(bag, "u"), _signal(bag, "v"), _signal(bag, "w")
+    if u is None or v is None:
+        print(f"error: {args.bag}: needs both 'u' and 'v' topics to identify the actuator", file=sys.stderr)
+        return 2
+    ts = sample_time(bag)
+    reference = _signal(bag, "reference")
+    period = dominant_period(reference, ts) if reference is not None else None
+    report, state = identify(u, v, w, ts, args.variant, args.passes, period)
+    out = args.out or Path(str(args.bag).rstrip("/") + "_drnn.json")
+    save_checkpoint(out, "drnn", state)
+    report["checkpoint"] = str(out)
+    report["warm_start"] = f"ros2 run hysteresis_control drnn_compensator --ros-args -p checkpoint.file:={out}"
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        for key, value in report.items():
+            print(f"{key}: {value:.6g}" if isinstance(value, float) else f"{key}: {value}")
+    return 0
