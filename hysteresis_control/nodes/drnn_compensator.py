@@ -84,8 +84,9 @@ class DRNNCompensatorNode(LoopNode):
             if finite(w):
                 self.w_last = w
             else:
-                self.health.count("rejected_w", f"w = {w!r}; holding the last command")
-            self._msg.data = self.compensator.step(w)
+                self.health.count("rejected_w", f"w = {w!r}; holding the last valid w")
+            # One step per w keeps the count pairing; a rejected w is replaced, never used.
+            self._msg.data = self.compensator.step(self.w_last)
             self.stepped += 1
             self.pub_u.publish(self._msg)
         in_fallback = getattr(self.compensator, "in_fallback", False)

@@ -71,7 +71,11 @@ class GNNCController(LoopNode):
             x_d = float(self.reference.value(self.k * self.ts))
         self.k += 1
         if not finite(y):
+            # Stepping on it would poison the adapted weights: hold every output instead.
             self.health.count("rejected_y", f"y = {y!r} at step {self.k - 1}; holding w")
+            for name in OUTPUTS:
+                self._publish(name, self._last[name])
+            return
         w = self.controller.step(x_d, y)
         d = self.controller.diagnostics()
         for name, value in zip(OUTPUTS, (w, x_d, y - x_d, d.get("s", 0.0), d.get("m", 0.0))):

@@ -1,0 +1,64 @@
+"""Fault-injection tests' probe: a test node that publishes bad samples, records Float64
+topics and follows what each loop node reports on ``/diagnostics``."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from diagnostic_msgs.msg import DiagnosticArray
+from std_msgs.msg import Float64
+
+from hysteresis_control.nodes import topics
+from loop_harness import Collector
+
+
+class Probe(Collector):
+    """A :class:`Collector` that also publishes and keeps every node's diagnostics.
+
+    ``reports[node]`` lists the (level, message, counters) a node published, in order;
+    ``node`` is the fully qualified name, e.g. ``/plant/actuator_plant``.
+    """
+
+    def __init__(self, names, namespace: str = "") -> None:
+        super().__init__(names, namespace)
+        self.reports: dict[str, list[tuple[int, str, dict[str, int]]]] = {}
+        self._publishers = {}
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
+
+    def __enter__(self) -> "Probe":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            level = s.level if isinstance(s.level, int) else ord(s.level)
+            self.reports.setdefault(s.name, []).append(
+                (level, s.message, {kv.key: int(kv.value) for kv in s.values}))
+
+    def counters(self, node: str) -> dict[str, int]:
+        """The latest counters ``node`` reported (empty before its first report)."""
+        return self.reports[node][-1][2] if self.reports.get(node) else {}
+
+    def publish(self, topic: str, values, period: float = 0.0, timeout: float = 30.0) -> None:
+        """Publish Float64 ``values`` on ``topic`` once a subscriber has matched."""
+        if topic not in self._publishers:
+            self._publishers[topic] = self.node.create_publisher(Float64, topic, topics.loop())
+        pub = self._publishers[topic]
+        assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout), f"nobody subscribes {topic}"
+        for x in values:
+            pub.publish(Float64(data=float(x)))
+            if period:
+                time.sleep(period)
+
+
+def wait_until(condition: Callable[[], bool], timeout: float, poll: float = 0.05) -> bool:
+    """Poll ``condition`` until it holds (True) or ``timeout`` seconds pass (False)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(poll)
+    return condition()

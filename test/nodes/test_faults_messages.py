@@ -1,0 +1,62 @@
+"""Issue 5.2, bad messages: NaN, ±Inf and absurd samples on every input topic never reach
+the actuator; the receiving node holds its last valid output, counts the event and reports
+it in its log and on /diagnostics; the plant clamps any command to its own limits.
+
+Each node runs as its own process in its own namespace with the test probe as its only
+peer, so the probe decides exactly what arrives on each input.
+"""
+
+import math
+
+from fault_harness import Probe, wait_until
+from loop_harness import start, stop
+
+BAD = (math.nan, math.inf, -math.inf, 1e300)
+COMMAND_MAX = 10.0
+
+
+def test_bad_samples_are_held_counted_and_reported():
+    # Backlash of width 0 and slope 1: v = clamp(u), so v shows exactly what the actuator applied.
+    probe = Probe(["plant/y", "plant/v", "ctrl/w", "comp/u"])
+    plant = start("actuator_plant", "-p", "mode:=realtime", "-p", "actuator.model:=backlash",
+                  "-p", "actuator.backlash_width:=0.0", "-p", f"actuator.command_max:={COMMAND_MAX}",
+                  "-p", "command_timeout:=60.0", "-p", "start_delay:=0.0", namespace="/plant")
+    controller = start("gnnc_controller", namespace="/ctrl")
+    compensator = start("drnn_compensator", namespace="/comp")
+    procs = (plant, controller, compensator)
+    with probe:
+        try:
+            # The plant: once it ticks, a valid command, the bad ones, then one far beyond its limit.
+            probe.publish("plant/u", [], timeout=60)
+            assert wait_until(lambda: probe.samples["plant/v"], 30), "the plant did not start"
+            probe.publish("plant/u", [1.0])
+            assert wait_until(lambda: 1.0 in probe.samples["plant/v"], 30)
+            probe.publish("plant/u", BAD, period=0.05)
+            probe.publish("plant/u", [1e5])
+            assert wait_until(lambda: COMMAND_MAX in probe.samples["plant/v"], 10)
+            # The controller: each y is one step; a bad y must repeat the last w.
+            probe.publish("ctrl/y", [0.0, 0.01, 0.02, *BAD, 0.03], timeout=60)
+            # The compensator pairs w(k) with v(k−1); bad samples on both inputs.
+            probe.publish("comp/w", [0.1, math.nan, math.inf, 1e300, 0.2], timeout=60)
+            probe.publish("comp/v", [0.05, math.nan, -math.inf, 0.1])
+            assert wait_until(lambda: len(probe.samples["ctrl/w"]) == 8 and len(probe.samples["comp/u"]) == 5,
+                              60), (probe.samples["ctrl/w"], probe.samples["comp/u"])
+            expected = {"/plant/actuator_plant": {"rejected_command": 4},
+                        "/ctrl/gnnc_controller": {"rejected_y": 4},
+                        "/comp/drnn_compensator": {"rejected_w": 3, "rejected_v": 2}}
+            reported = wait_until(lambda: all(
+                {k: probe.counters(n).get(k) for k in c} == c for n, c in expected.items()), 5)
+            v, w, u = (list(probe.samples[t]) for t in ("plant/v", "ctrl/w", "comp/u"))
+        finally:
+            outputs = dict(zip(("plant", "controller", "compensator"), stop(*procs)))
+    assert reported, {n: probe.counters(n) for n in expected}
+    # The actuator applied only the safe start command, the valid one and its own limit.
+    assert set(v) <= {0.0, 1.0, COMMAND_MAX}, sorted(set(v))
+    assert v[-1] == COMMAND_MAX and v.index(COMMAND_MAX) > v.index(1.0)
+    # The controller's w during the four bad samples is the w of the last good one.
+    assert all(math.isfinite(x) for x in w) and w[3:7] == [w[2]] * 4 and w[7] != w[2]
+    # The compensator's u is finite whatever came in.
+    assert all(math.isfinite(x) for x in u), u
+    for name, kind in (("plant", "rejected_command"), ("controller", "rejected_y"),
+                       ("compensator", "rejected_w")):
+        assert kind in outputs[name], outputs[name]
