@@ -15,7 +15,7 @@ non-finite v is not learned from. No method ever returns NaN.
 
 DRNNCompensator (DRNNC, fig. 5.3)
 ---------------------------------
-Inputs I(k) = [w(k), v(k−1), bias] (optionally the trend w(k) − w(k−1), scaled), 3×7×1 by default,
+Inputs I(k) = [w(k), v(k−1), bias], 3×7×1 by default,
 u(k) = O(k). Two learning rules:
 
 ``learning_rule="thesis"`` — (5.34) with the fixed rate (5.33): W^o += η̄ e X,
@@ -38,14 +38,18 @@ actuator slope predicts will bring v onto the next target. Three details make it
    back early while w still rises, so z reaches B1/α just as w peaks — the overshoot the thesis
    rule shows at every turning point), or, when v cannot move towards w, a bounded recovery
    move. The turning point is predicted from the trend of w (ẇ²/2|ẅ| from the last 3 samples).
-3. **One-step prediction of the target**: d = ŵ(k+1) − v(k), ŵ(k+1) = 2w(k) − w(k−1), which
-   removes the one-sample lag of a pure error-driven update.
+3. **Adapt at step time, on the current target.** w(k) is known when u(k) is asked for,
+   so step(k) adapts the net towards u(k−1) + δu* with δu* solving (4.2) for
+   d = w(k) − v(k−1), and returns the updated net's output. (Adapting in learn(k−1)
+   towards a prediction ŵ(k) = 2w(k−1) − w(k−2) instead put a z⁻¹(2 − z⁻¹) lag into the
+   w → v path, gain 3 and a sign flip at the Nyquist frequency: the fast n = 3 GNNC loop of
+   example 7.3 then oscillated and the compensation error ran away to 4e10.)
 
 Boundedness: every weight is projected onto [−weight_limit, weight_limit] after each update,
 |δu*| <= du_max per step, and u is clipped to ``command_limit``. ``diagnostics()['diverged']``
-is raised when a weight sits on the projection bound, the residual stays above
-``diverge_residual`` × the range of w seen so far for ``diverge_steps`` steps, or the net output
-went non-finite; the flag is sticky until reset().
+is raised when a weight sits on the projection bound, u on the command limit, the residual
+stays above ``diverge_residual`` × the range of v seen so far for ``diverge_steps`` steps, or
+the net output went non-finite; the flag is sticky until reset().
 """
 
 from __future__ import annotations
@@ -234,35 +238,62 @@ class SlopeEstimator:
 
 
 # ----------------------------------------------------------------------------- DRNNC
+# Layout of the DRNNC's parameter vector ``par`` and state vector ``st`` (one numba call per step).
+(_P_MODEL_A, _P_MODEL_C, _P_MODEL_B1, _P_USE_MODEL, _P_ANTICIPATE, _P_SAFETY, _P_MU, _P_EPS,
+ _P_DU_MAX, _P_LIMIT, _P_CMD_LIMIT, _P_BIAS, _P_SIZE) = range(13)
+(_S_U1, _S_U2, _S_V1, _S_V2, _S_W0, _S_W1, _S_W2, _S_FRESH, _S_LATCHED, _S_BRANCH, _S_YS,
+ _S_ETA, _S_WMAX, _S_SIZE) = range(14)
+
+
 @njit(cache=True)
-def _normalised_learn(W_I, W_o, X, Q, p, P, v, u, u_prev, v_prev, w0, w1, w2, latched,
-                      model_alpha, model_c, model_b1, use_model, anticipate, predict_target, safety,
-                      mu, eps, du_max, limit, lam, du_ref, du_min, p_cov):
-    """Fused learn() of the normalised rule (one numba call per step, see DRNNCompensator)."""
-    rls_update(p, P, u - u_prev, u_prev, v_prev, v - v_prev, lam, du_ref, du_min, p_cov)
-    if use_model:
-        alpha, c, b1 = model_alpha, model_c, model_b1
+def _normalised_step(W_I, W_o, X, S, Q, inp, p, P, par, st, w, lam, du_ref, du_min, p_cov):
+    """u(k) of the normalised rule for the desired output w(k), adapting the net (see the class).
+
+    Uses u(k−1), u(k−2), v(k−1), v(k−2) from ``st``: the slope estimate learns from the
+    last measured move, the branch solver gives δu* for the target w(k) itself, and the
+    weights move along ∂O/∂W so that O(k) = u(k−1) + δu* to first order.
+    """
+    u1, u2, v1, v2 = st[_S_U1], st[_S_U2], st[_S_V1], st[_S_V2]
+    if st[_S_FRESH] != 0.0:
+        rls_update(p, P, u1 - u2, u2, v2, v1 - v2, lam, du_ref, du_min, p_cov)
+    if par[_P_USE_MODEL] != 0.0:
+        alpha, c, b1 = par[_P_MODEL_A], par[_P_MODEL_C], par[_P_MODEL_B1]
     else:
         alpha = max(0.0, p[1])
         c = p[0] / p[1] if p[1] > 1e-6 else 0.0
         b1 = p[2]
-    target = w0
-    if predict_target and math.isfinite(w1):
-        target = 2.0 * w0 - w1                                   # ŵ(k+1)
-    d = target - v
+    st[_S_W2], st[_S_W1], st[_S_W0] = st[_S_W1], st[_S_W0], w
+    d = w - v1
+    latched = st[_S_LATCHED] != 0.0
     if alpha > 0.0 and c > 0.0:
         sgn = 1.0 if d >= 0.0 else -1.0
-        travel = predicted_travel(w0, w1, w2, sgn)
-        du, code, latched, slope = _branch_kernel(d, c * u - v, alpha, c, b1, travel, latched,
-                                                  anticipate, safety, 1e-4, 1e-3, 0.01)
+        travel = predicted_travel(w, st[_S_W1], st[_S_W2], sgn)
+        du, code, latched, slope = _branch_kernel(d, c * u1 - v1, alpha, c, b1, travel, latched,
+                                                  par[_P_ANTICIPATE] != 0.0, par[_P_SAFETY],
+                                                  1e-4, 1e-3, 0.01)
     else:   # no hysteresis memory identified (yet): a single slope B̂1
         slope = b1 if abs(b1) > 1e-3 else 1.0
         du, code = d / slope, 1
+    du_max = par[_P_DU_MAX]
     du = min(du_max, max(-du_max, du))
+    # Forward pass with I(k), then the normalised step (5.9)/(5.10) towards u(k−1) + δu*,
+    # then the output of the updated net from the same recurrent state: that is u(k).
+    X0 = X.copy()
+    Q0 = Q.copy()
+    inp[0], inp[1], inp[2] = w, v1, par[_P_BIAS]
+    o = drnn_forward(W_I, W_o, X, S, Q, inp)
     go, gi = drnn_grad_norm_sq(W_o, X, Q, True)
-    eta = normalised_rate(mu, go + gi, 1.0, eps)                 # (5.10) scaled by μ, y_s folded in δu*
-    wmax = drnn_update(W_I, W_o, X, Q, du, eta, eta, True, limit)
-    return code, latched, slope, eta, wmax
+    eta = normalised_rate(par[_P_MU], go + gi, 1.0, par[_P_EPS])   # y_s folded into δu*
+    st[_S_WMAX] = drnn_update(W_I, W_o, X, Q, u1 + du - o, eta, eta, True, par[_P_LIMIT])
+    X[:] = X0
+    Q[:] = Q0
+    o = drnn_forward(W_I, W_o, X, S, Q, inp)
+    lim = par[_P_CMD_LIMIT]
+    u = min(lim, max(-lim, o))
+    st[_S_U2], st[_S_U1], st[_S_FRESH] = u1, u, 0.0
+    st[_S_LATCHED] = 1.0 if latched else 0.0
+    st[_S_BRANCH], st[_S_YS], st[_S_ETA] = code, slope, eta
+    return o, u
 
 
 class DRNNCompensator(Compensator):
@@ -271,7 +302,7 @@ class DRNNCompensator(Compensator):
     Parameters
     ----------
     n_hidden : int
-        Hidden neurons (thesis: 7).
+        Hidden neurons, >= 1 (thesis: 7).
     learning_rule : {"normalised", "thesis"}
         See module docstring.
     init_weight : float
@@ -281,23 +312,23 @@ class DRNNCompensator(Compensator):
     theta : float or None
         Θ of (5.31–5.33) (thesis rule). None: the running max of 1, |w|, |v|, |u|.
     omega : float
-        Ω of (5.33).
+        Ω of (5.33), in (0, 1).
     mu, eps : float
-        Normalised rate μ/(ε + y_s²‖∂O/∂W‖²) (normalised rule).
+        Normalised rate μ/(ε + y_s²‖∂O/∂W‖²) (normalised rule), 0 < μ < 2 (5.16), ε > 0.
     sensitivity : {"estimated", "model"}
         Slope source for the normalised rule: on-line RLS (:class:`SlopeEstimator`) or the
         given ``model_params`` = (α, c, B1).
-    trend_input : bool
-        Add the input (w(k) − w(k−1)) / ts_scale (anticipation feature; 4 input nodes).
+    anticipate, safety : bool, float
+        Reverse u early before a turning point of w, when the predicted remaining rise of w
+        is <= (1 + safety)·R(ζ) (see :func:`duhem_branch_step`); safety >= 0.
     weight_limit : float
-        Projection bound of every weight.
+        Projection bound of every weight, > 0.
     du_max : float
-        Largest per-step command correction δu*.
+        Largest per-step command correction δu*, command units, > 0.
     command_limit : float
-        |u| is clipped to this.
+        |u| is clipped to this, command units, > 0.
     diverge_residual, diverge_steps : float, int
-        ``diverged`` is raised when |w − v| exceeds diverge_residual × (range of w seen so far)
-        for more than diverge_steps consecutive steps (a run-away, not a transient).
+        Run-away test, see :meth:`_check`.
     """
 
     name = "drnn"
@@ -306,7 +337,6 @@ class DRNNCompensator(Compensator):
                  bias: float = 1.0, theta: float | None = None, omega: float = 0.9,
                  mu: float = 1.0, eps: float = 1e-9, sensitivity: str = "estimated",
                  model_params: tuple[float, float, float] | None = None, anticipate: bool = True,
-                 predict_target: bool = True, trend_input: bool = False, ts_scale: float = 1e-3,
                  weight_limit: float = 100.0, du_max: float = 0.1, command_limit: float = 1e3,
                  diverge_residual: float = 0.5, diverge_steps: int = 200, safety: float = 0.3) -> None:
         if learning_rule not in ("normalised", "thesis"):
@@ -316,130 +346,172 @@ class DRNNCompensator(Compensator):
         if sensitivity == "model" and model_params is None:
             raise ValueError("sensitivity='model' needs model_params=(alpha, c, b1)")
         if not 0.0 < mu < 2.0:
-            raise ValueError(f"mu must be in (0, 2) for ΔV < 0 (5.16), got {mu}")
+            raise ValueError(f"mu = {mu!r} is outside (0, 2) required for ΔV < 0 (5.16)")
+        for pname, value in (("weight_limit", weight_limit), ("du_max", du_max),
+                             ("command_limit", command_limit), ("diverge_residual", diverge_residual),
+                             ("eps", eps)):
+            if not value > 0.0:
+                raise ValueError(f"{pname} = {value!r} is outside (0, inf)")
+        if int(diverge_steps) != diverge_steps or diverge_steps < 1:
+            raise ValueError(f"diverge_steps = {diverge_steps!r} must be an integer >= 1")
+        if not safety >= 0.0:
+            raise ValueError(f"safety = {safety!r} is outside [0, inf)")
         self.learning_rule, self.sensitivity = learning_rule, sensitivity
         self.model_params = tuple(float(x) for x in model_params) if model_params else None
-        self.bias, self.theta_fixed, self.omega = float(bias), theta, float(omega)
-        self.mu, self.eps = float(mu), float(eps)
-        self.anticipate, self.predict_target, self.safety = bool(anticipate), bool(predict_target), float(safety)
-        self.trend_input, self.ts_scale = bool(trend_input), float(ts_scale)
-        self.du_max, self.command_limit = float(du_max), float(command_limit)
+        self.theta_fixed, self.omega = theta, float(omega)
+        self._par = np.zeros(_P_SIZE)
+        if self.model_params:
+            self._par[_P_MODEL_A:_P_MODEL_B1 + 1] = self.model_params
+        self._par[_P_USE_MODEL] = float(sensitivity == "model")
+        self._par[_P_BIAS], self._par[_P_EPS] = float(bias), float(eps)
+        self._par[_P_LIMIT] = float(weight_limit)
+        self.anticipate, self.safety, self.mu = anticipate, safety, mu
+        self.du_max, self.command_limit = du_max, command_limit
         self.diverge_residual, self.diverge_steps = float(diverge_residual), int(diverge_steps)
-        n_in = 4 if trend_input else 3
-        self.net = DiagonalRecurrentNet(n_in, n_hidden, init_weight, weight_limit=weight_limit)
+        self.net = DiagonalRecurrentNet(3, n_hidden, init_weight, weight_limit=weight_limit)
         self.slopes = SlopeEstimator()
+        self._st = np.zeros(_S_SIZE)
         self.reset()
+
+    # -- live parameters (``drnn.mu`` etc. may change while the loop runs): kept in the kernel's vector
+    def _live(index: int, kind=float, doc: str = ""):
+        def get(self):
+            return kind(self._par[index])
+
+        def set_(self, value):
+            self._par[index] = float(value)
+        return property(get, set_, doc=doc)
+
+    mu = _live(_P_MU, doc="μ of the normalised rate")
+    safety = _live(_P_SAFETY, doc="anticipation margin")
+    anticipate = _live(_P_ANTICIPATE, bool, "reverse early before a turning point of w")
+    du_max = _live(_P_DU_MAX, doc="largest per-step command correction")
+    command_limit = _live(_P_CMD_LIMIT, doc="|u| is clipped to this")
+    bias = _live(_P_BIAS, doc="bias input")
+    del _live
+
+    @property
+    def u(self) -> float:
+        """u(k) of the last step."""
+        return self._st.item(_S_U1)
+
+    @property
+    def v_prev(self) -> float:
+        """The last learned actuator output v(k)."""
+        return self._st.item(_S_V1)
 
     # -- interface
     def reset(self) -> None:
         self.net.reset()
         self.slopes.reset()
-        self.v_prev = 0.0
-        self.u = 0.0
-        self.u_applied_prev = 0.0
+        self._st[:] = 0.0
+        self._st[_S_W0:_S_W2 + 1] = math.nan   # no history of w: no turning-point prediction yet
+        self._st[_S_YS] = 1.0
         self.w = 0.0
-        self.w_hist = [math.nan, math.nan, math.nan]
-        self.latched = False
-        self.branch_code = 0
         self.residual = 0.0
-        self.y_s = 1.0
         self.theta_run = 1.0
-        self.eta = 0.0
         self.w_min, self.w_max = math.inf, -math.inf
+        self.v_min, self.v_max = math.inf, -math.inf
         self.diverged = False
         self.n_nonfinite = 0
         self.n_large = 0
         self._stepped = False
 
     def step(self, w: float) -> float:
+        """u(k) for w(k) (normalised rule: the net is adapted first, see the module docstring)."""
         w = float(w)
+        st = self._st
         if not math.isfinite(w):
             self.n_nonfinite += 1
             self._stepped = False
-            return self.u
+            return st.item(_S_U1)
         self.w = w
-        wh = self.w_hist
-        wh[2], wh[1], wh[0] = wh[1], wh[0], w
         if w < self.w_min:
             self.w_min = w
         if w > self.w_max:
             self.w_max = w
-        net, inp = self.net, self.net.I
-        inp[0], inp[1], inp[2] = w, self.v_prev, self.bias
-        if self.trend_input:
-            inp[3] = 0.0 if not math.isfinite(wh[1]) else (w - wh[1]) / self.ts_scale
-        o = drnn_forward(net.W_I, net.W_o, net.X, net.S, net.Q, inp)
+        net, sl = self.net, self.slopes
+        if self.learning_rule == "thesis":
+            inp = net.I
+            inp[0], inp[1], inp[2] = w, st.item(_S_V1), self.bias
+            o = drnn_forward(net.W_I, net.W_o, net.X, net.S, net.Q, inp)
+            u = min(self.command_limit, max(-self.command_limit, o))
+            st[_S_U2], st[_S_U1] = st[_S_U1], u
+        else:
+            o, u = _normalised_step(net.W_I, net.W_o, net.X, net.S, net.Q, net.I, sl.p, sl.P,
+                                    self._par, st, w, sl.lam, sl.du_ref, sl.du_min, sl.p_cov)
+            net.max_abs_weight = st.item(_S_WMAX)
         if not math.isfinite(o):     # cannot happen with bounded weights; never pass it on
             net.reset_state()
             self.n_nonfinite += 1
             self.diverged = True
             self._stepped = False
-            return self.u
+            st[_S_U1] = st[_S_U2]
+            return st.item(_S_U1)
         net.output = o
-        self.u_applied_prev = self.u
-        self.u = min(self.command_limit, max(-self.command_limit, o))
         self._stepped = True
-        return self.u
+        return u
 
     def learn(self, v: float) -> None:
+        """Take v(k): residual e(k) = w(k) − v(k), thesis update (5.34), run-away check."""
         v = float(v)
         if not math.isfinite(v):
             self.n_nonfinite += 1
             return
-        if not self._stepped:
-            self.v_prev = v
+        st = self._st
+        st[_S_V2], st[_S_V1] = st[_S_V1], v
+        if not self._stepped:    # no command of ours produced this v: not a slope sample
+            st[_S_V2], st[_S_FRESH] = v, 0.0
             return
         self._stepped = False
+        st[_S_FRESH] = 1.0
         e = self.w - v
         self.residual = e
         if self.learning_rule == "thesis":
-            self.theta_run = max(self.theta_run, abs(self.w), abs(v), abs(self.u))
-            self._learn_thesis(e)
-        else:
-            self._learn_normalised(v)
-        self.v_prev = v
-        self._check(e)
+            self.theta_run = max(self.theta_run, abs(self.w), abs(v), abs(st.item(_S_U1)))
+            theta = self.theta_fixed if self.theta_fixed is not None else self.theta_run
+            eta = lr_compensator_thesis(self.net.n_inputs, self.net.n_hidden, theta, self.omega)[2]  # (5.33)
+            st[_S_ETA] = eta
+            self.net.update(e, eta, eta)                                                          # (5.34a/b)
+        self._check(e, v)
 
-    def _learn_thesis(self, e: float) -> None:
-        theta = self.theta_fixed if self.theta_fixed is not None else self.theta_run
-        n_l, n_h = self.net.n_inputs, self.net.n_hidden
-        self.eta = lr_compensator_thesis(n_l, n_h, theta, self.omega)[2]          # (5.33)
-        self.y_s = 1.0
-        self.net.update(e, self.eta, self.eta)                                    # (5.34a/b)
+    def _check(self, e: float, v: float) -> None:
+        """Raise the sticky ``diverged`` flag on a run-away.
 
-    def _learn_normalised(self, v: float) -> None:
-        n, sl, mp = self.net, self.slopes, self.model_params or (0.0, 0.0, 0.0)
-        w0, w1, w2 = self.w_hist
-        code, self.latched, self.y_s, self.eta, n.max_abs_weight = _normalised_learn(
-            n.W_I, n.W_o, n.X, n.Q, sl.p, sl.P, v, self.u, self.u_applied_prev, self.v_prev,
-            w0, w1, w2, self.latched, mp[0], mp[1], mp[2], self.sensitivity == "model",
-            self.anticipate, self.predict_target, self.safety, self.mu, self.eps, self.du_max,
-            n.weight_limit, sl.lam, sl.du_ref, sl.du_min, sl.p_cov)
-        self.branch_code = code
-
-    def _check(self, e: float) -> None:
-        lim = self.net.weight_limit
-        span = max(self.w_max - self.w_min, 1e-6)
-        if abs(e) > self.diverge_residual * span and span > 1e-3:
+        Three signs: a weight on its projection bound; u on ``command_limit``; or |e| above
+        ``diverge_residual`` × min(range of w, range of the achieved v) for more than
+        ``diverge_steps`` consecutive steps (counted once w has moved by 1e-3). The smaller
+        range is the scale: a controller that winds up behind a compensator that has lost
+        the actuator inflates the range of w with the very error it should reveal (example
+        7.3 before the fix: |w − v| of 4e10 stayed below half the range of w), and a stuck
+        actuator has no range of v at all.
+        """
+        if v < self.v_min:
+            self.v_min = v
+        if v > self.v_max:
+            self.v_max = v
+        span_w = self.w_max - self.w_min
+        scale = max(min(span_w, self.v_max - self.v_min), 1e-3)
+        if span_w > 1e-3 and abs(e) > self.diverge_residual * scale:
             self.n_large += 1
         else:
             self.n_large = 0
-        if self.n_large > self.diverge_steps or (
-                math.isfinite(lim) and self.net.max_abs_weight >= lim):
+        if (self.n_large > self.diverge_steps or self.net.max_abs_weight >= self.net.weight_limit
+                or abs(self._st.item(_S_U1)) >= self.command_limit):
             self.diverged = True
 
     def diagnostics(self) -> dict:
         alpha, c, b1 = self.slopes.params()
-        return {"residual": self.residual, "u": self.u, "diverged": self.diverged,
-                "weight_norm": self.net.weight_norm(), "eta": self.eta, "y_s": self.y_s,
-                "branch": BRANCHES[self.branch_code], "nonfinite_inputs": self.n_nonfinite,
+        st = self._st
+        return {"residual": self.residual, "u": st.item(_S_U1), "diverged": self.diverged,
+                "weight_norm": self.net.max_abs_weight, "eta": st.item(_S_ETA), "y_s": st.item(_S_YS),
+                "branch": BRANCHES[int(st[_S_BRANCH])], "nonfinite_inputs": self.n_nonfinite,
                 "alpha_hat": alpha, "c_hat": c, "b1_hat": b1}
 
     def state_dict(self) -> dict:
-        """Weights, recurrent state and slope estimate as float64 arrays."""
+        """Weights, recurrent state, slope estimate and the step memory as float64 arrays."""
         d = {k: np.asarray(x) for k, x in self.net.state_dict().items()}
-        d.update(slope_p=self.slopes.p.copy(), slope_P=self.slopes.P.copy(),
-                 v_prev=np.array(self.v_prev), u=np.array(self.u))
+        d.update(slope_p=self.slopes.p.copy(), slope_P=self.slopes.P.copy(), memory=self._st.copy())
         return d
 
     def load_state_dict(self, state: dict) -> None:
@@ -450,8 +522,9 @@ class DRNNCompensator(Compensator):
         if p.shape != (3,) or P.shape != (3, 3) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(P))):
             raise ValueError(f"slope estimator state needs finite slope_p (3,) and slope_P (3, 3), "
                              f"got {p.shape} and {P.shape}")
-        vals = {k: float(state.get(k, getattr(self, k))) for k in ("v_prev", "u")}
-        if not all(math.isfinite(x) for x in vals.values()):
-            raise ValueError(f"non-finite v_prev/u in state: {vals}")
+        mem = np.array(state.get("memory", self._st), dtype=float)
+        if mem.shape != (_S_SIZE,) or not np.all(np.isfinite(mem[:_S_W0])):
+            raise ValueError(f"memory must be a finite ({_S_SIZE},) array, got shape {mem.shape}")
         self.slopes.p, self.slopes.P = p, P
-        self.v_prev, self.u = vals["v_prev"], vals["u"]
+        self.net.max_abs_weight = self.net.weight_norm()
+        self._st[:] = mem

@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 
 from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator
-from hysteresis_control.core.hysteresis import DuhemHysteresis
+from hysteresis_control.core.gnnc import GaussianNetworkController
+from hysteresis_control.core.hysteresis import DuhemHysteresis, Limits
+from hysteresis_control.core.plant import EXAMPLE_PLANTS, DiscreteTransferFunction
+from hysteresis_control.core.references import FadeIn, Sine
+from hysteresis_control.core.simulator import ClosedLoop
 
 
 def _loop(comp, w):
@@ -60,6 +64,36 @@ def test_runaway_flag():
         comp.step(math.sin(k * 1e-2))
         comp.learn(5.0)                    # an actuator stuck far away
     assert comp.diagnostics()["diverged"]
+
+
+def test_runaway_behind_a_winding_up_controller_is_flagged():
+    # Example 7.3's run-away: v saturated, w oscillating with a growing amplitude. |w − v|
+    # never exceeds half the range of w for long (it is half of it only at the peaks), so
+    # the range of w alone is no scale for the residual.
+    comp = DRNNCompensator(diverge_steps=100)
+    h = DuhemHysteresis(command_limits=Limits(-10.0, 10.0))
+    for k in range(1, 3000):
+        w = 5.0 * 1.002 ** k * math.sin(0.3 * k)
+        comp.learn(h.step(comp.step(w)))
+        if comp.diverged:
+            break
+    assert comp.diverged and k < 3000
+
+
+def test_example_7_3_loop_does_not_run_away():
+    # Third-order plant behind the GNNC: its s loop (~440 rad/s) reacts to any lag in
+    # w -> v. Before the step-time update the DRNN ran away at t = 5 s (|w - v| -> 1e16).
+    num, den, delay, gain = EXAMPLE_PLANTS["third_order"]
+    ctrl = GaussianNetworkController(order=3, k_d=220.0, k_a=0.01, k_sl=20.0, gamma=0.1,
+                                     h_max=10.0, region_nodes=(11, 11, 16))
+    comp = DRNNCompensator()
+    loop = ClosedLoop(ctrl, comp, DuhemHysteresis(command_limits=Limits(-10.0, 10.0)),
+                      DiscreteTransferFunction(num, den, delay, gain), FadeIn(Sine(), 2.0))
+    traj = loop.run(duration=7.0)
+    after = traj["t"] >= 3.5
+    assert not comp.diverged
+    assert np.max(np.abs(traj["compensation_error"][after])) < 0.05
+    assert np.max(np.abs(traj["tracking_error"][after])) < 1e-3
 
 
 def test_state_dict_roundtrip_and_wrong_shape_rejected():
