@@ -126,6 +126,13 @@ class LoopNode(Node):
     def apply_parameter(self, name: str, value: Any) -> None:  # pragma: no cover - per node
         raise NotImplementedError
 
+    def set_parameters_atomically(self, parameter_list: Sequence[Parameter]) -> SetParametersResult:
+        """Check against the table first (the parameter services call this, once per parameter
+        for ``set_parameters``): rclpy's descriptor check runs before the callbacks and its
+        refusal names neither the node nor the allowed range of a wrong-typed value."""
+        result = self._validate_change(parameter_list)
+        return super().set_parameters_atomically(parameter_list) if result.successful else result
+
     def _validate_change(self, params: Sequence[Parameter]) -> SetParametersResult:
         candidate = dict(self.values)
         for p in params:
@@ -191,11 +198,13 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
     A parameter problem at start-up is printed once, naming node, parameter, value and
     range, and the process exits with status 2.
     """
-    rclpy.init(args=args)
     nodes: list[Node] = []
     status = 0
     try:
+        # Before rclpy.init: rcl refuses some files (a key without a value) with a bare
+        # RCLError traceback that names neither node nor parameter.
         check_command_line(sys.argv if args is None else args)
+        rclpy.init(args=args)
         for factory in factories:
             nodes.append(factory())
         (spin or _spin_default)(nodes)
