@@ -24,12 +24,16 @@ gnnc_controller:
     reference.kind: sine
     reference.amplitude: 1.0
     reference.omega: 1.0
+    reference.fade_in: 2.0       # s: x_d starts at rest (quintic smoothstep)
     controller.kind: gnnc
     gnnc.order: 2
     gnnc.k_d: 100.0
-    gnnc.k_a: 50.0
+    gnnc.k_a: 2000.0     # as examples 7.1/7.2 (thesis 50): max |x - x_d| after 1 period 4.0e-3 -> 4.4e-4
     gnnc.k_sl: 10.0
     gnnc.phi: 0.005
+    gnnc.lam: 20.0
+    gnnc.gamma: 0.1
+    gnnc.h_max: 10.0
 
 drnn_compensator:
   ros__parameters:

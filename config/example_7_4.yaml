@@ -2,6 +2,9 @@
 # Standard ROS 2 parameter file: `ros2 run hysteresis_control <node> --ros-args --params-file THIS`,
 # `hysteresis-control simulate --config THIS` and `hysteresis-control bringup --config THIS` read it alike.
 # Every parameter, its range and whether it can change at run time: `hysteresis-control params`.
+# Tuned to max |x - x_d| <= 0.001 after the first reference period with the DRNN compensator
+# (thesis claim: 0.005); values that differ from the thesis say so and why. The thesis's own
+# gains are the 'thesis' variant of `hysteresis-control reproduce` (tools/reproduce/chapter7.py).
 /**:
   ros__parameters:
     ts: 0.001            # s, the thesis's sample time
@@ -28,16 +31,22 @@ gnnc_controller:
     reference.amplitude: 1.0
     reference.weights: [0.5, 0.5]
     reference.omegas: [1.0, 0.3333333333333333]
+    reference.fade_in: 2.0       # s: x_d starts at rest (quintic smoothstep), inside the excluded first period
     controller.kind: gnnc
     gnnc.order: 3
-    gnnc.k_d: 220.0
-    gnnc.k_a: 10.0
-    gnnc.k_sl: 30.0
-    gnnc.phi: 0.005
+    gnnc.k_d: 220.0      # thesis
+    gnnc.k_a: 10.0       # thesis
+    gnnc.k_sl: 30.0      # thesis
+    gnnc.phi: 0.005      # thesis
+    gnnc.gamma: 0.1      # not in the thesis (default 1): with 1 and m_3 = 11 the faded-in start drives
+                         # h_hat up, w chatters, and the DRNN falls back and the loop diverges at t ~ 2 s
+    gnnc.h_max: 10.0     # not in the thesis; bounds h_hat near 1/b ~ 0.5
     gnnc.beta: 2.0
     gnnc.theta: 2.0
     gnnc.truncation: 4
-    gnnc.region_nodes: [11.0]  # N = (2(11+4)+1)^2 = 961 nodes for n = 2
+    gnnc.region_nodes: [11.0, 11.0, 16.0]  # thesis-sized in x, x'; stretched along x'' (|x''| <= 1.67 in A_d)
+                         # so the fade-in's x_d'' (up to ~1.2) stays out of the sliding band, where
+                         # k_sl/phi = 4000 gives a loop gain of 8 per sample and chatters. N = 31*31*41
 
 drnn_compensator:
   ros__parameters:
