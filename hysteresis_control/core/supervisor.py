@@ -2,13 +2,15 @@
 
 When the wrapped compensator reports ``diverged`` (its residual or weights ran away,
 see :class:`~hysteresis_control.core.compensator.DRNNCompensator`), the loop falls
-back to pass-through (u = w: the controller's sliding term alone fights the
+back to pass-through (u = w, clipped to the learner's ``command_limit``: the controller's sliding term alone fights the
 hysteresis, as in Fig. 2.2), the learner is reset to its initial weights, and after
 ``holdoff_steps`` it takes over again and relearns. The simulator and the node use
 this same object, so a lock-step run and a simulation fall back at the same step.
 """
 
 from __future__ import annotations
+
+import math
 
 from hysteresis_control.core.inverse import PassThrough
 
@@ -44,7 +46,11 @@ class SupervisedCompensator:
         return self.remaining > 0
 
     def step(self, w: float) -> float:
-        return self.fallback.step(w) if self.remaining else self.inner.step(w)
+        if not self.remaining:
+            return self.inner.step(w)
+        # The compensator's command limit holds in safe mode too.
+        limit = getattr(self.inner, "command_limit", math.inf)
+        return min(limit, max(-limit, self.fallback.step(w)))
 
     def learn(self, v: float) -> None:
         if self.remaining:
