@@ -227,7 +227,7 @@ class SlopeEstimator:
 
     def params(self) -> tuple[float, float, float]:
         """(α̂, ĉ, B̂1); α̂ clipped at 0, ĉ = p1/p2 (0 if α̂ ≈ 0)."""
-        p1, p2, p3 = self.p
+        p1, p2, p3 = self.p.tolist()
         alpha = max(0.0, p2)
         c = p1 / p2 if p2 > 1e-6 else 0.0
         return alpha, c, p3
@@ -240,13 +240,14 @@ class SlopeEstimator:
 # ----------------------------------------------------------------------------- DRNNC
 # Layout of the DRNNC's parameter vector ``par`` and state vector ``st`` (one numba call per step).
 (_P_MODEL_A, _P_MODEL_C, _P_MODEL_B1, _P_USE_MODEL, _P_ANTICIPATE, _P_SAFETY, _P_MU, _P_EPS,
- _P_DU_MAX, _P_LIMIT, _P_CMD_LIMIT, _P_BIAS, _P_SIZE) = range(13)
+ _P_DU_MAX, _P_LIMIT, _P_CMD_LIMIT, _P_BIAS, _P_RLS_LAM, _P_RLS_DU_REF, _P_RLS_DU_MIN, _P_RLS_P_COV,
+ _P_SIZE) = range(17)
 (_S_U1, _S_U2, _S_V1, _S_V2, _S_W0, _S_W1, _S_W2, _S_FRESH, _S_LATCHED, _S_BRANCH, _S_YS,
  _S_ETA, _S_WMAX, _S_SIZE) = range(14)
 
 
 @njit(cache=True)
-def _normalised_step(W_I, W_o, X, S, Q, inp, p, P, par, st, w, lam, du_ref, du_min, p_cov):
+def _normalised_step(W_I, W_o, X, S, Q, p, P, par, st, w):
     """u(k) of the normalised rule for the desired output w(k), adapting the net (see the class).
 
     Uses u(k−1), u(k−2), v(k−1), v(k−2) from ``st``: the slope estimate learns from the
@@ -255,7 +256,8 @@ def _normalised_step(W_I, W_o, X, S, Q, inp, p, P, par, st, w, lam, du_ref, du_m
     """
     u1, u2, v1, v2 = st[_S_U1], st[_S_U2], st[_S_V1], st[_S_V2]
     if st[_S_FRESH] != 0.0:
-        rls_update(p, P, u1 - u2, u2, v2, v1 - v2, lam, du_ref, du_min, p_cov)
+        rls_update(p, P, u1 - u2, u2, v2, v1 - v2, par[_P_RLS_LAM], par[_P_RLS_DU_REF],
+                   par[_P_RLS_DU_MIN], par[_P_RLS_P_COV])
     if par[_P_USE_MODEL] != 0.0:
         alpha, c, b1 = par[_P_MODEL_A], par[_P_MODEL_C], par[_P_MODEL_B1]
     else:
@@ -280,7 +282,7 @@ def _normalised_step(W_I, W_o, X, S, Q, inp, p, P, par, st, w, lam, du_ref, du_m
     # then the output of the updated net from the same recurrent state: that is u(k).
     X0 = X.copy()
     Q0 = Q.copy()
-    inp[0], inp[1], inp[2] = w, v1, par[_P_BIAS]
+    inp = np.array((w, v1, par[_P_BIAS]))
     o = drnn_forward(W_I, W_o, X, S, Q, inp)
     go, gi = drnn_grad_norm_sq(W_o, X, Q, True)
     eta = normalised_rate(par[_P_MU], go + gi, 1.0, par[_P_EPS])   # y_s folded into δu*
@@ -369,7 +371,8 @@ class DRNNCompensator(Compensator):
         self.du_max, self.command_limit = du_max, command_limit
         self.diverge_residual, self.diverge_steps = float(diverge_residual), int(diverge_steps)
         self.net = DiagonalRecurrentNet(3, n_hidden, init_weight, weight_limit=weight_limit)
-        self.slopes = SlopeEstimator()
+        self.slopes = sl = SlopeEstimator()
+        self._par[_P_RLS_LAM:_P_RLS_P_COV + 1] = sl.lam, sl.du_ref, sl.du_min, sl.p_cov
         self._st = np.zeros(_S_SIZE)
         self.reset()
 
@@ -415,6 +418,7 @@ class DRNNCompensator(Compensator):
         self.diverged = False
         self.n_nonfinite = 0
         self.n_large = 0
+        self._weight_peak = 0.0
         self._stepped = False
 
     def step(self, w: float) -> float:
@@ -438,9 +442,10 @@ class DRNNCompensator(Compensator):
             u = min(self.command_limit, max(-self.command_limit, o))
             st[_S_U2], st[_S_U1] = st[_S_U1], u
         else:
-            o, u = _normalised_step(net.W_I, net.W_o, net.X, net.S, net.Q, net.I, sl.p, sl.P,
-                                    self._par, st, w, sl.lam, sl.du_ref, sl.du_min, sl.p_cov)
+            before = net.max_abs_weight     # a weight on the bound counts even if this step leaves it
+            o, u = _normalised_step(net.W_I, net.W_o, net.X, net.S, net.Q, sl.p, sl.P, self._par, st, w)
             net.max_abs_weight = st.item(_S_WMAX)
+            self._weight_peak = max(before, net.max_abs_weight)
         if not math.isfinite(o):     # cannot happen with bounded weights; never pass it on
             net.reset_state()
             self.n_nonfinite += 1
@@ -496,16 +501,17 @@ class DRNNCompensator(Compensator):
             self.n_large += 1
         else:
             self.n_large = 0
-        if (self.n_large > self.diverge_steps or self.net.max_abs_weight >= self.net.weight_limit
+        peak = max(self._weight_peak, self.net.max_abs_weight)
+        if (self.n_large > self.diverge_steps or peak >= self.net.weight_limit
                 or abs(self._st.item(_S_U1)) >= self.command_limit):
             self.diverged = True
 
     def diagnostics(self) -> dict:
         alpha, c, b1 = self.slopes.params()
-        st = self._st
-        return {"residual": self.residual, "u": st.item(_S_U1), "diverged": self.diverged,
-                "weight_norm": self.net.max_abs_weight, "eta": st.item(_S_ETA), "y_s": st.item(_S_YS),
-                "branch": BRANCHES[int(st[_S_BRANCH])], "nonfinite_inputs": self.n_nonfinite,
+        branch, y_s, eta = self._st[_S_BRANCH:_S_ETA + 1].tolist()
+        return {"residual": self.residual, "u": self._st.item(_S_U1), "diverged": self.diverged,
+                "weight_norm": self.net.max_abs_weight, "eta": eta, "y_s": y_s,
+                "branch": BRANCHES[int(branch)], "nonfinite_inputs": self.n_nonfinite,
                 "alpha_hat": alpha, "c_hat": c, "b1_hat": b1}
 
     def state_dict(self) -> dict:

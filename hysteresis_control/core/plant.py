@@ -7,7 +7,6 @@ never needs an algebraic loop.
 
 from __future__ import annotations
 
-from collections import deque
 from typing import Sequence
 
 import numpy as np
@@ -75,20 +74,25 @@ class DiscreteTransferFunction:
         return len(self.a)
 
     def reset(self) -> None:
-        self._y = deque([self.y0] * max(len(self.a), 1), maxlen=max(len(self.a), 1))
-        self._v = deque([0.0] * (self.delay + len(self.b)), maxlen=self.delay + len(self.b))
+        # Plain lists, newest first: at these lengths (2–4) insert/pop beat a deque's indexing.
+        self._y = [self.y0] * max(len(self.a), 1)        # _y[i] = y(k-i)
+        self._v = [0.0] * (self.delay - 1 + len(self.b))  # _v[i] = v(k-i) once v(k) is in
+        self._v_window = slice(self.delay - 1, None)
         self.output = self.y0
 
     def step(self, v: float) -> float:
         """Apply v(k); return y(k+1)."""
-        self._v.appendleft(float(v))  # _v[i] = v(k - i)
-        # y(k+1) = -sum a_i y(k+1-i) + sum b_j v(k+1-d-j)
+        vh, yh = self._v, self._y
+        vh.pop()
+        vh.insert(0, float(v))
+        # y(k+1) = sum b_j v(k+1-d-j) - sum a_i y(k+1-i), summed in this order
         acc = 0.0
-        for j, bj in enumerate(self.b):
-            acc += bj * self._v[self.delay - 1 + j]
-        for i, ai in enumerate(self.a):
-            acc -= ai * self._y[i]
-        self._y.appendleft(acc)  # _y[i] = y(k+1-i)
+        for bj, vj in zip(self.b, vh[self._v_window]):
+            acc += bj * vj
+        for ai, yi in zip(self.a, yh):
+            acc -= ai * yi
+        yh.pop()
+        yh.insert(0, acc)
         self.output = acc
         return acc
 
