@@ -1,72 +1,43 @@
-"""Simulator speed on examples 7.1–7.4: steps/s and × real time (target >= 100×).
+"""Simulator speed on examples 7.1–7.4: steps/s and × real time (target >= 100×, <= 10 µs/step).
 
-Run: ``.venv/bin/python benchmarks/bench_simulator.py [seconds]``. Prints one line per
-(example, compensator) and the per-component cost of one step.
+Run: ``.venv/bin/python benchmarks/bench_simulator.py [seconds]``. Each example is built from
+its config file exactly as ``hysteresis-control simulate`` and the nodes build it
+(``build.build_loop(params.node_parameters(path))``, DRNN compensator), warmed up (numba
+compile / cache load), then timed with ``perf_counter`` over ``seconds`` simulated (>= 20).
 """
 
 from __future__ import annotations
 
-import math
 import sys
 import time
-import timeit
+from pathlib import Path
 
-from hysteresis_control.core.gnnc import GaussianNetworkController
-from hysteresis_control.core.hysteresis import DuhemHysteresis
-from hysteresis_control.core.plant import EXAMPLE_PLANTS, DiscreteTransferFunction
-from hysteresis_control.core.simulator import ClosedLoop, DivergenceError
-from hysteresis_control.tools.reproduce.chapter7 import (EXAMPLES, THESIS_NETWORK, FadeIn,
-                                                         _compensator)
+from hysteresis_control import build, params
+from hysteresis_control.core.simulator import DivergenceError
 
-TS = 1e-3
+CONFIG = Path(__file__).resolve().parent.parent / "config"
+EXAMPLES = ("7.1", "7.2", "7.3", "7.4")
 
 
-def bench_loop(example: str, compensator: str, seconds: float) -> tuple[float, str]:
-    """Steps per second of a ClosedLoop run of the tuned example (after warm-up), and a note.
-
-    A run that diverges is timed up to the divergence and noted.
-    """
-    ex = EXAMPLES[example]
-    num, den, delay, gain = EXAMPLE_PLANTS[ex.plant]
-
-    def make():
-        ctrl = GaussianNetworkController(order=ex.order, **THESIS_NETWORK,
-                                         **{**ex.thesis_gains, **ex.tuned_gains})
-        return ClosedLoop(ctrl, _compensator(compensator), DuhemHysteresis(),
-                          DiscreteTransferFunction(num, den, delay, gain),
-                          FadeIn(ex.reference(), 2.0), ts=TS)
-
-    make().run(duration=0.1)  # numba compile / cache load outside the timing
-    loop = make()
+def bench_example(example: str, seconds: float) -> tuple[float, float, str]:
+    """(steps/s, × real time, note) of a run of config/example_7_x.yaml after a warm-up."""
+    p = params.node_parameters(CONFIG / f"example_{example.replace('.', '_')}.yaml")
+    build.build_loop(p).run(duration=0.2)
+    loop = build.build_loop(p)
     t0 = time.perf_counter()
     try:
         steps, note = loop.run(duration=seconds).steps, ""
     except DivergenceError as err:
-        steps, note = err.trajectory.steps, f"(diverged at t = {err.step * TS:.3f} s)"
-    return steps / (time.perf_counter() - t0), note
-
-
-def bench_controller(order: int, n: int = 20000) -> float:
-    """Microseconds per GNNC step on a sine."""
-    ctrl = GaussianNetworkController(order=order)
-    k = [0]
-
-    def step():
-        k[0] += 1
-        t = k[0] * TS
-        ctrl.step(math.sin(t), 0.999 * math.sin(t))
-    step()
-    return timeit.timeit(step, number=n) / n * 1e6
+        steps, note = err.trajectory.steps, f"(diverged at t = {err.step * loop.ts:.3f} s)"
+    rate = steps / (time.perf_counter() - t0)
+    return rate, rate * loop.ts, note
 
 
 def main(seconds: float = 20.0) -> None:
-    print(f"GNNC step: n=2 {bench_controller(2):.2f} us, n=3 {bench_controller(3):.2f} us "
-          "(includes the sin() calls of the harness)")
-    print(f"{'example':8} {'compensator':14} {'steps/s':>10} {'x real time':>12}")
+    print(f"{'example':8} {'steps/s':>10} {'us/step':>8} {'x real time':>12}")
     for example in EXAMPLES:
-        for comp in ("none", "exact_inverse", "drnn"):
-            rate, note = bench_loop(example, comp, seconds)
-            print(f"{example:8} {comp:14} {rate:10.0f} {rate * TS:12.1f} {note}")
+        rate, x_rt, note = bench_example(example, seconds)
+        print(f"{example:8} {rate:10.0f} {1e6 / rate:8.2f} {x_rt:12.1f} {note}")
 
 
 if __name__ == "__main__":
