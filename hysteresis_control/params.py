@@ -190,6 +190,13 @@ _CONTROLLER = (
     P("gnnc.region_nodes", (11.0,), "half-widths m_i of the region A in mesh steps, one per state "
       "dimension or one for all (N = Π(2(m_i+l)+1), 6.31)", "", 1, 1000),
     P("gnnc.c_max", 100.0, "projection bound |ĉ_i| <= c_max of the network weights", "", 1e-9, 1e12),
+    P("pid.k_p", 1.0, "PID baseline: proportional gain", "", 0.0, 1e9, live=True),
+    P("pid.k_i", 0.0, "PID baseline: integral gain", "1/s", 0.0, 1e9, live=True),
+    P("pid.k_d", 0.0, "PID baseline: derivative gain (on the measurement)", "s", 0.0, 1e9, live=True),
+    P("pid.derivative_filter", 0.0, "PID baseline: time constant T_f of the derivative filter", "s",
+      0.0, 10.0),
+    P("pid.tracking_time", 0.05, "PID baseline: back-calculation anti-windup time constant T_t", "s",
+      1e-6, 1e3),
 )
 
 _COMPENSATOR = (
