@@ -197,7 +197,11 @@ class ActuatorPlant(LoopNode):
     def close(self) -> None:
         super().close()
         if self.started and not self.finished:
-            self.pub_stats.publish(String(data=json.dumps(self.stats(final=True))))
+            stats = json.dumps(self.stats(final=True))
+            self.get_logger().info("loop stopped: " + stats)
+            # After Ctrl-C rclpy has already shut the context down: nothing can be published.
+            if self.context.ok():
+                self.pub_stats.publish(String(data=stats))
 
 
 def main(args: list[str] | None = None) -> int:

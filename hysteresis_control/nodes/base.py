@@ -82,16 +82,19 @@ class LoopNode(Node):
         upstream re-sends the pending sample, and the loop resumes where it stopped. Only
         the named peer counts, so a recorder or viewer coming and going changes nothing.
         """
-        def present() -> bool:
-            return any(i.node_name == peer for i in self.get_subscriptions_info_by_topic(topic))
+        # By endpoint identity, not by name: the subscription of a SIGKILLed peer stays on
+        # the graph until its DDS lease expires, so the restarted one overlaps it.
+        def endpoints() -> set[tuple[int, ...]]:
+            return {tuple(i.endpoint_gid) for i in self.get_subscriptions_info_by_topic(topic)
+                    if i.node_name == peer}
 
-        state = {"seen": present()}
+        state = {"known": endpoints()}
 
         def check() -> None:
-            now = present()
-            if now and not state["seen"]:
+            now = endpoints()
+            if now - state["known"]:
                 callback()
-            state["seen"] = now
+            state["known"] = now
 
         self.create_timer(period, check)
 
