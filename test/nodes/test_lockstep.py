@@ -12,7 +12,7 @@ TOPICS = ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error
 STEPS = 600
 
 
-@pytest.mark.parametrize("config", ["/tmp/ex71_inv.yaml"])
+@pytest.mark.parametrize("config", ["example_7_1.yaml", "example_7_3.yaml"])
 def test_three_processes_match_simulator_bit_for_bit(config):
     path = CONFIG / config
     expected = build.build_loop(node_parameters(path)).run(steps=STEPS)
