@@ -1,0 +1,336 @@
+"""Executors and the spin helper every node of the loop uses.
+
+The loop exchanges one ``std_msgs/msg/Float64`` per edge and step at 1 kHz
+(ts = 1 ms, section 6.4), so per-message executor overhead, not DDS, sets the
+speed of a lock-step run. rclpy's :class:`~rclpy.executors.SingleThreadedExecutor`
+rebuilds a wait set, a generator and a :class:`~rclpy.task.Task` coroutine for
+every callback; :class:`LeanExecutor` keeps rclpy's semantics for what the nodes
+use (subscriptions, timers, services -- parameter services included --, clients,
+guard conditions, waitables such as QoS event handlers, ``create_task``) but
+reuses one wait set and calls plain callbacks directly.
+
+Nodes spin through :func:`spin_node`; ``benchmarks/bench_transport.py`` measures
+the kinds against each other.
+"""
+
+from __future__ import annotations
+
+import inspect
+from contextlib import ExitStack
+from time import monotonic_ns
+from typing import Any, Callable, Literal, Sequence
+
+from rclpy.client import Client
+from rclpy.context import Context
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+from rclpy.event_handler import EventHandler
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.service import Service
+from rclpy.subscription import Subscription
+from rclpy.task import Task
+from rclpy.waitable import NumberOfEntities, Waitable
+
+ExecutorKind = Literal["lean", "default", "events"]
+EXECUTOR_KINDS: tuple[ExecutorKind, ...] = ("lean", "default", "events")
+EVENTS_SPIN_TIMEOUT = 0.1  # s; only bounds how late a shutdown is noticed
+
+
+class LeanExecutor(Executor):
+    """Single-threaded executor that waits on one reused rcl wait set.
+
+    Differences from :class:`~rclpy.executors.SingleThreadedExecutor`, all
+    invisible to a node written for it:
+
+    * The entity lists and the wait set are rebuilt only when the executor is
+      woken (a node or entity was added or removed, or a task was created),
+      not on every wait.
+    * Every ready entity of one wait is served before the next wait, in the
+      order timers, subscriptions, clients, guard conditions, services,
+      waitables; one message is taken per ready subscription and wait.
+    * Services (parameter services included) and QoS event handlers are
+      "slow" entities: they join the wait set at most once per
+      ``slow_period``, and a wait without them never blocks longer than
+      that, so a ``set_parameters`` request is served within ``slow_period``.
+      Every publisher and subscription of a node carries two QoS event
+      handlers and every node seven services; polling them on every wait
+      cost more than the loop's own work (measured, see
+      ``benchmarks/bench_transport.py``).
+    * Plain (non-``async``) callbacks are called directly; a callback that
+      returns a coroutine, a waitable's ``execute`` and ``create_task`` work
+      run as :class:`~rclpy.task.Task` objects, resumed on every spin.
+    * Callback groups are not consulted: with one thread every callback is
+      already mutually exclusive with every other.
+
+    Parameters
+    ----------
+    context
+        The rclpy context, or ``None`` for the default context.
+    slow_period
+        Seconds, > 0: how often services and QoS event handlers are checked.
+    """
+
+    def __init__(self, *, context: Context | None = None, slow_period: float = 0.01) -> None:
+        if not slow_period > 0:
+            raise ValueError(f"slow_period={slow_period!r} must be > 0 s")
+        super().__init__(context=context)
+        self._slow_period_ns = int(slow_period * 1e9)
+        self._next_slow_ns = 0
+        self._entities: ExitStack | None = None
+        self._wait_set: Any = None
+        self._sub_handles: list[Any] = []
+        self._timer_handles: list[Any] = []
+        self._client_handles: list[Any] = []
+        self._guard_handles: list[Any] = []
+        self._service_handles: list[Any] = []
+        self._waitables: list[Waitable] = []
+        self._event_handlers: list[EventHandler] = []
+        self._by_pointer: dict[int, Any] = {}
+        self._needs_rebuild = True
+
+    def wake(self) -> None:
+        """Rebuild the wait set before the next wait (entities changed)."""
+        self._needs_rebuild = True
+        super().wake()
+
+    def create_task(self, callback: Callable[..., Any], *args: Any, **kwargs: Any) -> Task:
+        """Schedule ``callback`` (function or coroutine) to run while spinning."""
+        self._needs_rebuild = True
+        return super().create_task(callback, *args, **kwargs)
+
+    def shutdown(self, timeout_sec: float | None = None) -> bool:
+        """Stop spinning and release the entity handles held by the wait set."""
+        self._release()
+        return super().shutdown(timeout_sec)
+
+    def spin(self) -> None:
+        """Execute callbacks until the executor or its context is shut down."""
+        while self._context.ok() and not self._is_shutdown:
+            self.spin_once()
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        """Wait once and serve every entity that became ready.
+
+        Parameters
+        ----------
+        timeout_sec
+            Seconds to wait; ``None`` or negative blocks, 0 polls.
+        """
+        if self._is_shutdown or not self._context.ok():
+            return
+        self._run_tasks()
+        if self._needs_rebuild:
+            self._rebuild()
+        wait_set = self._wait_set
+        wait_set.clear_entities()
+        add = wait_set.add_subscription
+        for handle in self._sub_handles:
+            add(handle)
+        add = wait_set.add_timer
+        for handle in self._timer_handles:
+            add(handle)
+        add = wait_set.add_client
+        for handle in self._client_handles:
+            add(handle)
+        add = wait_set.add_guard_condition
+        for handle in self._guard_handles:
+            add(handle)
+        for waitable in self._waitables:
+            waitable.add_to_wait_set(wait_set)
+        timeout_nsec = -1 if timeout_sec is None or timeout_sec < 0 else int(timeout_sec * 1e9)
+        now = monotonic_ns()
+        slow = now >= self._next_slow_ns
+        if slow:
+            self._next_slow_ns = now + self._slow_period_ns
+            add = wait_set.add_service
+            for handle in self._service_handles:
+                add(handle)
+            for handler in self._event_handlers:
+                handler.add_to_wait_set(wait_set)
+        else:
+            until_slow = self._next_slow_ns - now
+            timeout_nsec = until_slow if timeout_nsec < 0 else min(timeout_nsec, until_slow)
+        wait_set.wait(timeout_nsec)
+        if self._is_shutdown or not self._context.ok():
+            return
+        self._serve(wait_set, slow)
+
+    def _serve(self, wait_set: Any, slow: bool) -> None:
+        by_pointer = self._by_pointer
+        for pointer in wait_set.get_ready_entities("timer"):
+            tmr = by_pointer[pointer]
+            # rcl reports cancelled timers as ready; the default executor checks too.
+            if tmr.handle.is_timer_ready():
+                tmr.handle.call_timer()
+                self._call(tmr.callback)
+        for pointer in wait_set.get_ready_entities("subscription"):
+            sub = by_pointer[pointer]
+            taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is not None:
+                if sub._callback_type is Subscription.CallbackType.MessageOnly:
+                    self._call(sub.callback, taken[0])
+                else:
+                    self._call(sub.callback, *taken)
+        for pointer in wait_set.get_ready_entities("client"):
+            self._serve_client(by_pointer[pointer])
+        for pointer in wait_set.get_ready_entities("guard_condition"):
+            gc = by_pointer[pointer]
+            if gc.callback is not None:
+                self._call(gc.callback)
+        for waitable in self._waitables:
+            if waitable.is_ready(wait_set):
+                self._start_task(Task(waitable.execute, (waitable.take_data(),), executor=self))
+        if slow:
+            for pointer in wait_set.get_ready_entities("service"):
+                self._serve_service(by_pointer[pointer])
+            for handler in self._event_handlers:
+                if handler.is_ready(wait_set):
+                    self._start_task(Task(handler.execute, (handler.take_data(),), executor=self))
+
+    def _serve_service(self, srv: Service) -> None:
+        request, header = srv.handle.service_take_request(srv.srv_type.Request)
+        if header is None:
+            return
+        response = srv.callback(request, srv.srv_type.Response())
+        if inspect.iscoroutine(response):
+            raise TypeError(f"LeanExecutor: async service callbacks are not supported ({srv.srv_name})")
+        srv.send_response(response, header)
+
+    def _serve_client(self, cli: Client) -> None:
+        header, response = cli.handle.take_response(cli.srv_type.Response)
+        if header is None:
+            return
+        try:
+            future = cli.get_pending_request(header.request_id.sequence_number)
+        except KeyError:
+            return  # the request was cancelled
+        future._set_executor(self)
+        future.set_result(response)
+
+    def _call(self, callback: Callable[..., Any], *args: Any) -> None:
+        result = callback(*args)
+        if inspect.iscoroutine(result):
+            self._start_task(Task(result, executor=self))
+
+    def _start_task(self, task: Task) -> None:
+        task()
+        if not task.done():
+            with self._tasks_lock:
+                self._tasks.append((task, None, None))
+        elif task.exception() is not None:
+            raise task.exception()
+
+    def _run_tasks(self) -> None:
+        if not self._tasks:
+            return
+        with self._tasks_lock:
+            tasks = [entry[0] for entry in self._tasks]
+        for task in tasks:
+            task()
+        with self._tasks_lock:
+            self._tasks = [entry for entry in self._tasks if not entry[0].done()]
+        for task in tasks:
+            if task.done() and task.exception() is not None:
+                raise task.exception()
+
+    def _rebuild(self) -> None:
+        self._needs_rebuild = False
+        self._release()
+        nodes = self.get_nodes()
+        subscriptions = [s for n in nodes for s in n.subscriptions]
+        timers = [t for n in nodes for t in n.timers]
+        clients = [c for n in nodes for c in n.clients]
+        guards = [g for n in nodes for g in n.guards] + [self._guard, self._sigint_gc]
+        services = [s for n in nodes for s in n.services]
+        waitables = [w for n in nodes for w in n.waitables]
+        self._waitables = [w for w in waitables if not isinstance(w, EventHandler)]
+        self._event_handlers = [w for w in waitables if isinstance(w, EventHandler)]
+        entities = (*subscriptions, *timers, *clients, *guards, *services)
+        # Holding every handle for the life of the wait set lets another thread
+        # destroy an entity safely: rclpy defers the destruction until release,
+        # which happens on the wake() that destroy_*() sends.
+        self._entities = ExitStack()
+        for entity in entities:
+            self._entities.enter_context(entity.handle)
+        counts = NumberOfEntities(
+            len(subscriptions), len(guards), len(timers), len(clients), len(services))
+        for waitable in waitables:
+            self._entities.enter_context(waitable)
+            counts += waitable.get_num_entities()
+        self._entities.enter_context(self._context.handle)
+        self._wait_set = _rclpy.WaitSet(
+            counts.num_subscriptions, counts.num_guard_conditions, counts.num_timers,
+            counts.num_clients, counts.num_services, counts.num_events, self._context.handle)
+        self._sub_handles = [s.handle for s in subscriptions]
+        self._timer_handles = [t.handle for t in timers]
+        self._client_handles = [c.handle for c in clients]
+        self._guard_handles = [g.handle for g in guards]
+        self._service_handles = [s.handle for s in services]
+        self._by_pointer = {e.handle.pointer: e for e in entities}
+
+    def _release(self) -> None:
+        if self._entities is not None:
+            self._entities.close()
+            self._entities = None
+            self._wait_set = None
+
+
+def make_executor(kind: ExecutorKind = "lean", *, context: Context | None = None) -> Executor:
+    """Create an executor of the given kind.
+
+    Parameters
+    ----------
+    kind
+        ``"lean"`` (:class:`LeanExecutor`, the recommended one), ``"default"``
+        (rclpy's :class:`~rclpy.executors.SingleThreadedExecutor`) or
+        ``"events"`` (``rclpy.experimental.EventsExecutor``).
+    context
+        The rclpy context, or ``None`` for the default context.
+
+    Returns
+    -------
+    Executor
+        A new executor with no nodes.
+    """
+    if kind == "lean":
+        return LeanExecutor(context=context)
+    if kind == "default":
+        return SingleThreadedExecutor(context=context)
+    if kind == "events":
+        return EventsExecutor(context=context)
+    raise ValueError(f"executor_kind={kind!r} is not one of {EXECUTOR_KINDS}")
+
+
+def spin_node(nodes: Node | Sequence[Node], executor_kind: ExecutorKind = "lean") -> None:
+    """Spin one node, or several composed on one executor, until shutdown.
+
+    Returns when the context is shut down (SIGINT/SIGTERM through rclpy's
+    signal handlers, or ``rclpy.shutdown()``); the nodes stay alive, so the
+    caller can read their results and destroy them.
+
+    Parameters
+    ----------
+    nodes
+        A node or a sequence of nodes sharing one executor (composed mode).
+    executor_kind
+        See :func:`make_executor`.
+    """
+    node_list = [nodes] if isinstance(nodes, Node) else list(nodes)
+    executor = make_executor(executor_kind, context=node_list[0].context)
+    for node in node_list:
+        executor.add_node(node)
+    try:
+        if executor_kind == "events":
+            # rclpy 7.1.5's EventsExecutor.spin() never fires timers and burns a
+            # core (measured); its spin_once() with a timeout works.
+            while executor.context.ok():
+                executor.spin_once(EVENTS_SPIN_TIMEOUT)
+        else:
+            executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for node in node_list:
+            executor.remove_node(node)
+        executor.shutdown()
