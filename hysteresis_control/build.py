@@ -26,16 +26,16 @@ _REFERENCE_FIELDS = {
 
 def build_actuator(p: Mapping[str, Any]) -> HystereticActuator:
     """The actuator of ``actuator_plant``: model plus the command limits it enforces itself."""
-    limits = Limits(p["actuator.command_min"], p["actuator.command_max"])
+    guard = {"command_limits": Limits(p["actuator.command_min"], p["actuator.command_max"]),
+             "slew_limit": p["actuator.slew_limit"]}
     model = p["actuator.model"]
     if model == "duhem":
         return DuhemHysteresis(p["actuator.alpha"], p["actuator.c"], p["actuator.b1"],
-                               v0=p["actuator.v0"], command_limits=limits)
+                               v0=p["actuator.v0"], **guard)
     if model == "backlash":
         return Backlash(p["actuator.backlash_width"], p["actuator.backlash_slope"],
-                        p["actuator.initial_contact"], command_limits=limits)
-    return PrandtlIshlinskii(p["actuator.pi_thresholds"], p["actuator.pi_weights"],
-                             command_limits=limits)
+                        p["actuator.initial_contact"], **guard)
+    return PrandtlIshlinskii(p["actuator.pi_thresholds"], p["actuator.pi_weights"], **guard)
 
 
 def build_plant(p: Mapping[str, Any]) -> DiscreteTransferFunction:
@@ -70,8 +70,15 @@ def build_controller(p: Mapping[str, Any]):
 
 
 def set_live(component: Any, name: str, value: Any) -> None:
-    """Apply a live parameter ``section.attribute`` to its step object; effective next step."""
-    setattr(component, name.split(".", 1)[1], value)
+    """Apply a live parameter ``section.attribute`` to its step object; effective next step.
+
+    ``fallback.*`` belongs to the supervisor, everything else to the object it wraps.
+    """
+    section, attribute = name.split(".", 1)
+    if section == "fallback":
+        setattr(component, f"fallback_{attribute}", value)
+    else:
+        setattr(getattr(component, "inner", component), attribute, value)
 
 
 def build_compensator(p: Mapping[str, Any]):
@@ -86,7 +93,8 @@ def build_compensator(p: Mapping[str, Any]):
     from hysteresis_control.core.compensator import DRNNCompensator
     from hysteresis_control.core.supervisor import SupervisedCompensator
     return SupervisedCompensator(DRNNCompensator(**_section(p, "drnn")),
-                                 holdoff_steps=max(1, round(p["fallback.holdoff"] / p["ts"])))
+                                 holdoff_steps=max(1, round(p["fallback.holdoff"] / p["ts"])),
+                                 fallback_gain=p["fallback.gain"])
 
 
 def build_loop(params: Mapping[str, Mapping[str, Any]]):

@@ -142,6 +142,9 @@ _ACTUATOR_PLANT = (
       -1e6, 1e6, live=True),
     P("actuator.command_max", 10.0, "highest command the actuator accepts (clamped here)", "command units",
       -1e6, 1e6, live=True),
+    P("actuator.slew_limit", 1.0, "largest command change per sample, as an amplifier's slew rate; "
+      "also keeps the discrete Duhem model (4.2) stable (needs α·|Δu| < 2)", "command units", 1e-9, 1e6,
+      live=True),
     P("plant.numerator", (5.4735, 5.464), "B(z⁻¹) coefficients b_0..b_m (or b(s) if plant.continuous)", "",
       -1e12, 1e12),
     P("plant.denominator", (1.0, -1.9948, 0.99478), "A(z⁻¹) coefficients 1, a_1..a_n (or a(s))", "", -1e12, 1e12),
@@ -203,6 +206,8 @@ _COMPENSATOR = (
     P("compensator.kind", "drnn", "inverse compensator: the on-line DRNN (chapter 5), the exact Duhem model "
       "inverse (an upper bound; needs the actuator's parameters) or none (u = w, hysteresis ignored)",
       choices=("drnn", "duhem_inverse", "none")),
+    P("fallback.gain", 1.0, "safe mode command u = gain·w; 1/c (the inverse of the hysteresis' mean slope) "
+      "keeps the loop gain the controller was tuned for", "", 1e-6, 1e6, live=True),
     P("fallback.holdoff", 1.0, "after the DRNN runs away: time in pass-through (u = w) before the reset "
       "network takes over again", "s", 1e-3, 3600.0),
     P("drnn.n_hidden", 7, "hidden neurons of the DRNNC (thesis 3×7×1)", "", 1, 100),

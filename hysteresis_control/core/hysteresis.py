@@ -38,16 +38,29 @@ class Limits:
 
 
 class HystereticActuator:
-    """Common shell: command and output limits around a model's ``_advance``."""
+    """Common shell: command limits, a slew limit and output limits around a model's ``_advance``.
+
+    ``slew_limit`` bounds |u(k) − u(k−1)| as a drive amplifier's slew rate does; it also
+    keeps the forward-difference Duhem model (4.2) inside its stability region
+    α|Δu| < 2, beyond which the discrete model (not the physics) diverges.
+    """
 
     def __init__(self, command_limits: Limits | None = None,
-                 output_limits: Limits | None = None) -> None:
+                 output_limits: Limits | None = None, slew_limit: float = math.inf) -> None:
+        if not slew_limit > 0.0:
+            raise ValueError(f"slew_limit must be > 0, got {slew_limit}")
         self.command_limits = command_limits or Limits()
         self.output_limits = output_limits or Limits()
+        self.slew_limit = float(slew_limit)
+        self.u_applied = 0.0
 
     def step(self, u: float) -> float:
-        """Apply command u(k) and return the actuator output v(k)."""
-        return self._advance(self.command_limits.clamp(float(u)))
+        """Apply command u(k) (clamped to the limits) and return the actuator output v(k)."""
+        u = self.command_limits.clamp(float(u))
+        last, slew = self.u_applied, self.slew_limit
+        u = min(last + slew, max(last - slew, u))
+        self.u_applied = u
+        return self._advance(u)
 
     def run(self, u: np.ndarray) -> np.ndarray:
         """Map a whole command sequence, sample by sample, through :meth:`step`."""
@@ -86,8 +99,8 @@ class DuhemHysteresis(HystereticActuator):
     def __init__(self, alpha: float = 1.0, c: float = 3.1635, b1: float = 0.345,
                  v0: float = 0.0, u0: float = 0.0,
                  command_limits: Limits | None = None,
-                 output_limits: Limits | None = None) -> None:
-        super().__init__(command_limits, output_limits)
+                 output_limits: Limits | None = None, slew_limit: float = math.inf) -> None:
+        super().__init__(command_limits, output_limits, slew_limit)
         if alpha < 0.0:
             raise ValueError(f"alpha must be >= 0, got {alpha}")
         self.alpha, self.c, self.b1 = float(alpha), float(c), float(b1)
@@ -95,7 +108,7 @@ class DuhemHysteresis(HystereticActuator):
         self.reset()
 
     def reset(self) -> None:
-        self.u_prev = self.u0
+        self.u_prev = self.u_applied = self.u0
         self.v_prev = self.output_limits.clamp(self.v0)
 
     def sensitivity(self, du_sign: float) -> float:
@@ -141,8 +154,8 @@ class Backlash(HystereticActuator):
 
     def __init__(self, width: float = 0.2, slope: float = 1.0, initial_contact: str = "centre",
                  u0: float = 0.0, command_limits: Limits | None = None,
-                 output_limits: Limits | None = None) -> None:
-        super().__init__(command_limits, output_limits)
+                 output_limits: Limits | None = None, slew_limit: float = math.inf) -> None:
+        super().__init__(command_limits, output_limits, slew_limit)
         if width < 0.0 or slope <= 0.0:
             raise ValueError(f"backlash needs width >= 0 and slope > 0, got {width}, {slope}")
         if initial_contact not in self._CONTACT_OFFSET:
@@ -153,6 +166,7 @@ class Backlash(HystereticActuator):
         self.reset()
 
     def reset(self) -> None:
+        self.u_applied = self.u0
         offset = self._CONTACT_OFFSET[self.initial_contact] * self.width
         self.v_prev = self.output_limits.clamp(self.slope * (self.u0 + offset))
 
@@ -179,8 +193,8 @@ class PrandtlIshlinskii(HystereticActuator):
 
     def __init__(self, thresholds=(0.0, 0.2, 0.4, 0.6, 0.8), weights=(1.0, 0.4, 0.3, 0.2, 0.1),
                  linear_gain: float = 0.0, command_limits: Limits | None = None,
-                 output_limits: Limits | None = None) -> None:
-        super().__init__(command_limits, output_limits)
+                 output_limits: Limits | None = None, slew_limit: float = math.inf) -> None:
+        super().__init__(command_limits, output_limits, slew_limit)
         self.thresholds = np.asarray(thresholds, dtype=float)
         self.weights = np.asarray(weights, dtype=float)
         if self.thresholds.shape != self.weights.shape or self.thresholds.ndim != 1:
@@ -191,6 +205,7 @@ class PrandtlIshlinskii(HystereticActuator):
         self.reset()
 
     def reset(self) -> None:
+        self.u_applied = 0.0
         self.z = np.zeros_like(self.thresholds)
 
     def _advance(self, u: float) -> float:

@@ -23,15 +23,22 @@ class SupervisedCompensator:
     Parameters
     ----------
     inner : Compensator
-        The learning compensator; must report ``diagnostics()['diverged']``.
+        The learning compensator; its attribute ``diverged`` says it ran away.
     holdoff_steps : int
         Steps in pass-through before the reset learner takes over again (>= 1).
+    fallback_gain : float
+        Safe mode applies u = g·w. g = 1 is the loop without compensator; g ≈ 1/c, the
+        inverse of the hysteresis' mean slope, keeps the loop gain the controller was tuned
+        for (without it the third-order examples diverge in safe mode).
     """
 
-    def __init__(self, inner, holdoff_steps: int = 1000) -> None:
+    def __init__(self, inner, holdoff_steps: int = 1000, fallback_gain: float = 1.0) -> None:
         if holdoff_steps < 1:
             raise ValueError(f"holdoff_steps must be >= 1, got {holdoff_steps}")
+        if not fallback_gain > 0.0:
+            raise ValueError(f"fallback_gain must be > 0, got {fallback_gain}")
         self.inner, self.holdoff_steps = inner, int(holdoff_steps)
+        self.fallback_gain = float(fallback_gain)
         self.fallback = PassThrough()
         self.reset()
 
@@ -50,7 +57,7 @@ class SupervisedCompensator:
             return self.inner.step(w)
         # The compensator's command limit holds in safe mode too.
         limit = getattr(self.inner, "command_limit", math.inf)
-        return min(limit, max(-limit, self.fallback.step(w)))
+        return min(limit, max(-limit, self.fallback_gain * self.fallback.step(w)))
 
     def learn(self, v: float) -> None:
         if self.remaining:
@@ -58,7 +65,7 @@ class SupervisedCompensator:
             self.remaining -= 1
             return
         self.inner.learn(v)
-        if self.inner.diagnostics().get("diverged"):
+        if self.inner.diverged:
             self.fallbacks += 1
             self.inner.reset()
             self.remaining = self.holdoff_steps

@@ -21,6 +21,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, String
 
 from hysteresis_control import build
+from hysteresis_control.core.hysteresis import Limits
 from hysteresis_control.nodes import topics
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
@@ -73,9 +74,10 @@ class ActuatorPlant(LoopNode):
 
     def apply_parameter(self, name: str, value: Any) -> None:
         if name in ("actuator.command_min", "actuator.command_max"):
-            from hysteresis_control.core.hysteresis import Limits
             self.actuator.command_limits = Limits(self.values["actuator.command_min"],
                                                   self.values["actuator.command_max"])
+        elif name == "actuator.slew_limit":
+            self.actuator.slew_limit = value
 
     # -- start-up -------------------------------------------------------------------
     def peers_ready(self) -> bool:

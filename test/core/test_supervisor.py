@@ -19,8 +19,12 @@ class RunsAway:
     def learn(self, v):
         self.n += 1
 
+    @property
+    def diverged(self):
+        return self.n >= self.after
+
     def diagnostics(self):
-        return {"diverged": self.n >= self.after}
+        return {"diverged": self.diverged}
 
     def state_dict(self):
         return {"n": self.n}
@@ -31,12 +35,12 @@ class RunsAway:
 
 def test_falls_back_to_pass_through_for_the_holdoff_then_relearns():
     inner = RunsAway(after=3)
-    comp = SupervisedCompensator(inner, holdoff_steps=5)
+    comp = SupervisedCompensator(inner, holdoff_steps=5, fallback_gain=0.5)
     outputs = []
     for _ in range(12):
         outputs.append(comp.step(1.0))
         comp.learn(1.0)
-    # 3 steps of the learner, 5 of pass-through (u = w), then the reset learner again
-    assert outputs == [100.0] * 3 + [1.0] * 5 + [100.0] * 3 + [1.0]
+    # 3 steps of the learner, 5 of scaled pass-through (u = 0.5 w), then the reset learner again
+    assert outputs == [100.0] * 3 + [0.5] * 5 + [100.0] * 3 + [0.5]
     assert comp.fallbacks == 2 and inner.resets >= 3
     assert comp.diagnostics()["fallback"] is True

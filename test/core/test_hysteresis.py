@@ -1,0 +1,91 @@
+"""Actuator models against properties they must have: rate independence, wipe-out, play invariants."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hysteresis_control.core.hysteresis import Backlash, DuhemHysteresis, Limits, PrandtlIshlinskii
+
+
+def sine_path(amplitude, cycles, samples_per_cycle):
+    t = np.linspace(0.0, 2 * math.pi * cycles, samples_per_cycle * cycles + 1)
+    return amplitude * np.sin(t)
+
+
+def test_duhem_is_rate_independent_up_to_the_discretisation():
+    # Fig. 1.5: the same extrema at two rates give the same v–u curve. The forward
+    # difference (4.2) is first order in Δu, so halving the step halves the gap.
+    slow, fast = sine_path(2.0, 2, 8000), sine_path(2.0, 2, 4000)
+    v_slow = DuhemHysteresis().run(slow)[::2]
+    v_fast = DuhemHysteresis().run(fast)
+    gap = np.max(np.abs(v_slow - v_fast))
+    v_slower = DuhemHysteresis().run(sine_path(2.0, 2, 16000))[::4]
+    assert gap < 0.02
+    assert np.max(np.abs(v_slower - v_slow)) < 0.6 * gap
+
+
+def test_duhem_matches_the_closed_form_branch():
+    # Integrating (4.1) along a monotone rise from rest: v = c u - (c - B1)(1 - e^{-αu})/α.
+    alpha, c, b1 = 1.0, 3.1635, 0.345
+    u = np.linspace(0.0, 2.0, 200001)
+    v = DuhemHysteresis(alpha, c, b1).run(u)
+    exact = c * u - (c - b1) * (1.0 - np.exp(-alpha * u)) / alpha
+    assert np.max(np.abs(v - exact)) < 1e-4
+
+
+def test_duhem_keeps_rising_after_a_reversal_as_measured():
+    # DESIGN.md: for u = 2 sin t, v peaks at 4.38 while u falls back to about 1.49.
+    u = 2.0 * np.sin(np.arange(0.0, 2 * math.pi, 1e-3))
+    v = DuhemHysteresis().run(u)
+    k = int(np.argmax(v))
+    assert v[k] == pytest.approx(4.3766, abs=1e-3)
+    assert u[k] == pytest.approx(1.4914, abs=1e-3)
+    assert DuhemHysteresis().sensitivity(-1.0) == pytest.approx(0.345)  # at rest: slope B1
+
+
+def test_command_limits_and_slew_limit_bound_what_the_model_sees():
+    act = DuhemHysteresis(command_limits=Limits(-1.0, 1.0), slew_limit=0.25)
+    for u in (10.0, 10.0, 10.0, 10.0, 10.0):
+        act.step(u)
+    assert act.u_prev == 1.0
+    act.reset()
+    act.step(10.0)
+    assert act.u_prev == 0.25
+    with pytest.raises(ValueError):
+        Limits(1.0, -1.0)
+
+
+def test_backlash_dead_band_and_contact():
+    bl = Backlash(width=0.2, slope=2.0)
+    # Inside the gap the output does not move; beyond it, it follows with the slope.
+    assert [bl.step(u) for u in (0.05, -0.05, 0.1)] == [0.0, 0.0, 0.0]
+    assert bl.step(0.3) == pytest.approx(2.0 * (0.3 - 0.1))
+    # Reversing by less than the gap holds the output; by more, it follows the other flank.
+    assert bl.step(0.15) == pytest.approx(0.4)
+    assert bl.step(-0.2) == pytest.approx(2.0 * (-0.2 + 0.1))
+    assert Backlash(0.2, 1.0, "upper", u0=1.0).step(1.0) == pytest.approx(0.9)
+
+
+def test_backlash_output_always_within_the_band():
+    rng = np.random.default_rng(3)
+    u = np.cumsum(rng.normal(scale=0.05, size=5000))
+    bl = Backlash(width=0.3, slope=1.5)
+    v = bl.run(u)
+    assert np.all(v >= 1.5 * (u - 0.15) - 1e-12) and np.all(v <= 1.5 * (u + 0.15) + 1e-12)
+
+
+def test_prandtl_ishlinskii_wipe_out():
+    # A larger excursion erases the memory of the smaller loops inside it.
+    pi = PrandtlIshlinskii()
+    history_a = [0.0, 0.5, 0.2, 0.4, 0.1, 1.0]
+    history_b = [0.0, 0.3, -0.1, 1.0]
+    va = PrandtlIshlinskii().run(history_a + [0.6, 0.3])
+    vb = PrandtlIshlinskii().run(history_b + [0.6, 0.3])
+    assert va[-2:] == pytest.approx(vb[-2:])
+    assert pi.step(0.0) == 0.0
+
+
+def test_prandtl_ishlinskii_is_rate_independent_exactly():
+    slow, fast = sine_path(1.0, 2, 800), sine_path(1.0, 2, 400)
+    np.testing.assert_allclose(PrandtlIshlinskii().run(slow)[::2], PrandtlIshlinskii().run(fast), atol=1e-12)
