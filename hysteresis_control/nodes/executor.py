@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import inspect
 from contextlib import ExitStack
+from threading import Lock
 from time import monotonic_ns
 from typing import Any, Callable, Literal, Sequence
 
@@ -88,6 +89,7 @@ class LeanExecutor(Executor):
         self._event_handlers: list[EventHandler] = []
         self._by_pointer: dict[int, Any] = {}
         self._needs_rebuild = True
+        self._spin_lock = Lock()
 
     def wake(self) -> None:
         """Rebuild the wait set before the next wait (entities changed)."""
@@ -100,9 +102,16 @@ class LeanExecutor(Executor):
         return super().create_task(callback, *args, **kwargs)
 
     def shutdown(self, timeout_sec: float | None = None) -> bool:
-        """Stop spinning and release the entity handles held by the wait set."""
-        self._release()
-        return super().shutdown(timeout_sec)
+        """Stop spinning and release the entity handles held by the wait set.
+
+        Safe to call from another thread while :meth:`spin` runs: the handles
+        (the executor's own guard conditions included) stay held, so their
+        destruction is deferred, until the spinning thread has left the wait.
+        """
+        done = super().shutdown(timeout_sec)
+        with self._spin_lock:
+            self._release()
+        return done
 
     def spin(self) -> None:
         """Execute callbacks until the executor or its context is shut down."""
@@ -117,6 +126,10 @@ class LeanExecutor(Executor):
         timeout_sec
             Seconds to wait; ``None`` or negative blocks, 0 polls.
         """
+        with self._spin_lock:
+            self._spin_once_locked(timeout_sec)
+
+    def _spin_once_locked(self, timeout_sec: float | None) -> None:
         if self._is_shutdown or not self._context.ok():
             return
         self._run_tasks()
