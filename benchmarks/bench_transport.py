@@ -34,6 +34,7 @@ import json
 import os
 import queue
 import signal
+import statistics
 import struct
 import subprocess
 import sys
@@ -42,8 +43,11 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
+from hysteresis_control.nodes.qos import transport_environment
+
 TS = 1e-3  # thesis sample time, s
 WARMUP_STEPS = 200
+FIFO_PRIORITY = 50
 ROLES = ("plant", "controller", "compensator")
 SCENARIOS = ("lockstep-3p", "lockstep-1p", "realtime-3p")
 
@@ -121,14 +125,15 @@ def _build_role(role: str, node_cls, args: argparse.Namespace, report: Callable[
     # Plant.
     clock_pub = node.create_publisher(Clock, "/clock", 10) if args.mode == "lockstep" else None
     perf = time.perf_counter_ns
-    state = {"k": 0, "t_pub": 0, "last_u": -1.0, "ticks": [], "rtt": [], "stale": 0,
-             "t_start": 0, "primed": False}
+    # t_pub[k]: when y(k) went out, so a late u(k) still yields its round trip.
+    state = {"k": 0, "t_pub": [0] * (WARMUP_STEPS + args.steps + 2), "last_u": -1.0,
+             "ticks": [], "rtt": [], "stale": 0, "t_start": 0, "primed": False}
 
     def publish_step(k: int) -> None:
         if clock_pub is not None:
             clock_pub.publish(Clock(clock=_time_msg(k)))
         send("v", float(k))
-        state["t_pub"] = perf()
+        state["t_pub"][k] = perf()
         send("y", float(k))
 
     def finish() -> None:
@@ -149,7 +154,7 @@ def _build_role(role: str, node_cls, args: argparse.Namespace, report: Callable[
                 state["t_start"] = now
                 _mark("START")
             elif k > WARMUP_STEPS:
-                state["rtt"].append(now - state["t_pub"])
+                state["rtt"].append(now - state["t_pub"][k])
             if k == WARMUP_STEPS + args.steps:
                 _mark("END")
                 finish()
@@ -166,9 +171,11 @@ def _build_role(role: str, node_cls, args: argparse.Namespace, report: Callable[
 
     def on_u_rt(msg) -> None:
         k = read(msg)
+        if k <= state["last_u"]:
+            return  # a duplicate answer to a priming y(0)
         state["last_u"] = k
-        if k == state["k"] and k > WARMUP_STEPS:
-            state["rtt"].append(perf() - state["t_pub"])
+        if k > WARMUP_STEPS:
+            state["rtt"].append(perf() - state["t_pub"][int(k)])
 
     def tick() -> None:
         now = perf()
@@ -185,7 +192,8 @@ def _build_role(role: str, node_cls, args: argparse.Namespace, report: Callable[
             _mark("START")
         if k > WARMUP_STEPS:
             state["ticks"].append(now)
-            if state["last_u"] != k - 1:
+            # y(k) went out one tick ago; its answer u(k) should be here by now.
+            if state["last_u"] != k:
                 state["stale"] += 1
         if k == total:
             _mark("END")
@@ -216,7 +224,7 @@ def run_child(args: argparse.Namespace) -> None:
     import rclpy
     from rclpy.node import Node
 
-    from hysteresis_control.nodes.executor import spin_node
+    from hysteresis_control.nodes.executor import set_realtime_priority, spin_node
 
     rclpy.init()
     result: dict = {}
@@ -227,6 +235,8 @@ def run_child(args: argparse.Namespace) -> None:
         rclpy.try_shutdown()
 
     nodes = [_build_role(role, Node, args, report) for role in args.roles.split(",")]
+    if args.sched == "fifo":
+        set_realtime_priority(FIFO_PRIORITY)
     spin_node(nodes, args.executor)
     for node in nodes:
         node.destroy_node()
@@ -243,10 +253,13 @@ class Variant:
     scenario: str
     executor: str
     wire: str  # "msg": Float64 objects; "raw": CDR bytes
+    sched: str  # "other": SCHED_OTHER; "fifo": every thread SCHED_FIFO
+    transport: str  # "builtin": Fast DDS shared memory + UDP; "udp": UDP loopback only
 
     @property
     def label(self) -> str:
-        return f"{self.scenario:<12} {self.executor:<8} {self.wire:<4}"
+        return (f"{self.scenario:<12} {self.executor:<8} {self.wire:<4} {self.sched:<5} "
+                f"{self.transport:<7}")
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -267,11 +280,12 @@ def run_variant(v: Variant, steps: int, env: dict[str, str], timeout: float) -> 
     groups = [",".join(ROLES)] if v.scenario.endswith("1p") else list(ROLES)
     # Followers first so the plant finds them quickly.
     groups = sorted(groups, key=lambda g: g.startswith("plant"))
+    env = {**env, **transport_environment(v.transport)}
     procs = []
     for roles in groups:
         cmd = [sys.executable, os.path.abspath(__file__), "--child", "--roles", roles,
                "--executor", v.executor, "--wire", v.wire, "--mode", mode,
-               "--steps", str(steps)]
+               "--sched", v.sched, "--steps", str(steps)]
         procs.append(subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True))
     plant = procs[-1]
     cpu0: dict[int, float] = {}
@@ -354,13 +368,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mode", choices=("lockstep", "realtime"), help=argparse.SUPPRESS)
     parser.add_argument("--executor", default="lean", help=argparse.SUPPRESS)
     parser.add_argument("--wire", default="msg", help=argparse.SUPPRESS)
+    parser.add_argument("--sched", default="other", help=argparse.SUPPRESS)
     parser.add_argument("--steps", type=int, default=None,
                         help="measured steps (default 5000 lock-step, 60000 real-time)")
     parser.add_argument("--quick", action="store_true", help="2000 lock-step / 10 s real-time")
     parser.add_argument("--executors", default="default,events,lean")
     parser.add_argument("--wires", default="msg,raw")
+    parser.add_argument("--scheds", default="other,fifo",
+                        help="scheduling variants: other, fifo (needs CAP_SYS_NICE)")
+    parser.add_argument("--transports", default="builtin,udp")
     parser.add_argument("--scenarios", default=",".join(SCENARIOS))
-    parser.add_argument("--json", help="also write the rows to this file")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="passes over all variants; the table shows per-variant medians "
+                             "(the machine is shared, single runs are noisy)")
+    parser.add_argument("--json", help="also write the median rows to this file")
     args = parser.parse_args(argv)
     if args.child:
         run_child(args)
@@ -370,22 +391,49 @@ def main(argv: list[str] | None = None) -> int:
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_DOMAIN_ID"] = str(150 + os.getpid() % 50)
     env.setdefault("PYTHONPATH", os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    rows = []
+    runs: dict[str, list[dict]] = {}
+    for _ in range(args.repeat):
+        _run_all(args, env, runs)
+    rows = [_median_row(label, results) for label, results in runs.items()]
+    print(f"\nmedian of {args.repeat} run(s) per variant "
+          "(cpu%: one figure per process, controller/compensator/plant):")
+    for row in rows:
+        print(_format(row))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=1)
+    return 0
+
+
+def _run_all(args: argparse.Namespace, env: dict[str, str], runs: dict[str, list[dict]]) -> None:
+    """One pass over every variant; appends each result to ``runs[label]``."""
     for scenario in args.scenarios.split(","):
         realtime = scenario.startswith("realtime")
         steps = args.steps or ((10_000 if realtime else 2000) if args.quick
                                else (60_000 if realtime else 5000))
         for executor in args.executors.split(","):
             for wire in args.wires.split(","):
-                variant = Variant(scenario, executor, wire)
-                timeout = 30 + (steps * TS * 2 if realtime else steps * 0.01)
-                row = run_variant(variant, steps, env, timeout)
-                print(_format(row), flush=True)
-                rows.append(row)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(rows, f, indent=1)
-    return 0
+                for sched in args.scheds.split(","):
+                    for transport in args.transports.split(","):
+                        variant = Variant(scenario, executor, wire, sched, transport)
+                        timeout = 30 + (steps * TS * 2 if realtime else steps * 0.01)
+                        row = run_variant(variant, steps, env, timeout)
+                        print(_format(row), flush=True)
+                        runs.setdefault(variant.label, []).append(row)
+
+
+def _median_row(label: str, results: list[dict]) -> dict:
+    """Median of every figure over the successful runs of one variant."""
+    ok = [r for r in results if not r["failed"]]
+    if not ok:
+        return {"variant": label, "failed": True}
+    row = {"variant": label, "failed": False, "runs": len(ok)}
+    for key, value in ok[0].items():
+        if key == "cpu_percent":
+            row[key] = [statistics.median(r[key][i] for r in ok) for i in range(len(value))]
+        elif isinstance(value, float):
+            row[key] = statistics.median(r[key] for r in ok)
+    return row
 
 
 if __name__ == "__main__":

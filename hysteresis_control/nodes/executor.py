@@ -9,13 +9,19 @@ use (subscriptions, timers, services -- parameter services included --, clients,
 guard conditions, waitables such as QoS event handlers, ``create_task``) but
 reuses one wait set and calls plain callbacks directly.
 
-Nodes spin through :func:`spin_node`; ``benchmarks/bench_transport.py`` measures
-the kinds against each other.
+Nodes spin through :func:`spin_node`::
+
+    rclpy.init(args=argv)            # with qos.transport_environment() in os.environ
+    node = ActuatorPlant()
+    spin_node(node, "lean", realtime_priority=50 if mode == "realtime" else None)
+
+``benchmarks/bench_transport.py`` measures the kinds against each other.
 """
 
 from __future__ import annotations
 
 import inspect
+import os
 from contextlib import ExitStack
 from threading import Lock
 from time import monotonic_ns
@@ -289,6 +295,36 @@ class LeanExecutor(Executor):
             self._wait_set = None
 
 
+def set_realtime_priority(priority: int) -> None:
+    """Move every thread of this process (DDS threads included) to SCHED_FIFO.
+
+    In real-time mode the loop's three processes share two cores with
+    everything else on the machine; under SCHED_OTHER a busy neighbour delays
+    a wake-up by milliseconds, under SCHED_FIFO the loop preempts it (measured
+    in ``benchmarks/bench_transport.py``). The kernel's RT throttling
+    (``/proc/sys/kernel/sched_rt_runtime_us``, 95 % by default) still leaves
+    the rest of the machine some time if a callback spins.
+
+    Call it after the nodes are created so the DDS threads exist; threads
+    started later inherit the policy from their creator.
+
+    Parameters
+    ----------
+    priority
+        SCHED_FIFO priority, 1 (lowest) to 99.
+
+    Raises
+    ------
+    PermissionError
+        Without CAP_SYS_NICE (or an RLIMIT_RTPRIO that allows ``priority``).
+    """
+    if not 1 <= priority <= 99:
+        raise ValueError(f"priority={priority!r} is outside [1, 99]")
+    param = os.sched_param(priority)
+    for tid in os.listdir("/proc/self/task"):
+        os.sched_setscheduler(int(tid), os.SCHED_FIFO, param)
+
+
 def make_executor(kind: ExecutorKind = "lean", *, context: Context | None = None) -> Executor:
     """Create an executor of the given kind.
 
@@ -315,7 +351,12 @@ def make_executor(kind: ExecutorKind = "lean", *, context: Context | None = None
     raise ValueError(f"executor_kind={kind!r} is not one of {EXECUTOR_KINDS}")
 
 
-def spin_node(nodes: Node | Sequence[Node], executor_kind: ExecutorKind = "lean") -> None:
+def spin_node(
+    nodes: Node | Sequence[Node],
+    executor_kind: ExecutorKind = "lean",
+    *,
+    realtime_priority: int | None = None,
+) -> None:
     """Spin one node, or several composed on one executor, until shutdown.
 
     Returns when the context is shut down (SIGINT/SIGTERM through rclpy's
@@ -328,8 +369,17 @@ def spin_node(nodes: Node | Sequence[Node], executor_kind: ExecutorKind = "lean"
         A node or a sequence of nodes sharing one executor (composed mode).
     executor_kind
         See :func:`make_executor`.
+    realtime_priority
+        If given, :func:`set_realtime_priority` is applied first (recommended
+        in real-time mode); without the privilege a warning is logged and the
+        node spins under the normal scheduler.
     """
     node_list = [nodes] if isinstance(nodes, Node) else list(nodes)
+    if realtime_priority is not None:
+        try:
+            set_realtime_priority(realtime_priority)
+        except PermissionError as error:
+            node_list[0].get_logger().warning(f"SCHED_FIFO not granted, timing will suffer: {error}")
     executor = make_executor(executor_kind, context=node_list[0].context)
     for node in node_list:
         executor.add_node(node)

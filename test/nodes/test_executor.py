@@ -22,7 +22,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 
 from hysteresis_control.nodes.executor import (  # noqa: E402
-    EXECUTOR_KINDS, LeanExecutor, make_executor, spin_node)
+    EXECUTOR_KINDS, make_executor, spin_node)
 from hysteresis_control.nodes.qos import loop_qos  # noqa: E402
 
 ROUND_TRIPS = 300
@@ -76,22 +76,21 @@ def test_composed_relay_completes_round_trips_in_order(context, kind):
     assert time.monotonic() - t0 < 20.0
 
 
-def test_parameter_set_from_another_participant_is_served(context):
+@pytest.mark.parametrize("kind", ("lean", "events"))
+def test_parameter_set_from_another_participant_is_served(context, kind):
     """set_parameters from a second context (its own DDS participant) reaches a spinning node."""
-    target = Node("param_target", context=context)
+    target = Node(f"param_target_{kind}", context=context)
     target.declare_parameter("gain", 1.0)
     # The loop keeps the executor busy, as in a run: the service must still be served.
-    busy = target.create_timer(0.001, lambda: None)
-    executor = LeanExecutor(context=context)
-    executor.add_node(target)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    target.create_timer(0.001, lambda: None)
+    spinner = threading.Thread(target=spin_node, args=(target, kind), daemon=True)
     spinner.start()
 
     other = Context()
     rclpy.init(context=other)
     try:
         caller = Node("param_caller", context=other)
-        client = caller.create_client(SetParameters, "/param_target/set_parameters")
+        client = caller.create_client(SetParameters, f"/param_target_{kind}/set_parameters")
         assert client.wait_for_service(timeout_sec=10.0)
         request = SetParameters.Request(
             parameters=[Parameter("gain", value=2.5).to_parameter_msg()])
@@ -103,20 +102,27 @@ def test_parameter_set_from_another_participant_is_served(context):
         assert target.get_parameter("gain").value == 2.5
     finally:
         rclpy.try_shutdown(context=other)
-        busy.cancel()
-        executor.shutdown()
+        context.shutdown()  # makes spin_node return
         spinner.join(5.0)
+    assert not spinner.is_alive()
 
 
-def test_sim_time_timer_follows_clock(context):
+@pytest.mark.parametrize("kind", [
+    "lean", "default",
+    # Measured with rclpy 7.1.5: sim-time periods like [10, 4, 20, 4] ms. Strict,
+    # so a fixed EventsExecutor shows up here.
+    pytest.param("events", marks=pytest.mark.xfail(
+        strict=True, reason="EventsExecutor mis-times use_sim_time timers")),
+])
+def test_sim_time_timer_follows_clock(context, kind):
     """A timer on a use_sim_time node fires as /clock advances, not on the wall clock."""
-    sim = Node("sim_timer", context=context,
+    sim = Node(f"sim_timer_{kind}", context=context,
                parameter_overrides=[Parameter("use_sim_time", value=True)])
-    clock_node = Node("sim_clock", context=context)
+    clock_node = Node(f"sim_clock_{kind}", context=context)
     clock_pub = clock_node.create_publisher(Clock, "/clock", 10)
     fired: list[int] = []
     sim.create_timer(0.010, lambda: fired.append(sim.get_clock().now().nanoseconds))
-    executor = make_executor("lean", context=context)
+    executor = make_executor(kind, context=context)
     executor.add_node(sim)
     executor.add_node(clock_node)
     sim_ns = 1_000_000_000
