@@ -6,7 +6,7 @@
     ts: 0.001
     mode: lockstep
 
-actuator_plant:
+/**/actuator_plant:
   ros__parameters:
     actuator.model: backlash
     actuator.backlash_width: 0.1
@@ -18,7 +18,7 @@ actuator_plant:
     plant.numerator: [1.0]
     plant.denominator: [1.0, 5.0, 0.0]
 
-gnnc_controller:
+/**/gnnc_controller:
   ros__parameters:
     reference.source: internal
     reference.kind: sine
@@ -35,6 +35,6 @@ gnnc_controller:
     gnnc.gamma: 0.1
     gnnc.h_max: 10.0
 
-drnn_compensator:
+/**/drnn_compensator:
   ros__parameters:
     compensator.kind: drnn

@@ -10,7 +10,7 @@
     ts: 0.001            # s, the thesis's sample time
     mode: lockstep       # or realtime
 
-actuator_plant:
+/**/actuator_plant:
   ros__parameters:
     actuator.model: duhem          # modified Duhem model (4.2), thesis parameters
     actuator.alpha: 1.0
@@ -24,7 +24,7 @@ actuator_plant:
     plant.delay: 1
     plant.gain: 1.0e-7
 
-gnnc_controller:
+/**/gnnc_controller:
   ros__parameters:
     reference.source: internal
     reference.kind: sum_of_sines
@@ -47,6 +47,6 @@ gnnc_controller:
     gnnc.truncation: 4
     gnnc.region_nodes: [11.0]  # N = (2(11+4)+1)^2 = 961 nodes, as the thesis
 
-drnn_compensator:
+/**/drnn_compensator:
   ros__parameters:
     compensator.kind: drnn

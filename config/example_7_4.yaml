@@ -10,7 +10,7 @@
     ts: 0.001            # s, the thesis's sample time
     mode: lockstep       # or realtime
 
-actuator_plant:
+/**/actuator_plant:
   ros__parameters:
     actuator.model: duhem          # modified Duhem model (4.2), thesis parameters
     actuator.alpha: 1.0
@@ -24,7 +24,7 @@ actuator_plant:
     plant.delay: 1
     plant.gain: 1.0e-8
 
-gnnc_controller:
+/**/gnnc_controller:
   ros__parameters:
     reference.source: internal
     reference.kind: sum_of_sines
@@ -48,6 +48,6 @@ gnnc_controller:
                          # so the fade-in's x_d'' (up to ~1.2) stays out of the sliding band, where
                          # k_sl/phi = 4000 gives a loop gain of 8 per sample and chatters. N = 31*31*41
 
-drnn_compensator:
+/**/drnn_compensator:
   ros__parameters:
     compensator.kind: drnn

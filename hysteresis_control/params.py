@@ -102,6 +102,9 @@ _COMMON = (
       "(lockstep), or steps on a 1 kHz wall clock holding the latest command (realtime)",
       choices=("lockstep", "realtime")),
     P("ts", 0.001, "sample time of the discrete loop", "s", 1e-5, 0.1),
+    P("observers", 0, "subscribers besides the loop peers (a recorder, a viewer) that every output of "
+      "this node must be matched with before it joins the loop, so they miss no step (bringup sets 1 "
+      "when recording)", "", 0, 100),
 )
 
 _REFERENCE = (
@@ -152,8 +155,6 @@ _ACTUATOR_PLANT = (
     P("plant.gain", 1e-7, "gain g multiplying B", "", -1e12, 1e12),
     P("plant.continuous", False, "numerator/denominator are in s and are discretised by ZOH at ts"),
     P("duration", 0.0, "stop after this much simulated time (0: run until shut down)", "s", 0.0, 1e7),
-    P("wait_for_subscribers", 1, "step 0 waits until y and v each have this many subscribers "
-      "(2 with a recorder: the loop peer and the recorder)", "", 1, 100),
     P("start_delay", 0.5, "grace period between the peers appearing on the graph and step 0, so "
       "late-matching subscribers (a recorder) miss nothing", "s", 0.0, 60.0),
     P("command_timeout", 0.05, "without a fresh command for this long the plant applies safe_command "
@@ -182,7 +183,7 @@ _CONTROLLER = (
     P("gnnc.k_sl", 10.0, "sliding-mode gain k_sl of (6.18)", "", 0.0, 1e7, live=True),
     P("gnnc.phi", 0.005, "boundary layer Φ of (6.18) and dead zone of (6.25)", "", 1e-9, 1e3, live=True),
     P("gnnc.gamma", 1.0, "adaptation rate γ of the input gain ĥ (6.17)", "", 0.0, 1e6, live=True),
-    P("gnnc.psi", 0.2, "transition width Ψ of the modulation m(k) (6.19)", "", 1e-6, 1e3, live=True),
+    P("gnnc.psi", 0.2, "transition width Ψ of the modulation m(k) (6.19)", "", 1e-6, 1e3),
     P("gnnc.lam", 10.0, "λ of the sliding surface s = Λᵀx̃ (6.6)", "rad/s", 1e-6, 1e5),
     P("gnnc.h_hat0", 1.0, "initial input gain estimate ĥ(0) = 1/b", "", 1e-9, 1e9),
     P("gnnc.h_min", 0.01, "lower projection bound of ĥ (keeps sgn ĥ > 0)", "", 1e-12, 1e9),

@@ -260,6 +260,18 @@ def _gnnc_step(p, geo, st, weights, x_d, y):
     return w
 
 
+def _packed(index: int, name: str, low: float, low_open: bool, doc: str) -> property:
+    """A gain stored in the kernel's parameter vector ``_p``, validated when set."""
+    def get(self) -> float:
+        return self._p.item(index)
+
+    def set(self, value: float) -> None:
+        _check_range(name, value, low, math.inf, low_open=low_open)
+        self._p[index] = float(value)
+
+    return property(get, set, doc=doc)
+
+
 class GaussianNetworkController:
     r"""GNNC of chapter 6 for a plant of order n = 2 or 3, procedure of section 6.4.
 
@@ -360,8 +372,7 @@ class GaussianNetworkController:
         _check_range("h_hat0", h_hat0, h_min, h_max)
         _check_range("ts", ts, 0.0, math.inf, low_open=True)
         self.order = n = int(order)
-        self.k_d, self.k_a, self.k_sl, self.phi = float(k_d), float(k_a), float(k_sl), float(phi)
-        self.lam, self.gamma, self.psi = float(lam), float(gamma), float(psi)
+        self.lam, self.psi = float(lam), float(psi)
         self.h_hat0, self.h_min, self.h_max = float(h_hat0), float(h_min), float(h_max)
         self.ts = float(ts)
         self.lattice = GaussianLattice(n, beta, theta, truncation, region_nodes, None, c_max)
@@ -372,11 +383,19 @@ class GaussianNetworkController:
         w_inv = [(1.0 + self.psi) / (mi * self.lattice.delta) if mi > 0 else math.inf
                  for mi in self.lattice.region_nodes]
         pad = [0.0] * (3 - n)
-        self._p = np.array([n, self.ts, self.k_d, self.k_a, self.k_sl, self.phi, self.gamma,
+        self._p = np.array([n, self.ts, float(k_d), float(k_a), float(k_sl), float(phi), float(gamma),
                             self.psi, self.h_min, self.h_max] + Lambda + pad + w_inv + pad)
         assert self._p.size == _P_SIZE
         self._st = np.zeros(_S_SIZE)
         self.reset()
+
+    # Gains read by the kernel from the packed parameter vector; setting one (a live ROS
+    # parameter) takes effect on the next step.
+    k_d = _packed(2, "k_d", 0.0, True, "feedback gain k_d of (6.16)")
+    k_a = _packed(3, "k_a", 0.0, False, "adaptation rate k_a of (6.32)")
+    k_sl = _packed(4, "k_sl", 0.0, False, "sliding gain k_sl of (6.18)")
+    phi = _packed(5, "phi", 0.0, True, "boundary layer Φ of (6.18), (6.25)")
+    gamma = _packed(6, "gamma", 0.0, False, "adaptation rate γ of ĥ (6.17)")
 
     # -- Controller interface -------------------------------------------------------------
     def reset(self) -> None:

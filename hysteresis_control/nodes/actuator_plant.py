@@ -17,6 +17,7 @@ import json
 import time
 from typing import Any
 
+from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, String
 
@@ -60,8 +61,11 @@ class ActuatorPlant(LoopNode):
         self.create_subscription(Float64, "u", self._on_u, loop_qos)
         self._msg = Float64()
         self._clock_msg = Clock()
-        # Start once the peers are on the graph, so step 0 is not published into the void.
-        self._start_timer = self.create_timer(0.05, self._try_start)
+        # Start once the controller and the compensator (and any observer) are matched, so
+        # step 0 is not published into the void.
+        observers = p["observers"]
+        self.join_when_matched([(self.pub_y, 1 + observers), (self.pub_v, 1 + observers)]
+                               + ([(self.pub_clock, observers)] if self.pub_clock else []), self._ready)
         self._tick_timer = None
         self.create_timer(0.01, self._watchdog)
         self.on_peer_return(self.resolve_topic_name("y"), "gnnc_controller", self._resend_state)
@@ -80,15 +84,7 @@ class ActuatorPlant(LoopNode):
             self.actuator.slew_limit = value
 
     # -- start-up -------------------------------------------------------------------
-    def peers_ready(self) -> bool:
-        n = self.values["wait_for_subscribers"]
-        return (self.count_subscribers("y") >= n and self.count_subscribers("v") >= n
-                and self.count_publishers("u") >= 1)
-
-    def _try_start(self) -> None:
-        if not self.peers_ready():
-            return
-        self._start_timer.cancel()
+    def _ready(self) -> None:
         self._start_timer = self.create_timer(max(self.values["start_delay"], 1e-3), self._start)
 
     def _start(self) -> None:
@@ -184,9 +180,11 @@ class ActuatorPlant(LoopNode):
         stats = self.stats()
         self.pub_stats.publish(String(data=json.dumps(stats)))
         self.get_logger().info("loop finished: " + json.dumps(stats))
-        # Leave time for the latched summary to reach its subscribers, then end the process:
-        # a run with a duration is a finished experiment.
-        self.create_timer(0.3, self.context.try_shutdown)
+        # A run with a duration is a finished experiment: end the process, but only once every
+        # subscriber (a recorder, a slow viewer) has acknowledged the last samples.
+        for pub in (self.pub_y, self.pub_v, self.pub_stats):
+            pub.wait_for_all_acked(Duration(seconds=5.0))
+        self.create_timer(0.1, self.context.try_shutdown)
 
     def stats(self, final: bool = True) -> dict[str, Any]:
         return {"final": final, "steps": self.k, "planned_steps": self.steps, "mode": self.values["mode"],

@@ -74,6 +74,23 @@ class LoopNode(Node):
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
 
+    def join_when_matched(self, requirements: Sequence[tuple[Any, int]], join: Callable[[], None],
+                          period: float = 0.05) -> None:
+        """Call ``join`` once every publisher has matched its required number of subscriptions.
+
+        Matching is counted by DDS on the writer's side, so a sample published after ``join``
+        reaches every one of them; a node joins the loop (subscribes its inputs, or starts
+        time) only then, and the readiness of the whole loop follows from its inputs'
+        publishers waiting for it in turn.
+        """
+        def check() -> None:
+            if all(pub.get_subscription_count() >= n for pub, n in requirements):
+                timer.cancel()
+                self.destroy_timer(timer)
+                join()
+
+        timer = self.create_timer(period, check)
+
     def on_peer_return(self, topic: str, peer: str, callback: Callable[[], None],
                        period: float = 0.2) -> None:
         """Call ``callback`` when node ``peer`` subscribes to ``topic`` again after it went away.

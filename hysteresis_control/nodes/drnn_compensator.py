@@ -41,8 +41,11 @@ class DRNNCompensatorNode(LoopNode):
         qos = topics.loop()
         self.pub_u = self.create_publisher(Float64, "u", qos)
         self.pub_e = self.create_publisher(Float64, "compensation_error", qos)
-        self.create_subscription(Float64, "w", self._on_w, qos)
-        self.create_subscription(Float64, "v", self._on_v, qos)
+        # Join the loop only when the plant and any observer hear both outputs.
+        n = p["observers"]
+        self.join_when_matched([(self.pub_u, n + 1), (self.pub_e, n)], lambda: (
+            self.create_subscription(Float64, "w", self._on_w, qos),
+            self.create_subscription(Float64, "v", self._on_v, qos)))
         self._msg = Float64()
 
     def apply_parameter(self, name: str, value: Any) -> None:

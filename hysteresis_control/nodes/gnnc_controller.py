@@ -38,10 +38,13 @@ class GNNCController(LoopNode):
         self.setup_checkpoint(self.controller, p["controller.kind"])
         qos = topics.loop()
         self.pub = {name: self.create_publisher(Float64, name, qos) for name in OUTPUTS}
-        self.create_subscription(Float64, "y", self._on_y, qos)
         self.create_subscription(Clock, "/clock", self._on_clock, topics.clock())
         if p["reference.source"] == "topic":
             self.create_subscription(Float64, "reference_in", self._on_reference, qos)
+        # Join the loop (take y) only when the compensator and any observer hear every output.
+        n = p["observers"]
+        self.join_when_matched([(pub, n + (name == "w")) for name, pub in self.pub.items()],
+                               lambda: self.create_subscription(Float64, "y", self._on_y, qos))
         self.on_peer_return(self.resolve_topic_name("w"), "drnn_compensator", self._resend)
         self._msg = Float64()
         self._last = {name: 0.0 for name in OUTPUTS}

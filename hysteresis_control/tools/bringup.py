@@ -70,9 +70,9 @@ def run(args: argparse.Namespace) -> int:
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     run_name = args.run_name or f"{args.config.stem}_{args.mode}_{time.strftime('%Y%m%d_%H%M%S')}"
-    common = ["--params-file", str(args.config), "-p", f"mode:={args.mode}", *args.extra]
-    plant_args = [*common, "-p", f"duration:={float(args.duration)}",
-                  "-p", f"wait_for_subscribers:={2 if args.record else 1}"]
+    common = ["--params-file", str(args.config), "-p", f"mode:={args.mode}",
+              "-p", f"observers:={1 if args.record else 0}", *args.extra]
+    plant_args = [*common, "-p", f"duration:={float(args.duration)}"]
 
     procs: dict[str, subprocess.Popen] = {}
     bag_path = None

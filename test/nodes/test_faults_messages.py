@@ -16,10 +16,12 @@ COMMAND_MAX = 10.0
 
 
 def test_bad_samples_are_held_counted_and_reported():
-    # Backlash of width 0 and slope 1: v = clamp(u), so v shows exactly what the actuator applied.
+    # Backlash of width 0 and slope 1, no slew limit: v = clamp(u), so v shows exactly what the
+    # actuator applied.
     probe = Probe(["plant/y", "plant/v", "ctrl/w", "comp/u"])
     plant = start("actuator_plant", "-p", "mode:=realtime", "-p", "actuator.model:=backlash",
                   "-p", "actuator.backlash_width:=0.0", "-p", f"actuator.command_max:={COMMAND_MAX}",
+                 "-p", "actuator.slew_limit:=1000.0",
                   "-p", "command_timeout:=60.0", "-p", "start_delay:=0.0", namespace="/plant")
     controller = start("gnnc_controller", namespace="/ctrl")
     compensator = start("drnn_compensator", namespace="/comp")

@@ -16,16 +16,16 @@ STEPS = 600
 def test_three_processes_match_simulator_bit_for_bit(config):
     path = CONFIG / config
     expected = build.build_loop(node_parameters(path)).run(steps=STEPS)
-    args = ("--params-file", str(path))
+    args = ("--params-file", str(path), "-p", "observers:=1")
     with collector(TOPICS) as got:
         procs = [start("drnn_compensator", *args), start("gnnc_controller", *args),
-                 start("actuator_plant", *args, "-p", f"duration:={STEPS * 1e-3}",
-                       "-p", "wait_for_subscribers:=2")]
+                 start("actuator_plant", *args, "-p", f"duration:={STEPS * 1e-3}")]
         try:
             done = got.wait_for("compensation_error", STEPS, timeout=90)
         finally:
             outputs = stop(*procs)
-        assert done, "loop did not finish:\n" + "\n".join(outputs)
+        counts = {name: len(got.samples[name]) for name in TOPICS}
+        assert done, f"loop did not finish: {counts}\n" + "\n".join(outputs)
         for name in TOPICS:
             values = np.array(got.samples[name])
             assert values.shape == (STEPS,), name
