@@ -47,19 +47,21 @@ EVENTS_SPIN_TIMEOUT = 0.1  # s; only bounds how late a shutdown is noticed
 class LeanExecutor(Executor):
     """Single-threaded executor that waits on one reused rcl wait set.
 
-    Differences from :class:`~rclpy.executors.SingleThreadedExecutor`, all
-    invisible to a node written for it:
+    Differences from :class:`~rclpy.executors.SingleThreadedExecutor`; they
+    change when a callback runs, never what it receives:
 
     * The entity lists and the wait set are rebuilt only when the executor is
       woken (a node or entity was added or removed, or a task was created),
       not on every wait.
     * Every ready entity of one wait is served before the next wait, in the
-      order timers, subscriptions, clients, guard conditions, services,
-      waitables; one message is taken per ready subscription and wait.
+      order timers, subscriptions, clients, guard conditions, waitables,
+      services, QoS event handlers; one message is taken per ready
+      subscription and wait.
     * Services (parameter services included) and QoS event handlers are
       "slow" entities: they join the wait set at most once per
       ``slow_period``, and a wait without them never blocks longer than
-      that, so a ``set_parameters`` request is served within ``slow_period``.
+      that, so a ``set_parameters`` request is served within ``slow_period``
+      (and an idle executor wakes once per ``slow_period``).
       Every publisher and subscription of a node carries two QoS event
       handlers and every node seven services; polling them on every wait
       cost more than the loop's own work (measured, see

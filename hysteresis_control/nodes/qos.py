@@ -16,14 +16,14 @@ recorder that wants every sample subscribes RELIABLE (it matches both modes'
 publishers only when they are RELIABLE, i.e. in lock-step; in real-time mode
 it must subscribe BEST_EFFORT).
 
-Transport: Fast DDS's built-in transports put local traffic on shared memory.
-For this loop's 12-byte samples UDP over loopback was faster and steadier
-(lock-step round trip p50 ~250 µs vs ~320 µs, real-time jitter p99 ~60 µs vs
-several hundred, ``benchmarks/bench_transport.py``): the shared-memory port's
-inter-process notification costs more than a loopback datagram. It also
-leaves no ``/dev/shm`` lock files behind a killed process.
-:func:`transport_environment` gives the environment that selects it; set it
-before ``rclpy.init()`` (i.e. in the environment of a node's process).
+Transport: Fast DDS's built-in transports put local traffic on shared memory;
+:func:`transport_environment` can switch a process to UDP over loopback only.
+Measured on the 2-core machine (``benchmarks/bench_transport.py``, medians of 3)
+the two are equally fast for these 12-byte samples (lock-step round trip
+p50 ~325-355 µs either way with LeanExecutor + SCHED_FIFO); UDP's advantage is
+operational: a killed process leaves no ``/dev/shm`` lock files that make later
+runs fall back to UDP anyway. Set it before ``rclpy.init()``, i.e. in the
+environment of a node's process.
 """
 
 from __future__ import annotations
