@@ -2,7 +2,9 @@
 
 A component's ``state_dict()`` (nested dicts, lists, numbers, numpy arrays) is written
 as JSON — float64 values survive exactly, since JSON numbers are written with
-``repr`` — with a SHA-256 of its canonical text. A restarted node warm-starts from
+``repr``; NaN marks an empty history slot and is kept — with a SHA-256 of its
+canonical text. Whether the weights are usable (finite, within their bounds) is
+checked by the component's own ``load_state_dict``. A restarted node warm-starts from
 where it was; a damaged or foreign file is refused with a clear error instead.
 """
 
@@ -39,15 +41,14 @@ def _plain(x: Any) -> Any:
 
 
 def _canonical(kind: str, state: Any) -> str:
-    return json.dumps({"kind": kind, "state": state}, sort_keys=True, allow_nan=False)
+    return json.dumps({"kind": kind, "state": state}, sort_keys=True)
 
 
 def save_checkpoint(path: str | Path, kind: str, state: Mapping[str, Any]) -> Path:
     """Write ``state`` (a component's ``state_dict()``) for a component of ``kind``.
 
     The file is written beside its destination and renamed over it, so a crash mid-write
-    leaves the previous checkpoint intact. Non-finite values are refused (ValueError):
-    a diverged network must not become somebody's warm start.
+    leaves the previous checkpoint intact.
     """
     path = Path(path)
     plain = _plain(state)
@@ -58,7 +59,7 @@ def save_checkpoint(path: str | Path, kind: str, state: Mapping[str, Any]) -> Pa
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
     try:
         with os.fdopen(fd, "w") as f:
-            json.dump(doc, f, allow_nan=False)
+            json.dump(doc, f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)

@@ -109,9 +109,10 @@ class LoopNode(Node):
 
         def check() -> None:
             now = endpoints()
-            if now - state["known"]:
+            # A peer's first appearance is the normal start, not a return.
+            if now - state["known"] and state["known"]:
                 callback()
-            state["known"] = now
+            state["known"] = now or state["known"]
 
         self.create_timer(period, check)
 
@@ -133,7 +134,11 @@ class LoopNode(Node):
     def save_checkpoint(self) -> None:
         path = self.values.get("checkpoint.file")
         if path and getattr(self, "_learner", None) is not None:
-            save_checkpoint(path, self._learner_kind, self._learner.state_dict())
+            try:
+                save_checkpoint(path, self._learner_kind, self._learner.state_dict())
+            except (OSError, ValueError) as exc:  # a full disk must not stop the loop
+                self.get_logger().error(f"checkpoint {path} not saved: {exc}",
+                                        throttle_duration_sec=10.0)
 
     def close(self) -> None:
         """Called once at shutdown, before the node is destroyed."""

@@ -48,7 +48,9 @@ def test_wrong_kind_and_missing_file_are_refused(tmp_path):
         load_checkpoint(tmp_path / "none.json", "drnn")
 
 
-def test_non_finite_state_is_never_written(tmp_path):
-    with pytest.raises(ValueError):
-        save_checkpoint(tmp_path / "w.json", "drnn", {"w": [float("nan")]})
-    assert not list(tmp_path.iterdir())
+def test_empty_history_slots_survive_and_a_failed_write_leaves_no_file(tmp_path):
+    path = save_checkpoint(tmp_path / "w.json", "drnn", {"hist": [float("nan"), 1.0]})
+    assert np.isnan(load_checkpoint(path, "drnn")["hist"][0])
+    with pytest.raises(TypeError):
+        save_checkpoint(tmp_path / "x.json", "drnn", {"w": object()})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["w.json"]
