@@ -189,7 +189,7 @@ _CONTROLLER = (
     P("gnnc.h_min", 0.01, "lower projection bound of ĥ (keeps sgn ĥ > 0)", "", 1e-12, 1e9),
     P("gnnc.h_max", 100.0, "upper projection bound of ĥ", "", 1e-12, 1e12),
     P("gnnc.beta", 2.0, "smoothness (band-limit) parameter β; σ² = πβ² (6.28)", "", 1e-6, 1e3),
-    P("gnnc.theta", 2.0, "oversampling θ; mesh Δ = 1/(2θβ) (6.29)", "", 1e-6, 1e3),
+    P("gnnc.theta", 2.0, "oversampling θ; mesh Δ = 1/(2θβ) (6.29)", "", 1.0, 1e3),
     P("gnnc.truncation", 4, "truncation radius l in mesh steps (6.30)", "", 1, 50),
     P("gnnc.region_nodes", (11.0,), "half-widths m_i of the region A in mesh steps, one per state "
       "dimension or one for all (N = Π(2(m_i+l)+1), 6.31)", "", 1, 1000),

@@ -34,8 +34,10 @@ __all__ = ["ActuatorPlant", "main"]
 class ActuatorPlant(LoopNode):
     """The plant side of the loop; owns time in lock-step mode."""
 
+    NAME = "actuator_plant"
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("actuator_plant", **kwargs)
+        super().__init__(self.NAME, **kwargs)
         p = self.values
         self.ts = p["ts"]
         self.lockstep = p["mode"] == "lockstep"

@@ -231,7 +231,12 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
         check_command_line(sys.argv if args is None else args)
         rclpy.init(args=args)
         for factory in factories:
-            nodes.append(factory())
+            try:
+                nodes.append(factory())
+            except ValueError as exc:  # the core refuses a combination the table allows
+                if isinstance(exc, ParameterError):
+                    raise
+                raise ParameterError(f"{getattr(factory, 'NAME', factory.__name__)}: {exc}") from exc
         (spin or _spin_default)(nodes)
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -24,8 +24,10 @@ __all__ = ["DRNNCompensatorNode", "main"]
 
 
 class DRNNCompensatorNode(LoopNode):
+    NAME = "drnn_compensator"
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("drnn_compensator", **kwargs)
+        super().__init__(self.NAME, **kwargs)
         p = self.values
         self.lockstep = p["mode"] == "lockstep"
         self.compensator = build.build_compensator(p)

@@ -25,8 +25,10 @@ OUTPUTS = ("w", "reference", "tracking_error", "sliding_surface", "modulation")
 
 
 class GNNCController(LoopNode):
+    NAME = "gnnc_controller"
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("gnnc_controller", **kwargs)
+        super().__init__(self.NAME, **kwargs)
         p = self.values
         self.ts = p["ts"]
         self.controller = build.build_controller(p)
