@@ -84,9 +84,9 @@ def _build_role(role: str, node_cls, args: argparse.Namespace, report: Callable[
     from rclpy.parameter import Parameter
     from std_msgs.msg import Float64
 
-    from hysteresis_control.nodes.qos import loop_qos
+    from hysteresis_control.nodes.qos import LOOP_QOS
 
-    qos = loop_qos(args.mode)
+    qos = LOOP_QOS
     raw = args.wire == "raw"
     sim_time = args.mode == "lockstep" and role != "plant"
     node = node_cls(

@@ -102,6 +102,12 @@ _COMMON = (
       "(lockstep), or steps on a 1 kHz wall clock holding the latest command (realtime)",
       choices=("lockstep", "realtime")),
     P("ts", 0.001, "sample time of the discrete loop", "s", 1e-5, 0.1),
+    P("executor", "auto", "rclpy executor: lean (one reused wait set, plain callbacks), events "
+      "(rclpy.experimental.EventsExecutor), default (SingleThreadedExecutor); auto: lean in lockstep, "
+      "events in realtime (the fastest of each, measured in benchmarks/bench_transport.py)",
+      choices=("auto", "lean", "events", "default")),
+    P("realtime_priority", 0, "SCHED_FIFO priority of every thread of the process (needs root or "
+      "CAP_SYS_NICE; refused: a warning, normal scheduling); 0: normal scheduling", "", 0, 99),
     P("observers", 0, "subscribers besides the loop peers (a recorder, a viewer) that every output of "
       "this node must be matched with before it joins the loop, so they miss no step (bringup sets 1 "
       "when recording)", "", 0, 100),

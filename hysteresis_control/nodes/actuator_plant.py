@@ -24,6 +24,7 @@ from std_msgs.msg import Float64, String
 from hysteresis_control import build
 from hysteresis_control.core.hysteresis import Limits
 from hysteresis_control.nodes import topics
+from hysteresis_control.nodes.qos import CLOCK_QOS, LATCHED_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import LoopTiming
@@ -55,13 +56,11 @@ class ActuatorPlant(LoopNode):
         self.started = False
         self.finished = False
 
-        loop_qos = topics.loop()
-        self.pub_y = self.create_publisher(Float64, "y", loop_qos)
-        self.pub_v = self.create_publisher(Float64, "v", loop_qos)
-        self.pub_stats = self.create_publisher(String, "loop_stats", topics.latched())
-        self.pub_clock = self.create_publisher(Clock, "/clock", topics.clock()) if self.lockstep else None
-        self.create_subscription(Float64, "u", self._on_u, loop_qos)
-        self._msg = Float64()
+        self.pub_y = self.create_publisher(Float64, "y", LOOP_QOS)
+        self.pub_v = self.create_publisher(Float64, "v", LOOP_QOS)
+        self.pub_stats = self.create_publisher(String, "loop_stats", LATCHED_QOS)
+        self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS) if self.lockstep else None
+        self.create_subscription(Float64, "u", self._on_u, LOOP_QOS, raw=True)
         self._clock_msg = Clock()
         # Start once the controller and the compensator (and any observer) are matched, so
         # step 0 is not published into the void.
@@ -104,24 +103,24 @@ class ActuatorPlant(LoopNode):
 
     # -- the loop ---------------------------------------------------------------------
     def _publish_state(self) -> None:
-        """Publish /clock(k) and y(k); the round trip to u(k) starts here."""
+        """Publish y(k), which starts the round trip to u(k), then /clock(k)."""
+        self.timing.state_sent(time.perf_counter())
+        self.pub_y.publish(topics.encode(self.plant.output))
         if self.pub_clock is not None:
             ns = round(self.k * self.ts * 1e9)
             self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(ns, 1_000_000_000)
             self.pub_clock.publish(self._clock_msg)
-        self._msg.data = self.plant.output
-        self.timing.state_sent(time.perf_counter())
-        self.pub_y.publish(self._msg)
 
-    def _on_u(self, msg: Float64) -> None:
+    def _on_u(self, data: bytes) -> None:
         if not self.started or self.finished:
             return
         now = time.perf_counter()
-        if finite(msg.data):
-            self.command = msg.data
+        u = topics.decode(data)
+        if finite(u):
+            self.command = u
         else:
             self.rejected += 1
-            self.health.count("rejected_command", f"u = {msg.data!r} at step {self.k}; holding {self.command}")
+            self.health.count("rejected_command", f"u = {u!r} at step {self.k}; holding {self.command}")
         self.fresh = True  # the peer did answer, even if the answer was unusable
         self.last_command_time = now
         if self.timed_out:
@@ -130,8 +129,6 @@ class ActuatorPlant(LoopNode):
         self.timing.command_received(now)
         if self.lockstep:
             self._advance()
-            if not self.finished:
-                self._publish_state()
 
     def _watchdog(self) -> None:
         """A dead peer: real time applies safe_command; lock-step reports the stall and waits."""
@@ -162,17 +159,19 @@ class ActuatorPlant(LoopNode):
             return
         self.timing.tick(time.perf_counter(), fresh=self.fresh)
         self._advance()
-        if not self.finished:
-            self._publish_state()
 
     def _advance(self) -> None:
+        """Apply the command: v(k) = H(u(k)), y(k+1); publish y(k+1) first (it is on the
+        round trip's critical path), then v(k), which the compensator pairs by count."""
         self.fresh = False
         v = self.actuator.step(self.command)
-        self._msg.data = v
-        self.pub_v.publish(self._msg)
         self.plant.step(v)
         self.k += 1
-        if self.steps is not None and self.k >= self.steps:
+        done = self.steps is not None and self.k >= self.steps
+        if not done:
+            self._publish_state()
+        self.pub_v.publish(topics.encode(v))
+        if done:
             self._finish()
 
     def _finish(self) -> None:

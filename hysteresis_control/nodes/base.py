@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import rclpy
-import rclpy.executors
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.exceptions import ParameterException
@@ -209,11 +208,16 @@ def check_command_line(argv: Sequence[str]) -> None:
                                      f"(list them with 'hysteresis-control params')")
 
 
-def _spin_default(nodes: Sequence[Node]) -> None:
-    executor = rclpy.executors.SingleThreadedExecutor()
-    for node in nodes:
-        executor.add_node(node)
-    executor.spin()
+def _spin(nodes: Sequence[Node]) -> None:
+    """Spin with the executor and scheduling the (first) node's parameters ask for."""
+    from hysteresis_control.nodes.executor import spin_node
+
+    values = getattr(nodes[0], "values", {})
+    kind = values.get("executor", "auto")
+    if kind == "auto":
+        kind = "events" if values.get("mode") == "realtime" else "lean"
+    priority = values.get("realtime_priority", 0)
+    spin_node(nodes, kind, realtime_priority=priority or None)
 
 
 def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,
@@ -237,7 +241,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
                 if isinstance(exc, ParameterError):
                     raise
                 raise ParameterError(f"{getattr(factory, 'NAME', factory.__name__)}: {exc}") from exc
-        (spin or _spin_default)(nodes)
+        (spin or _spin)(nodes)
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         status = 2

@@ -17,6 +17,7 @@ from std_msgs.msg import Float64
 
 from hysteresis_control import build
 from hysteresis_control.nodes import topics
+from hysteresis_control.nodes.qos import LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 
@@ -31,6 +32,9 @@ class DRNNCompensatorNode(LoopNode):
         p = self.values
         self.lockstep = p["mode"] == "lockstep"
         self.compensator = build.build_compensator(p)
+        warm = build.build_compensator(p)  # compile / load the kernels now, not at step 0
+        warm.step(0.0)
+        warm.learn(0.0)
         self.pending_w: deque[float] = deque()
         self.stepped = 0   # u(k) sent for k < stepped
         self.learned = 0   # v(k) learned for k < learned
@@ -40,30 +44,29 @@ class DRNNCompensatorNode(LoopNode):
         self.in_fallback = False
         self.health = Health(self)
         self.setup_checkpoint(self.compensator, p["compensator.kind"])
-        qos = topics.loop()
+        qos = LOOP_QOS
         self.pub_u = self.create_publisher(Float64, "u", qos)
         self.pub_e = self.create_publisher(Float64, "compensation_error", qos)
         # Join the loop only when the plant and any observer hear both outputs.
         n = p["observers"]
         self.join_when_matched([(self.pub_u, n + 1), (self.pub_e, n)], lambda: (
-            self.create_subscription(Float64, "w", self._on_w, qos),
-            self.create_subscription(Float64, "v", self._on_v, qos)))
-        self._msg = Float64()
+            self.create_subscription(Float64, "w", self._on_w, qos, raw=True),
+            self.create_subscription(Float64, "v", self._on_v, qos, raw=True)))
 
     def apply_parameter(self, name: str, value: Any) -> None:
         build.set_live(self.compensator, name, value)
 
-    def _on_w(self, msg: Float64) -> None:
-        self.pending_w.append(msg.data)
+    def _on_w(self, data: bytes) -> None:
+        self.pending_w.append(topics.decode(data))
         if not self.lockstep and self.learned < self.stepped:
             # Real time: v(k-1) is late; the network must not skip a learning step.
             self.health.count("late_v", f"v({self.learned}) missing when w({self.stepped}) arrived")
             self._learn(self.v_last)
         self._drain()
 
-    def _on_v(self, msg: Float64) -> None:
+    def _on_v(self, data: bytes) -> None:
         if self.learned < self.stepped:
-            v = msg.data
+            v = topics.decode(data)
             if not finite(v):
                 self.health.count("rejected_v", f"v = {v!r}; learning from the last valid v")
                 v = self.v_last
@@ -75,8 +78,7 @@ class DRNNCompensatorNode(LoopNode):
         self.v_last = v
         self.compensator.learn(v)
         self.learned += 1
-        self._msg.data = self.w_last - v
-        self.pub_e.publish(self._msg)
+        self.pub_e.publish(topics.encode(self.w_last - v))
         fallbacks = getattr(self.compensator, "fallbacks", 0)
         if fallbacks != self.fallbacks_seen:
             self.fallbacks_seen = fallbacks
@@ -91,9 +93,9 @@ class DRNNCompensatorNode(LoopNode):
             else:
                 self.health.count("rejected_w", f"w = {w!r}; holding the last valid w")
             # One step per w keeps the count pairing; a rejected w is replaced, never used.
-            self._msg.data = self.compensator.step(self.w_last)
+            u = self.compensator.step(self.w_last)
             self.stepped += 1
-            self.pub_u.publish(self._msg)
+            self.pub_u.publish(topics.encode(u))
         in_fallback = getattr(self.compensator, "in_fallback", False)
         if in_fallback != self.in_fallback:
             self.in_fallback = in_fallback

@@ -16,6 +16,7 @@ from std_msgs.msg import Float64
 
 from hysteresis_control import build
 from hysteresis_control.nodes import topics
+from hysteresis_control.nodes.qos import CLOCK_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 
@@ -32,23 +33,23 @@ class GNNCController(LoopNode):
         p = self.values
         self.ts = p["ts"]
         self.controller = build.build_controller(p)
+        build.build_controller(p).step(0.0, 0.0)  # compile / load the kernels now, not at step 0
         self.reference = build.build_reference(p)
         self.k: int | None = None
         self.clock_k = 0
         self.x_d_external = 0.0
         self.health = Health(self)
         self.setup_checkpoint(self.controller, p["controller.kind"])
-        qos = topics.loop()
+        qos = LOOP_QOS
         self.pub = {name: self.create_publisher(Float64, name, qos) for name in OUTPUTS}
-        self.create_subscription(Clock, "/clock", self._on_clock, topics.clock())
+        self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         if p["reference.source"] == "topic":
-            self.create_subscription(Float64, "reference_in", self._on_reference, qos)
+            self.create_subscription(Float64, "reference_in", self._on_reference, qos, raw=True)
         # Join the loop (take y) only when the compensator and any observer hear every output.
         n = p["observers"]
         self.join_when_matched([(pub, n + (name == "w")) for name, pub in self.pub.items()],
-                               lambda: self.create_subscription(Float64, "y", self._on_y, qos))
+                               lambda: self.create_subscription(Float64, "y", self._on_y, qos, raw=True))
         self.on_peer_return(self.resolve_topic_name("w"), "drnn_compensator", self._resend)
-        self._msg = Float64()
         self._last = {name: 0.0 for name in OUTPUTS}
 
     def apply_parameter(self, name: str, value: Any) -> None:
@@ -60,16 +61,17 @@ class GNNCController(LoopNode):
     def _on_clock(self, msg: Clock) -> None:
         self.clock_k = round((msg.clock.sec + msg.clock.nanosec * 1e-9) / self.ts)
 
-    def _on_reference(self, msg: Float64) -> None:
-        if finite(msg.data):
-            self.x_d_external = msg.data
+    def _on_reference(self, data: bytes) -> None:
+        x_d = topics.decode(data)
+        if finite(x_d):
+            self.x_d_external = x_d
         else:
-            self.health.count("rejected_reference", f"reference = {msg.data!r}; holding {self.x_d_external}")
+            self.health.count("rejected_reference", f"reference = {x_d!r}; holding {self.x_d_external}")
 
-    def _on_y(self, msg: Float64) -> None:
+    def _on_y(self, data: bytes) -> None:
         if self.k is None:  # first sample: step 0 of a fresh run, or where a restart joined
             self.k = self.clock_k
-        y = msg.data
+        y = topics.decode(data)
         if self.values["reference.source"] == "topic":
             x_d = self.x_d_external
         else:
@@ -87,15 +89,14 @@ class GNNCController(LoopNode):
             self._publish(name, value)
 
     def _publish(self, name: str, value: float) -> None:
-        self._msg.data = self._last[name] = float(value)
-        self.pub[name].publish(self._msg)
+        self._last[name] = value = float(value)
+        self.pub[name].publish(topics.encode(value))
 
     def _resend(self) -> None:
         """A restarted compensator missed w(k): send it again so the loop resumes."""
         if self.k:
             self.health.count("peer_returned", f"drnn_compensator came back at step {self.k}; re-sending w")
-            self._msg.data = self._last["w"]
-            self.pub["w"].publish(self._msg)
+            self.pub["w"].publish(topics.encode(self._last["w"]))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,20 +1,17 @@
-"""QoS profiles of the loop topics, one per timing mode.
+"""QoS of the loop topics, and the DDS transport of a node's process.
 
-lock-step
-    The plant advances only when u(k) has arrived, so a lost sample would stall
-    the loop for good: RELIABLE. At most one sample per topic and step is in
-    flight, so KEEP_LAST with a small depth never drops one; the depth of 10
-    keeps a slow observer (bag recorder, RELIABLE) from losing samples while
-    the loop races ahead.
-real-time
-    The plant holds the latest command, so an old sample is worth nothing and a
-    retransmission would arrive after the next step anyway: BEST_EFFORT,
-    KEEP_LAST 1.
+Loop edges and per-step diagnostics (``LOOP_QOS``): RELIABLE, VOLATILE, KEEP_LAST 1000.
+In lock-step a lost sample would stall the loop for good, so RELIABLE; only one sample
+per edge and step is in flight, but a recorder or viewer on the same topics must not
+lose samples when it falls a moment behind, hence one second of depth. Real time uses
+the same profile: a BEST_EFFORT writer does not match a RELIABLE reader, so a
+best-effort loop could not be recorded completely; on loopback nothing is lost, so
+reliability costs no retransmissions (measured with ``hysteresis-control bench``).
+VOLATILE: a late joiner must not act on stale loop values (a restarted peer is re-sent
+the pending sample explicitly, see ``LoopNode.on_peer_return``).
 
-Both are VOLATILE: a late joiner must not receive stale loop values. A
-recorder that wants every sample subscribes RELIABLE (it matches both modes'
-publishers only when they are RELIABLE, i.e. in lock-step; in real-time mode
-it must subscribe BEST_EFFORT).
+``LATCHED_QOS`` (run summaries) keeps the last sample for late subscribers;
+``CLOCK_QOS`` is /clock as rosbag2 and sim-time clients expect it.
 
 Transport: Fast DDS's built-in transports put local traffic on shared memory;
 :func:`transport_environment` can switch a process to UDP over loopback only.
@@ -34,41 +31,11 @@ from typing import Literal
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-TimingMode = Literal["lockstep", "realtime"]
-
-LOCKSTEP_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=10,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
-REALTIME_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.BEST_EFFORT,
-    durability=DurabilityPolicy.VOLATILE,
-)
-
-
-def loop_qos(mode: TimingMode) -> QoSProfile:
-    """QoS of every loop and diagnostic topic (``y``, ``v``, ``w``, ``u``, ...) in ``mode``.
-
-    Parameters
-    ----------
-    mode
-        ``"lockstep"`` or ``"realtime"``.
-
-    Returns
-    -------
-    QoSProfile
-        :data:`LOCKSTEP_QOS` or :data:`REALTIME_QOS`.
-    """
-    if mode == "lockstep":
-        return LOCKSTEP_QOS
-    if mode == "realtime":
-        return REALTIME_QOS
-    raise ValueError(f"mode={mode!r} is not one of ('lockstep', 'realtime')")
-
+LOOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CLOCK_QOS = LOOP_QOS
 
 TransportKind = Literal["builtin", "udp"]
 TRANSPORT_KINDS: tuple[TransportKind, ...] = ("builtin", "udp")

@@ -20,6 +20,7 @@ class LoopTiming:
     def __init__(self, ts: float) -> None:
         self.ts = ts
         self._rtt = np.empty(self._BLOCK)
+        self._rtt_end = np.empty(self._BLOCK)
         self._n_rtt = 0
         self._ticks = np.empty(self._BLOCK)
         self._n_ticks = 0
@@ -39,6 +40,7 @@ class LoopTiming:
 
     def command_received(self, now: float) -> None:
         if self._sent is not None:
+            self._rtt_end, _ = self._push(self._rtt_end, self._n_rtt, now)
             self._rtt, self._n_rtt = self._push(self._rtt, self._n_rtt, now - self._sent)
             self._sent = None
 
@@ -57,6 +59,10 @@ class LoopTiming:
     def summary(self, now: float) -> dict:
         """Figures in microseconds (latencies) and per-step counts."""
         out: dict = {"wall_time_s": 0.0 if self._t0 is None else now - self._t0}
+        if self._n_rtt > 2000:
+            # Steady state: the first second of steps pays for imports, JIT-cache loads, discovery.
+            steady = self._rtt_end[self._n_rtt - 1] - self._rtt_end[999]
+            out["steady_x_real_time"] = (self._n_rtt - 1000) * self.ts / steady if steady > 0 else 0.0
         rtt = self._rtt[:self._n_rtt] * 1e6
         if rtt.size:
             out.update(round_trip_p50_us=float(np.percentile(rtt, 50)),

@@ -1,41 +1,35 @@
-"""Topic names and QoS of the loop (the topic contract of DESIGN.md).
+"""Topic names of the loop (the topic contract of DESIGN.md) and their wire format.
 
 All loop topics are relative, so ``__ns:=`` and ``-r`` remaps move them; only
-``/clock`` is absolute, as ROS sim time expects.
-
-QoS: every loop edge is reliable, volatile, keep-last with a deep queue — in lock-step
-only one sample per edge is ever in flight, but a recorder or viewer subscribed to the
-same topics must not lose samples when it falls behind for a moment. ``loop_stats`` is
-transient-local (latched) so a late tool still sees the final figures.
+``/clock`` is absolute, as ROS sim time expects. The loop's edges carry
+``std_msgs/msg/Float64``; the nodes exchange its serialized form directly (CDR: a
+4-byte little-endian encapsulation header, then the double), which skips building a
+message object per sample — the cheapest path through rclpy (measured in
+``benchmarks/bench_transport.py``). Any ROS 2 tool sees ordinary Float64 messages.
 """
 
 from __future__ import annotations
 
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+import struct
 
-__all__ = ["LOOP_TOPICS", "DIAGNOSTIC_TOPICS", "loop", "latched", "clock"]
+__all__ = ["LOOP_TOPICS", "DIAGNOSTIC_TOPICS", "encode", "decode"]
 
 #: Edges of the loop (DESIGN.md topic contract).
 LOOP_TOPICS = ("reference", "y", "w", "u", "v")
 #: Diagnostics published once per step for analysis.
 DIAGNOSTIC_TOPICS = ("tracking_error", "compensation_error", "sliding_surface", "modulation")
 
-_DEPTH = 1000  # one second of samples at 1 kHz
+_CDR_LE = b"\x00\x01\x00\x00"
+_DOUBLE = struct.Struct("<d")
 
 
-def loop() -> QoSProfile:
-    """Loop edges and per-step diagnostics."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=_DEPTH,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+def encode(x: float) -> bytes:
+    """Serialized std_msgs/msg/Float64 holding ``x``."""
+    return _CDR_LE + _DOUBLE.pack(x)
 
 
-def latched() -> QoSProfile:
-    """Run summaries: the last sample is kept for late subscribers."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def clock() -> QoSProfile:
-    """/clock as rosbag2 and the sim-time clients expect it."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=_DEPTH,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+def decode(data: bytes) -> float:
+    """The double of a serialized std_msgs/msg/Float64 (little- or big-endian CDR)."""
+    if data[1] == 1:
+        return _DOUBLE.unpack_from(data, 4)[0]
+    return struct.unpack_from(">d", data, 4)[0]

@@ -30,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=20.0,
                         help="simulated seconds per ROS case (the issue's real-time figure uses 60)")
     parser.add_argument("--executor", default=None, help="executor kind passed to the nodes (see nodes/executor.py)")
+    parser.add_argument("--rt-priority", type=int, default=50,
+                        help="SCHED_FIFO priority of the node processes (0: normal scheduling; default %(default)s)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
@@ -67,13 +69,13 @@ def _wait_rusage(proc: subprocess.Popen, timeout: float) -> tuple[int, float]:
 
 
 def bench_ros(config: Path, mode: str, composed: bool, duration: float,
-              executor: str | None = None) -> dict[str, Any]:
+              executor: str | None = None, rt_priority: int = 0) -> dict[str, Any]:
     """One loop run over DDS; the plant's final ``loop_stats`` plus per-process CPU."""
     from hysteresis_control.tools.bringup import LOOP_EXECUTABLES, node_command
 
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    common = ["--params-file", str(config), "-p", f"mode:={mode}"]
+    common = ["--params-file", str(config), "-p", f"mode:={mode}", "-p", f"realtime_priority:={rt_priority}"]
     if executor:
         common += ["-p", f"executor:={executor}"]
     plant = [*common, "-p", f"duration:={duration}"]
@@ -116,13 +118,13 @@ def run(args: argparse.Namespace) -> int:
     for case, mode, composed in (("lockstep", "lockstep", False), ("composed", "lockstep", True),
                                  ("realtime", "realtime", False)):
         if case in cases:
-            rows.append(bench_ros(args.config, mode, composed, args.duration, args.executor))
+            rows.append(bench_ros(args.config, mode, composed, args.duration, args.executor, args.rt_priority))
     if args.json:
         print(json.dumps({"machine": _machine(), "rows": rows}, indent=2))
         return 0
     print(f"machine: {_machine()}")
     for r in rows:
-        keys = ("x_real_time", "us_per_step", "round_trip_p50_us", "round_trip_p99_us", "jitter_p99_us",
+        keys = ("x_real_time", "steady_x_real_time", "us_per_step", "round_trip_p50_us", "round_trip_p99_us", "jitter_p99_us",
                 "stale_fraction", "cpu_percent_total")
         figures = "  ".join(f"{k}={r[k]:.4g}" for k in keys if isinstance(r.get(k), (int, float)))
         print(f"{r['case']:<34} {figures}")

@@ -128,7 +128,7 @@ def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], dura
     from rclpy.node import Node
     from std_msgs.msg import String
 
-    from hysteresis_control.nodes.topics import latched
+    from hysteresis_control.nodes.qos import LATCHED_QOS
 
     rclpy.init(args=[])
     node = Node("bringup_supervisor")
@@ -143,7 +143,7 @@ def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], dura
             print(f"\r[{bar:<30}] {100 * frac:5.1f} %  step {latest['steps']}  "
                   f"wall {latest.get('wall_time_s', 0):.1f} s", end="", file=sys.stderr, flush=True)
 
-    node.create_subscription(String, "loop_stats", on_stats, latched())
+    node.create_subscription(String, "loop_stats", on_stats, LATCHED_QOS)
     try:
         while plant.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.2)

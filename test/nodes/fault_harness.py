@@ -9,7 +9,7 @@ from typing import Callable
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64
 
-from hysteresis_control.nodes import topics
+from hysteresis_control.nodes.qos import LOOP_QOS
 from loop_harness import Collector
 
 
@@ -45,7 +45,7 @@ class Probe(Collector):
     def publish(self, topic: str, values, period: float = 0.0, timeout: float = 30.0) -> None:
         """Publish Float64 ``values`` on ``topic`` once a subscriber has matched."""
         if topic not in self._publishers:
-            self._publishers[topic] = self.node.create_publisher(Float64, topic, topics.loop())
+            self._publishers[topic] = self.node.create_publisher(Float64, topic, LOOP_QOS)
         pub = self._publishers[topic]
         assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout), f"nobody subscribes {topic}"
         for x in values:

@@ -23,7 +23,7 @@ from std_msgs.msg import Float64  # noqa: E402
 
 from hysteresis_control.nodes.executor import (  # noqa: E402
     EXECUTOR_KINDS, make_executor, spin_node)
-from hysteresis_control.nodes.qos import loop_qos  # noqa: E402
+from hysteresis_control.nodes.qos import LOOP_QOS  # noqa: E402
 
 ROUND_TRIPS = 300
 
@@ -38,7 +38,7 @@ def context():
 
 def _relay(context: Context, prefix: str, on_u):
     """plant → controller → compensator → plant, forwarding the step index k."""
-    qos = loop_qos("lockstep")
+    qos = LOOP_QOS
     plant = Node(f"{prefix}_plant", context=context)
     controller = Node(f"{prefix}_controller", context=context)
     compensator = Node(f"{prefix}_compensator", context=context)
