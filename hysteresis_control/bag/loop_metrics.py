@@ -92,6 +92,20 @@ def expected_steps(bag: BagContents, ts: float) -> int:
     return round(span * 1e-9 / ts) + 1
 
 
+def reference_period(run_info: dict[str, Any]) -> float | None:
+    """The reference's period from the controller parameters the bag carries, if cyclic."""
+    from hysteresis_control.build import build_reference
+    from hysteresis_control.params import ParameterError, validate
+
+    params = (run_info.get("parameters") or {}).get("gnnc_controller")
+    if not params:
+        return None
+    try:
+        return build_reference(validate("gnnc_controller", params)).period
+    except (ParameterError, ValueError, KeyError):
+        return None
+
+
 def loop_metrics(bag: BagContents, ts: float, settle: float | None = None) -> dict[str, Any]:
     """Tracking and compensation quality after convergence, and missed steps.
 
@@ -112,6 +126,8 @@ def loop_metrics(bag: BagContents, ts: float, settle: float | None = None) -> di
         ``max_abs``, ``samples``; None when the signals are missing), ``steps`` and
         ``missed_steps`` (per loop topic: steps without a sample).
     """
+    if settle is None:
+        settle = reference_period(bag.run_info)
     if settle is None:
         reference = _signal(bag, "reference")
         settle = (dominant_period(reference, ts) if reference is not None else None) or 0.0

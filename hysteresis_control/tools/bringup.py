@@ -81,7 +81,9 @@ def run(args: argparse.Namespace) -> int:
             bag_path = args.bag_dir / run_name
             procs["bag_recorder"] = _start("bag_recorder", [
                 "--params-file", str(_recorder_params(args, run_name, params)),
-                "-p", f"output_dir:={args.bag_dir}", "-p", f"run_name:={run_name}"], env)
+                "-p", f"output_dir:={args.bag_dir}", "-p", f"run_name:={run_name}",
+                # lock-step: stamp with the plant's /clock, so message k is at k·ts as in a simulated bag
+                "-p", f"use_sim_time:={'true' if args.mode == 'lockstep' else 'false'}"], env)
             time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
         if args.composed:
             procs["composed_loop"] = _start("composed_loop", plant_args, env)
