@@ -6,7 +6,8 @@
 2. Fits the Duhem parameters (α, c, B1) of (4.2) by recursive least squares — (4.2) is
    linear in (αc, α, B1) — the slope model the compensator's learning rule uses.
 3. Trains the inverse compensator (DRNNC, chapter 5) in closed loop against that fitted
-   actuator on the recorded w (or v) and saves its weights as a checkpoint, so
+   actuator on the recorded w (or v), run forth and back ``passes`` times, and saves its
+   weights as a checkpoint, so
    ``drnn_compensator`` starts warm: ``-p checkpoint.file:=<that file>``.
 """
 
@@ -29,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="compensator checkpoint to write (default: <bag>_drnn.json)")
     parser.add_argument("--variant", choices=("fixed", "adaptive"), default="fixed",
                         help="DRNNI variant of chapter 4 (default: fixed input weights, 4.25–4.40)")
-    parser.add_argument("--passes", type=int, default=2, help="passes of the compensator over the data")
+    parser.add_argument("--passes", type=int, default=2,
+                        help="passes of the compensator over the recorded w (forth, back, forth, ...)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -49,9 +51,14 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
 
     n = min(len(u), len(v))
     u, v = u[:n], v[:n]
-    ident = DRNNIdentifier(variant=variant, theta=max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v)))))
+    # The normalised rate: with Θ of a closed-loop recording (|v| ~ 20) the thesis rate (4.22)
+    # is too small to follow (measured: 0.109 % against 0.096 % of the range of v).
+    ident = DRNNIdentifier(variant=variant, learning_rate="normalised",
+                           theta=max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v)))))
     y_m = np.array([ident.step(a, b) for a, b in zip(u.tolist(), v.tolist())])
-    tail = max(1, min(n, round(period / ts)) if period else n // 5)
+    # Table 4.1's window is the last reference period once the identifier has seen a few;
+    # a shorter bag is judged on its last fifth.
+    tail = round(period / ts) if period and n * ts >= 3 * period else max(1, n // 5)
     v_range = float(np.ptp(v)) or 1.0
     ident_error = float(np.max(np.abs(v[-tail:] - y_m[-tail:])))
 
@@ -63,14 +70,14 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
     target = (w if w is not None and len(w) >= n else v)[:n]
     actuator = DuhemHysteresis(alpha, c, b1) if alpha > 0 else DuhemHysteresis(0.0, 0.0, b1 or 1.0)
     comp = DRNNCompensator()
-    residual = np.empty(n)
-    for _ in range(passes):
-        actuator.reset()
-        for k, wk in enumerate(target.tolist()):
-            vk = actuator.step(comp.step(wk))
-            comp.learn(vk)
-            residual[k] = wk - vk
-    report = {"samples": n, "identifier_variant": variant,
+    # The recorded w, repeated back and forth so the command path stays continuous at the joins.
+    path = np.concatenate([target if i % 2 == 0 else target[::-1] for i in range(passes)])
+    residual = np.empty(path.size)
+    for k, wk in enumerate(path.tolist()):
+        vk = actuator.step(comp.step(wk))
+        comp.learn(vk)
+        residual[k] = wk - vk
+    report = {"samples": n, "metric_window_s": tail * ts, "identifier_variant": variant,
               "identifier_max_error": ident_error,
               "identifier_max_error_percent": 100.0 * ident_error / v_range,
               "table_4_1_target_percent": 0.05,
