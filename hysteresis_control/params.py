@@ -108,6 +108,9 @@ _COMMON = (
       choices=("auto", "lean", "events", "default")),
     P("realtime_priority", 0, "SCHED_FIFO priority of every thread of the process (needs root or "
       "CAP_SYS_NICE; refused: a warning, normal scheduling); 0: normal scheduling", "", 0, 99),
+    P("peers.plant", "actuator_plant", "node name of the loop's plant (its peers wait for it)"),
+    P("peers.controller", "gnnc_controller", "node name of the loop's controller"),
+    P("peers.compensator", "drnn_compensator", "node name of the loop's compensator"),
     P("observers", 0, "subscribers besides the loop peers (a recorder, a viewer) that every output of "
       "this node must be matched with before it joins the loop, so they miss no step (bringup sets 1 "
       "when recording)", "", 0, 100),

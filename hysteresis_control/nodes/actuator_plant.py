@@ -65,11 +65,12 @@ class ActuatorPlant(LoopNode):
         # Start once the controller and the compensator (and any observer) are matched, so
         # step 0 is not published into the void.
         observers = p["observers"]
-        self.join_when_matched([(self.pub_y, 1 + observers), (self.pub_v, 1 + observers)]
-                               + ([(self.pub_clock, observers)] if self.pub_clock else []), self._ready)
+        controller, compensator = p["peers.controller"], p["peers.compensator"]
+        self.join_when_matched([(self.pub_y, 1 + observers, controller), (self.pub_v, 1 + observers, compensator)]
+                               + ([(self.pub_clock, observers, None)] if self.pub_clock else []), self._ready)
         self._tick_timer = None
         self.create_timer(0.01, self._watchdog)
-        self.on_peer_return(self.resolve_topic_name("y"), "gnnc_controller", self._resend_state)
+        self.on_peer_return(self.resolve_topic_name("y"), controller, self._resend_state)
 
     def check_parameters(self, values: dict[str, Any]) -> str | None:
         if values["actuator.command_min"] > values["actuator.command_max"]:

@@ -73,17 +73,23 @@ class LoopNode(Node):
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
 
-    def join_when_matched(self, requirements: Sequence[tuple[Any, int]], join: Callable[[], None],
-                          period: float = 0.05) -> None:
-        """Call ``join`` once every publisher has matched its required number of subscriptions.
+    def join_when_matched(self, requirements: Sequence[tuple[Any, int, str | None]],
+                          join: Callable[[], None], period: float = 0.05) -> None:
+        """Call ``join`` once every publisher has its loop peer and enough matched subscriptions.
 
+        Each requirement is (publisher, matched subscriptions, peer node name or None).
         Matching is counted by DDS on the writer's side, so a sample published after ``join``
-        reaches every one of them; a node joins the loop (subscribes its inputs, or starts
-        time) only then, and the readiness of the whole loop follows from its inputs'
-        publishers waiting for it in turn.
+        reaches every one of them; naming the peer keeps a viewer that subscribed first from
+        passing for it. A node joins the loop (subscribes its inputs, or starts time) only
+        then, and the readiness of the whole loop follows from its inputs' publishers waiting
+        for it in turn.
         """
+        def ready(pub: Any, n: int, peer: str | None) -> bool:
+            return pub.get_subscription_count() >= n and (peer is None or any(
+                i.node_name == peer for i in self.get_subscriptions_info_by_topic(pub.topic_name)))
+
         def check() -> None:
-            if all(pub.get_subscription_count() >= n for pub, n in requirements):
+            if all(ready(*r) for r in requirements):
                 timer.cancel()
                 self.destroy_timer(timer)
                 join()

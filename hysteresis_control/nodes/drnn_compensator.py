@@ -49,7 +49,7 @@ class DRNNCompensatorNode(LoopNode):
         self.pub_e = self.create_publisher(Float64, "compensation_error", qos)
         # Join the loop only when the plant and any observer hear both outputs.
         n = p["observers"]
-        self.join_when_matched([(self.pub_u, n + 1), (self.pub_e, n)], lambda: (
+        self.join_when_matched([(self.pub_u, n + 1, p["peers.plant"]), (self.pub_e, n, None)], lambda: (
             self.create_subscription(Float64, "w", self._on_w, qos, raw=True),
             self.create_subscription(Float64, "v", self._on_v, qos, raw=True)))
 

@@ -47,9 +47,11 @@ class GNNCController(LoopNode):
             self.create_subscription(Float64, "reference_in", self._on_reference, qos, raw=True)
         # Join the loop (take y) only when the compensator and any observer hear every output.
         n = p["observers"]
-        self.join_when_matched([(pub, n + (name == "w")) for name, pub in self.pub.items()],
+        compensator = p["peers.compensator"]
+        self.join_when_matched([(pub, n + (name == "w"), compensator if name == "w" else None)
+                                for name, pub in self.pub.items()],
                                lambda: self.create_subscription(Float64, "y", self._on_y, qos, raw=True))
-        self.on_peer_return(self.resolve_topic_name("w"), "drnn_compensator", self._resend)
+        self.on_peer_return(self.resolve_topic_name("w"), compensator, self._resend)
         self._last = {name: 0.0 for name in OUTPUTS}
 
     def apply_parameter(self, name: str, value: Any) -> None:

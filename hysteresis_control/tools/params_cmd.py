@@ -15,6 +15,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--check", type=Path, metavar="YAML",
                         help="validate a parameter file against every node's table and exit")
     parser.add_argument("--node", choices=sorted(NODE_PARAMETERS), help="only this node")
+    parser.add_argument("--readme", type=Path, metavar="FILE",
+                        help="rewrite the table between the params:begin/end markers of FILE")
 
 
 def markdown_table(nodes=None) -> str:
@@ -39,6 +41,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         print(f"{args.check}: OK ({sum(len(v) for v in values.values())} parameters checked)")
+        return 0
+    if args.readme:
+        text = args.readme.read_text()
+        begin, end = text.index("<!-- params:begin"), text.index("<!-- params:end -->")
+        head = text[:text.index("\n", begin) + 1]
+        args.readme.write_text(head + markdown_table() + "\n" + text[end:])
         return 0
     print(markdown_table([args.node] if args.node else None))
     return 0

@@ -15,6 +15,11 @@ BAD = (math.nan, math.inf, -math.inf, 1e300)
 COMMAND_MAX = 10.0
 
 
+# The probe stands in for every node's loop peers.
+AS_PEER = ("-p", "peers.plant:=test_collector", "-p", "peers.controller:=test_collector",
+           "-p", "peers.compensator:=test_collector")
+
+
 def test_bad_samples_are_held_counted_and_reported():
     # Backlash of width 0 and slope 1, no slew limit: v = clamp(u), so v shows exactly what the
     # actuator applied.
@@ -22,9 +27,9 @@ def test_bad_samples_are_held_counted_and_reported():
     plant = start("actuator_plant", "-p", "mode:=realtime", "-p", "actuator.model:=backlash",
                   "-p", "actuator.backlash_width:=0.0", "-p", f"actuator.command_max:={COMMAND_MAX}",
                  "-p", "actuator.slew_limit:=1000.0",
-                  "-p", "command_timeout:=60.0", "-p", "start_delay:=0.0", namespace="/plant")
-    controller = start("gnnc_controller", namespace="/ctrl")
-    compensator = start("drnn_compensator", namespace="/comp")
+                  "-p", "command_timeout:=60.0", "-p", "start_delay:=0.0", *AS_PEER, namespace="/plant")
+    controller = start("gnnc_controller", *AS_PEER, namespace="/ctrl")
+    compensator = start("drnn_compensator", *AS_PEER, namespace="/comp")
     procs = (plant, controller, compensator)
     with probe:
         try:
