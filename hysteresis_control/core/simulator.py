@@ -131,14 +131,13 @@ class ClosedLoop:
         k0 = self.k
         t = (k0 + np.arange(steps)) * self.ts
         x_d = np.asarray(self.reference.value(t), dtype=float)
-        rec = {name: np.full(steps, np.nan) for name in TOPICS[3:6]}
-        y_rec = np.empty(steps)
-        s_rec = np.full(steps, np.nan)
-        m_rec = np.full(steps, np.nan)
+        # Python lists while stepping (a list store costs a fraction of a numpy element store);
+        # arrays once at the end.
+        nan = [math.nan] * steps
+        y_rec, w_rec, u_rec, v_rec, s_rec, m_rec = (list(nan) for _ in range(6))
         controller_step, controller = self.controller.step, self.controller
         compensator_step, learn = self.compensator.step, self.compensator.learn
         actuator_step, plant_step = self.actuator.step, self.plant.step
-        w_rec, u_rec, v_rec = rec["w"], rec["u"], rec["v"]
         surface, bound = self._records_surface, self.divergence_bound
         y = float(self.plant.output)
         xd_list = x_d.tolist()  # python floats: no numpy scalar boxing inside the loop
@@ -166,15 +165,15 @@ class ClosedLoop:
         except _Diverged as stop:
             self.k = k0 + k + 1
             n = k + 1
-            partial = self._trajectory(t[:n], x_d[:n], y_rec[:n], w_rec[:n], u_rec[:n],
-                                       v_rec[:n], s_rec[:n], m_rec[:n])
+            partial = self._trajectory(t[:n], x_d[:n], *(r[:n] for r in (y_rec, w_rec, u_rec, v_rec, s_rec, m_rec)))
             raise DivergenceError(k0 + k, stop.value, bound, partial) from None
         self.k = k0 + steps
         if progress is not None:
             progress(steps, steps)
         return self._trajectory(t, x_d, y_rec, w_rec, u_rec, v_rec, s_rec, m_rec)
 
-    def _trajectory(self, t, x_d, y, w, u, v, s, m) -> Trajectory:
+    def _trajectory(self, t, x_d, *recorded) -> Trajectory:
+        y, w, u, v, s, m = (np.array(r, dtype=float) for r in recorded)
         return Trajectory({"t": t, "reference": x_d, "y": y, "w": w, "u": u, "v": v,
                            "tracking_error": y - x_d, "compensation_error": w - v,
                            "sliding_surface": s, "modulation": m}, self.ts)

@@ -38,6 +38,7 @@ class SupervisedCompensator:
         if not fallback_gain > 0.0:
             raise ValueError(f"fallback_gain must be > 0, got {fallback_gain}")
         self.inner, self.holdoff_steps = inner, int(holdoff_steps)
+        self._inner_step, self._inner_learn = inner.step, inner.learn  # bound once: the hot path
         self.fallback_gain = float(fallback_gain)
         self.fallback = PassThrough()
         self.reset()
@@ -54,7 +55,7 @@ class SupervisedCompensator:
 
     def step(self, w: float) -> float:
         if not self.remaining:
-            return self.inner.step(w)
+            return self._inner_step(w)
         # The compensator's command limit holds in safe mode too.
         limit = getattr(self.inner, "command_limit", math.inf)
         return min(limit, max(-limit, self.fallback_gain * self.fallback.step(w)))
@@ -64,7 +65,7 @@ class SupervisedCompensator:
             self.fallback.learn(v)
             self.remaining -= 1
             return
-        self.inner.learn(v)
+        self._inner_learn(v)
         if self.inner.diverged:
             self.fallbacks += 1
             self.inner.reset()
