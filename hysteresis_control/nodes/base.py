@@ -96,6 +96,19 @@ class LoopNode(Node):
 
         timer = self.create_timer(period, check)
 
+    def track_listeners(self, publishers: dict[str, Any], period: float = 0.1) -> dict[str, bool]:
+        """``{name: has subscribers}``, refreshed every ``period``: a diagnostic nobody listens
+        to is not worth serialising and handing to DDS on every step (a loop edge always is)."""
+        listened = {name: True for name in publishers}
+
+        def refresh() -> None:
+            for name, pub in publishers.items():
+                listened[name] = pub.get_subscription_count() > 0
+
+        refresh()
+        self.create_timer(period, refresh)
+        return listened
+
     def on_peer_return(self, topic: str, peer: str, callback: Callable[[], None],
                        period: float = 0.2) -> None:
         """Call ``callback`` when node ``peer`` subscribes to ``topic`` again after it went away.

@@ -47,6 +47,7 @@ class DRNNCompensatorNode(LoopNode):
         qos = LOOP_QOS
         self.pub_u = self.create_publisher(Float64, "u", qos)
         self.pub_e = self.create_publisher(Float64, "compensation_error", qos)
+        self.listened = self.track_listeners({"compensation_error": self.pub_e})
         # Join the loop only when the plant and any observer hear both outputs.
         n = p["observers"]
         self.join_when_matched([(self.pub_u, n + 1, p["peers.plant"]), (self.pub_e, n, None)], lambda: (
@@ -78,7 +79,8 @@ class DRNNCompensatorNode(LoopNode):
         self.v_last = v
         self.compensator.learn(v)
         self.learned += 1
-        self.pub_e.publish(topics.encode(self.w_last - v))
+        if self.listened["compensation_error"]:
+            self.pub_e.publish(topics.encode(self.w_last - v))
         fallbacks = getattr(self.compensator, "fallbacks", 0)
         if fallbacks != self.fallbacks_seen:
             self.fallbacks_seen = fallbacks

@@ -9,6 +9,7 @@ restarted in the middle of a lock-step run picks k up from ``/clock``.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from rosgraph_msgs.msg import Clock
@@ -42,6 +43,7 @@ class GNNCController(LoopNode):
         self.setup_checkpoint(self.controller, p["controller.kind"])
         qos = LOOP_QOS
         self.pub = {name: self.create_publisher(Float64, name, qos) for name in OUTPUTS}
+        self.listened = self.track_listeners(self.pub)
         self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         if p["reference.source"] == "topic":
             self.create_subscription(Float64, "reference_in", self._on_reference, qos, raw=True)
@@ -86,13 +88,16 @@ class GNNCController(LoopNode):
                 self._publish(name, self._last[name])
             return
         w = self.controller.step(x_d, y)
-        d = self.controller.diagnostics()
-        for name, value in zip(OUTPUTS, (w, x_d, y - x_d, d.get("s", 0.0), d.get("m", 0.0))):
+        ctrl = self.controller
+        # NaN for a controller without a sliding surface (PID), as the simulator records it.
+        for name, value in zip(OUTPUTS, (w, x_d, y - x_d, getattr(ctrl, "s", math.nan),
+                                         getattr(ctrl, "m", math.nan))):
             self._publish(name, value)
 
     def _publish(self, name: str, value: float) -> None:
         self._last[name] = value = float(value)
-        self.pub[name].publish(topics.encode(value))
+        if name == "w" or self.listened[name]:
+            self.pub[name].publish(topics.encode(value))
 
     def _resend(self) -> None:
         """A restarted compensator missed w(k): send it again so the loop resumes."""
