@@ -16,7 +16,7 @@ from .msgtypes import CLOCK_TOPIC, LOOP_TOPICS
 from .reader import BagContents
 
 
-def _signal(bag: BagContents, name: str) -> np.ndarray | None:
+def signal(bag: BagContents, name: str) -> np.ndarray | None:
     """Values of loop topic ``name`` (found under any namespace), or None."""
     for topic in bag.topics.values():
         if topic.name.rsplit("/", 1)[-1] == name and topic.values is not None and topic.count:
@@ -57,10 +57,10 @@ def _error_stats(error: np.ndarray, start: int) -> dict[str, Any] | None:
 
 def _difference(bag: BagContents, recorded: str, a: str, b: str) -> np.ndarray | None:
     """A recorded error topic, else ``a - b`` paired by sample index."""
-    error = _signal(bag, recorded)
+    error = signal(bag, recorded)
     if error is not None:
         return error
-    left, right = _signal(bag, a), _signal(bag, b)
+    left, right = signal(bag, a), signal(bag, b)
     if left is None or right is None:
         return None
     n = min(len(left), len(right))
@@ -129,7 +129,7 @@ def loop_metrics(bag: BagContents, ts: float, settle: float | None = None) -> di
     if settle is None:
         settle = reference_period(bag.run_info)
     if settle is None:
-        reference = _signal(bag, "reference")
+        reference = signal(bag, "reference")
         settle = (dominant_period(reference, ts) if reference is not None else None) or 0.0
     start = round(settle / ts)
     tracking = _difference(bag, "tracking_error", "y", "reference")

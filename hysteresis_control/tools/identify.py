@@ -35,13 +35,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
-def _signal(bag, name: str) -> np.ndarray | None:
-    for topic in bag.topics.values():
-        if topic.name.rsplit("/", 1)[-1] == name and topic.values is not None and topic.count:
-            return np.asarray(topic.values, dtype=float)
-    return None
-
-
 def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, variant: str = "fixed",
              passes: int = 2, period: float | None = None) -> tuple[dict[str, Any], dict]:
     """Identifier metric, fitted Duhem parameters and a trained compensator state from data."""
@@ -89,7 +82,7 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
 def run(args: argparse.Namespace) -> int:
     from hysteresis_control.bag.errors import BagError
     from hysteresis_control.bag.inspect import sample_time
-    from hysteresis_control.bag.loop_metrics import dominant_period
+    from hysteresis_control.bag.loop_metrics import dominant_period, signal
     from hysteresis_control.bag.reader import read_bag
     from hysteresis_control.core.checkpoint import save_checkpoint
 
@@ -98,12 +91,12 @@ def run(args: argparse.Namespace) -> int:
     except BagError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    u, v, w = _signal(bag, "u"), _signal(bag, "v"), _signal(bag, "w")
+    u, v, w = (signal(bag, name) for name in ("u", "v", "w"))
     if u is None or v is None:
         print(f"error: {args.bag}: needs both 'u' and 'v' topics to identify the actuator", file=sys.stderr)
         return 2
     ts = sample_time(bag)
-    reference = _signal(bag, "reference")
+    reference = signal(bag, "reference")
     period = dominant_period(reference, ts) if reference is not None else None
     report, state = identify(u, v, w, ts, args.variant, args.passes, period)
     out = args.out or Path(str(args.bag).rstrip("/") + "_drnn.json")

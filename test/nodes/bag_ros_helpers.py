@@ -12,24 +12,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
-UDP_ONLY_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>loopback_udp</transport_id>
-      <type>UDPv4</type>
-      <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
-    </transport_descriptor>
-  </transport_descriptors>
-  <participant profile_name="udp_only" is_default_profile="true">
-    <rtps>
-      <userTransports><transport_id>loopback_udp</transport_id></userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
-    </rtps>
-  </participant>
-</profiles>
-"""
-
+from hysteresis_control.nodes.qos import transport_environment
 
 def ros_env(tmp_path: Path | None = None) -> dict[str, str]:
     """Environment for a ROS child process: this machine only, this test's domain.
@@ -39,9 +22,7 @@ def ros_env(tmp_path: Path | None = None) -> dict[str, str]:
     """
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id()))
     if tmp_path is not None:
-        profile = tmp_path / "udp_only.xml"
-        profile.write_text(UDP_ONLY_PROFILE)
-        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)
+        env.update(transport_environment("udp"))
     return env
 
 

@@ -7,7 +7,7 @@ import signal
 
 import pytest
 
-from bag_ros_helpers import UDP_ONLY_PROFILE
+from hysteresis_control.nodes.qos import transport_environment
 from fault_harness import Probe, wait_until
 from loop_harness import start, stop
 
@@ -19,9 +19,8 @@ ERROR, OK = 2, 0
 @pytest.fixture(autouse=True)
 def udp_only(tmp_path, monkeypatch):
     """Children use UDP on loopback: a SIGKILLed process leaves no shared-memory locks behind."""
-    profile = tmp_path / "udp_only.xml"
-    profile.write_text(UDP_ONLY_PROFILE)
-    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
+    for name, value in transport_environment("udp").items():
+        monkeypatch.setenv(name, value)
 
 
 def _kill(proc):
