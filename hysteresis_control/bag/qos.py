@@ -1,9 +1,9 @@
 """QoS the recorder asks for and the player offers, and how both appear in bag metadata.
 
-The loop topics are reliable, volatile, keep-last. ``LOOP_QOS_DEPTH`` is 1000 samples,
-i.e. one second of a 1 kHz topic: the recorder's Python callback may stall for a
-garbage collection or a chunk compression (a few ms) and reliable delivery then keeps the
-samples queued instead of dropping them. ``/run_info`` is transient-local with depth 1 so
+The loop topics are reliable, volatile, keep-last. ``LOOP_QOS_DEPTH`` is 10000 samples,
+ten seconds of a 1 kHz topic, as the nodes offer it (see ``hysteresis_control.nodes.qos``):
+the recorder shares two cores with the loop and may fall behind for seconds, and reliable
+delivery then keeps the samples queued instead of dropping them. ``/run_info`` is transient-local with depth 1 so
 a late-joining viewer still gets the run's description, like ``/robot_description``.
 """
 
@@ -18,8 +18,8 @@ from rosbags.interfaces import (
     QosTime,
 )
 
-LOOP_QOS_DEPTH = 1000
-"""Keep-last depth of every loop topic (one second at 1 kHz)."""
+LOOP_QOS_DEPTH = 10000
+"""Keep-last depth of every loop topic (ten seconds at 1 kHz)."""
 
 # rosbag2 (Jazzy) writes RMW_DURATION_INFINITE as this sec/nsec pair in metadata.yaml.
 _INFINITE = QosTime(sec=9223372036, nsec=854775807)

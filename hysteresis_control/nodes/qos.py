@@ -1,9 +1,12 @@
 """QoS of the loop topics, and the DDS transport of a node's process.
 
-Loop edges and per-step diagnostics (``LOOP_QOS``): RELIABLE, VOLATILE, KEEP_LAST 1000.
+Loop edges and per-step diagnostics (``LOOP_QOS``): RELIABLE, VOLATILE, KEEP_LAST 10000.
 In lock-step a lost sample would stall the loop for good, so RELIABLE; only one sample
 per edge and step is in flight, but a recorder or viewer on the same topics must not
-lose samples when it falls a moment behind, hence one second of depth. Real time uses
+lose samples while it falls behind: a reliable keep-last writer drops what it holds beyond
+its depth. At 1000 a recorder sharing two cores with a lock-step loop lost ~0.4 % of a
+20 s run; 10 s of samples absorb that backlog (a recorder persistently slower than the
+loop still loses data after 10 s of lag). Real time uses
 the same profile: a BEST_EFFORT writer does not match a RELIABLE reader, so a
 best-effort loop could not be recorded completely; on loopback nothing is lost, so
 reliability costs no retransmissions (measured with ``hysteresis-control bench``).
@@ -31,7 +34,7 @@ from typing import Literal
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-LOOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+LOOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)

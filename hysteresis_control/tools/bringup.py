@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
                 procs[exe] = _start(exe, plant_args if exe == "actuator_plant" else common, env)
             plant = procs["actuator_plant"]
         stats = _supervise(plant, procs, args.duration)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, _shutdown_exception()):
         stats = None
         print("\ninterrupted: stopping the loop", file=sys.stderr)
     finally:
@@ -118,6 +118,12 @@ def _recorder_params(args: argparse.Namespace, run_name: str, params: dict) -> P
     path = Path(tempfile.mkdtemp(prefix="hysteresis_bringup_")) / f"{run_name}_recorder.yaml"
     path.write_text(yaml.safe_dump({"bag_recorder": {"ros__parameters": {"metadata_json": json.dumps(info)}}}))
     return path
+
+
+def _shutdown_exception() -> type[BaseException]:
+    """rclpy's signal handler turns Ctrl-C/SIGTERM inside spin into this exception."""
+    from rclpy.executors import ExternalShutdownException
+    return ExternalShutdownException
 
 
 def _start(executable: str, ros_args: list[str], env: dict[str, str]) -> subprocess.Popen:
