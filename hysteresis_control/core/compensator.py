@@ -63,7 +63,7 @@ from numba import njit
 from .drnn import (DiagonalRecurrentNet, drnn_forward, drnn_grad_norm_sq, drnn_update,
                    lr_compensator_thesis, normalised_rate)
 
-__all__ = ["Compensator", "DRNNCompensator", "duhem_branch_step", "reversal_rise",
+__all__ = ["Compensator", "DRNNCompensator", "compensate", "duhem_branch_step", "reversal_rise",
            "predicted_travel", "SlopeEstimator"]
 
 
@@ -534,3 +534,18 @@ class DRNNCompensator(Compensator):
         self.slopes.p, self.slopes.P = p, P
         self.net.max_abs_weight = self.net.weight_norm()
         self._st[:] = mem
+
+
+def compensate(compensator: Compensator, actuator, w) -> tuple[np.ndarray, np.ndarray]:
+    """Drive ``actuator`` through ``compensator`` along the desired outputs ``w`` (Fig. 5.3).
+
+    u(k) = C(w(k)), v(k) = H(u(k)), then C learns from v(k): the inverse-learning loop of
+    chapter 5 without a plant. Returns the arrays (u, v).
+    """
+    w = np.asarray(w, dtype=float)
+    u, v = np.empty_like(w), np.empty_like(w)
+    for k, wk in enumerate(w.tolist()):
+        u[k] = compensator.step(wk)
+        v[k] = actuator.step(u[k])
+        compensator.learn(v[k])
+    return u, v

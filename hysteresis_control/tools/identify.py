@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, variant: str = "fixed",
              passes: int = 2, period: float | None = None) -> tuple[dict[str, Any], dict]:
     """Identifier metric, fitted Duhem parameters and a trained compensator state from data."""
-    from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator
+    from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator, compensate
     from hysteresis_control.core.drnn import DRNNIdentifier
     from hysteresis_control.core.hysteresis import DuhemHysteresis
 
@@ -65,11 +65,7 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
     comp = DRNNCompensator()
     # The recorded w, repeated back and forth so the command path stays continuous at the joins.
     path = np.concatenate([target if i % 2 == 0 else target[::-1] for i in range(passes)])
-    residual = np.empty(path.size)
-    for k, wk in enumerate(path.tolist()):
-        vk = actuator.step(comp.step(wk))
-        comp.learn(vk)
-        residual[k] = wk - vk
+    residual = path - compensate(comp, actuator, path)[1]
     report = {"samples": n, "metric_window_s": tail * ts, "identifier_variant": variant,
               "identifier_max_error": ident_error,
               "identifier_max_error_percent": 100.0 * ident_error / v_range,

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator
+from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator, compensate
 from hysteresis_control.core.gnnc import GaussianNetworkController
 from hysteresis_control.core.hysteresis import DuhemHysteresis, Limits
 from hysteresis_control.core.plant import EXAMPLE_PLANTS, DiscreteTransferFunction
@@ -14,12 +14,7 @@ from hysteresis_control.core.simulator import ClosedLoop
 
 
 def _loop(comp, w):
-    h = DuhemHysteresis()
-    v = np.empty_like(w)
-    for i, x in enumerate(w):
-        v[i] = h.step(comp.step(x))
-        comp.learn(v[i])
-    return v
+    return compensate(comp, DuhemHysteresis(), w)[1]
 
 
 def _sine(amp, seconds):

@@ -5,18 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from hysteresis_control.core.compensator import duhem_branch_step, reversal_rise
+from hysteresis_control.core.compensator import compensate, duhem_branch_step, reversal_rise
 from hysteresis_control.core.hysteresis import DuhemHysteresis
 from hysteresis_control.core.inverse import DuhemInverse, PassThrough
 
 
 def _loop(comp, w):
-    h = DuhemHysteresis()
-    v = np.empty_like(w)
-    for i, x in enumerate(w):
-        v[i] = h.step(comp.step(x))
-        comp.learn(v[i])
-    return v
+    return compensate(comp, DuhemHysteresis(), w)[1]
 
 
 @pytest.mark.parametrize("amp", [1.0, 3.0])
