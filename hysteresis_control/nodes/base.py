@@ -234,9 +234,9 @@ def _spin(nodes: Sequence[Node]) -> None:
     values = getattr(nodes[0], "values", {})
     kind = values.get("executor", "auto")
     if kind == "auto":
-        # Not events in real time although it measured fastest: in a 10-minute soak its
-        # timers stopped firing for 385 s (rclpy 7.1 EventsExecutor driven by spin_once).
-        kind = "lean"
+        # events mis-times sim-time timers in this rclpy (lock-step); in real time it needs the
+        # least CPU and gives the fewest stale commands (benchmarks/bench_transport.py).
+        kind = "events" if values.get("mode") == "realtime" else "lean"
     priority = values.get("realtime_priority", 0)
     spin_node(nodes, kind, realtime_priority=priority or None)
 
