@@ -84,17 +84,11 @@ def run_table_4_1(amplitudes=(1, 2, 3, 4), periods: float = 3.0, configs=("thesi
             "passes": {cfg: all(r["meets_target"] for r in rows if r["config"] == cfg) for cfg in configs}}
 
 
-def _agg():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def plot_chapter4(results: dict | None, outdir) -> list[Path]:
     """Figures like 4.3–4.20: per variant and config, rows A, columns (loop v–u true & learned,
     learning error). ``results`` from ``run_table_4_1(record=True)``, or None to run it."""
-    plt = _agg()
+    from .figures import pyplot
+    plt = pyplot()
     if results is None or not any("traces" in r for r in results["rows"]):
         results = run_table_4_1(record=True, periods=results["periods"] if results else 3.0)
     outdir = Path(outdir)

@@ -116,9 +116,8 @@ def plot_chapter5(results: dict | None, outdir, amplitudes=None) -> list[Path]:
     """Figures like 5.4–5.11 — per signal, A and learning rule: (a) w & v, (b) u, (c) learning
     error w − v, (d) hysteresis v–u and its inverse u–w, (e) compensation effect v vs w.
     ``results`` from ``run_residual_table(record=True)``, or None to run it."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .figures import pyplot
+    plt = pyplot()
 
     if results is None or not any("traces" in r for r in results["rows"]):
         results = run_residual_table(record=True, methods=("thesis", "normalised"),

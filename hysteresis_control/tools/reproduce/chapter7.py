@@ -134,9 +134,8 @@ def run_chapter7(examples: Sequence[str] = tuple(EXAMPLES), periods: float = 3.0
 
 def plot_chapter7(runs: Sequence[dict], outdir: str | Path) -> list[Path]:
     """Figs 7.1–7.4 style PNGs (Agg) for runs made with ``keep_trajectory``: (a) x_d & y, (b) y − x_d."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .figures import pyplot
+    plt = pyplot()
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)

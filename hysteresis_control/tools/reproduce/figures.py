@@ -1,0 +1,11 @@
+"""matplotlib for the reproduction figures: headless (Agg), imported only when figures are asked for."""
+
+from __future__ import annotations
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend (no display needed)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
