@@ -8,6 +8,12 @@ One loop step k (DESIGN.md, section 6.4)::
     v = actuator.step(u)
     comp.learn(v)         # v(k): adapt from e(k) = w(k) - v(k), store v(k) for step k+1
 
+In real time the actuator may not have applied u(k) (it arrived late and the last command
+was held, or it was clamped): ``learn(v, u)`` then names the command that did produce v,
+and the next step starts from it. Learning a held command's v as the answer to the new u
+teaches the compensator a slope of zero; after a burst of ten held steps the default
+example ran away (measured, DESIGN.md).
+
 plus ``reset()``, ``diagnostics() -> dict`` (always has ``residual`` = w(k) − v(k), ``u`` and
 ``diverged``), ``state_dict() -> dict`` (JSON-able) and ``load_state_dict(d)`` (raises
 ValueError on a wrong size or non-finite values). A non-finite w holds the last valid u; a
@@ -77,8 +83,9 @@ class Compensator(abc.ABC):
         """u(k) for the desired actuator output w(k)."""
 
     @abc.abstractmethod
-    def learn(self, v: float) -> None:
-        """Adapt from the actuator output v(k) that followed the last step()."""
+    def learn(self, v: float, u: float | None = None) -> None:
+        """Adapt from the actuator output v(k); ``u``: the command that produced it, if it
+        may differ from the last step()'s (None: that one)."""
 
     @abc.abstractmethod
     def reset(self) -> None:
@@ -416,10 +423,12 @@ class DRNNCompensator(Compensator):
         self.w_min, self.w_max = math.inf, -math.inf
         self.v_min, self.v_max = math.inf, -math.inf
         self.diverged = False
+        self.diverge_reason = ""
         self.n_nonfinite = 0
         self.n_large = 0
         self._weight_peak = 0.0
         self._stepped = False
+        self._u_applied = 0.0
 
     def step(self, w: float) -> float:
         """u(k) for w(k) (normalised rule: the net is adapted first, see the module docstring)."""
@@ -449,7 +458,7 @@ class DRNNCompensator(Compensator):
         if not math.isfinite(o):     # cannot happen with bounded weights; never pass it on
             net.reset_state()
             self.n_nonfinite += 1
-            self.diverged = True
+            self._diverge(f"non-finite net output {o!r}")
             self._stepped = False
             st[_S_U1] = st[_S_U2]
             return st.item(_S_U1)
@@ -457,19 +466,30 @@ class DRNNCompensator(Compensator):
         self._stepped = True
         return u
 
-    def learn(self, v: float) -> None:
-        """Take v(k): residual e(k) = w(k) − v(k), thesis update (5.34), run-away check."""
+    def learn(self, v: float, u: float | None = None) -> None:
+        """Take v(k): residual e(k) = w(k) − v(k), thesis update (5.34), run-away check.
+
+        With ``u`` (the command the actuator applied, which produced v) the step memory
+        becomes (u(k−1), u(k)) = (the previously applied command, u): the slope estimate
+        and the next step's δu* start from what the actuator really did, however many
+        steps or actuator samples came in between.
+        """
         v = float(v)
         if not math.isfinite(v):
             self.n_nonfinite += 1
             return
         st = self._st
         st[_S_V2], st[_S_V1] = st[_S_V1], v
-        if not self._stepped:    # no command of ours produced this v: not a slope sample
+        if u is not None and math.isfinite(u):
+            st[_S_U2], st[_S_U1] = self._u_applied, u
+            self._u_applied = float(u)
+        elif not self._stepped:    # no command of ours produced this v: not a slope sample
             st[_S_V2], st[_S_FRESH] = v, 0.0
             return
-        self._stepped = False
         st[_S_FRESH] = 1.0
+        if not self._stepped:
+            return
+        self._stepped = False
         e = self.w - v
         self.residual = e
         if self.learning_rule == "thesis":
@@ -502,9 +522,17 @@ class DRNNCompensator(Compensator):
         else:
             self.n_large = 0
         peak = max(self._weight_peak, self.net.max_abs_weight)
-        if (self.n_large > self.diverge_steps or peak >= self.net.weight_limit
-                or abs(self._st.item(_S_U1)) >= self.command_limit):
-            self.diverged = True
+        if self.n_large > self.diverge_steps:
+            self._diverge(f"|w − v| = {abs(e):.3g} above {self.diverge_residual:g} × {scale:.3g} "
+                          f"for {self.n_large} steps")
+        elif peak >= self.net.weight_limit:
+            self._diverge(f"a weight reached its bound {self.net.weight_limit:g}")
+        elif abs(self._st.item(_S_U1)) >= self.command_limit:
+            self._diverge(f"u = {self._st.item(_S_U1):.3g} on the command limit {self.command_limit:g}")
+
+    def _diverge(self, reason: str) -> None:
+        self.diverged = True
+        self.diverge_reason = reason
 
     def diagnostics(self) -> dict:
         alpha, c, b1 = self.slopes.params()
@@ -534,6 +562,7 @@ class DRNNCompensator(Compensator):
         self.slopes.p, self.slopes.P = p, P
         self.net.max_abs_weight = self.net.weight_norm()
         self._st[:] = mem
+        self._u_applied = mem.item(_S_U1)
 
 
 def compensate(compensator: Compensator, actuator, w) -> tuple[np.ndarray, np.ndarray]:

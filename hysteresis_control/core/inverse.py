@@ -60,7 +60,7 @@ class PassThrough(Compensator):
             self.w = self.u = w
         return self.u
 
-    def learn(self, v: float) -> None:
+    def learn(self, v: float, u: float | None = None) -> None:
         v = float(v)
         if math.isfinite(v):
             self.residual = self.w - v
@@ -146,12 +146,14 @@ class DuhemInverse(Compensator):
         self._v_model = self.v_prev + self.alpha * abs(du) * z + self.b1 * du
         return self.u
 
-    def learn(self, v: float) -> None:
+    def learn(self, v: float, u: float | None = None) -> None:
         v = float(v)
         if not math.isfinite(v):
             v = self._v_model if hasattr(self, "_v_model") else self.v_prev
         self.residual = self.w - v
-        self.u_prev, self.v_prev = self.u, v
+        # The model state z = c·u − v must follow the command the actuator really applied.
+        self.u_prev = float(u) if u is not None and math.isfinite(u) else self.u
+        self.v_prev = v
 
     def diagnostics(self) -> dict:
         return {"residual": self.residual, "u": self.u, "branch": self.branch,

@@ -48,6 +48,7 @@ class SupervisedCompensator:
         self.fallback.reset()
         self.remaining = 0
         self.fallbacks = 0
+        self.last_reason = ""
 
     @property
     def in_fallback(self) -> bool:
@@ -60,14 +61,15 @@ class SupervisedCompensator:
         limit = getattr(self.inner, "command_limit", math.inf)
         return min(limit, max(-limit, self.fallback_gain * self.fallback.step(w)))
 
-    def learn(self, v: float) -> None:
+    def learn(self, v: float, u: float | None = None) -> None:
         if self.remaining:
-            self.fallback.learn(v)
+            self.fallback.learn(v, u)
             self.remaining -= 1
             return
-        self._inner_learn(v)
+        self._inner_learn(v, u)
         if self.inner.diverged:
             self.fallbacks += 1
+            self.last_reason = getattr(self.inner, "diverge_reason", "")
             self.inner.reset()
             self.remaining = self.holdoff_steps
 

@@ -1,8 +1,10 @@
 """``actuator_plant``: the simulated hysteretic actuator followed by the plant.
 
 Subscribes ``u``; publishes ``v``, ``y``, ``loop_stats`` and, in lock-step mode,
-``/clock``. The actuator clamps every command to its own limits and replaces a
-non-finite one by the last valid command, so no publisher on the graph can drive it
+``/clock``; in real-time mode ``u_applied``, the command the actuator applied at each tick
+(the last u received, held when none arrived in time, after the limits), which the
+compensator learns from. The actuator clamps every command to its own limits and replaces
+a non-finite one by the last valid command, so no publisher on the graph can drive it
 out of range.
 
 lock-step: publish y(k) and /clock(k), wait for u(k), apply it, publish v(k), then
@@ -60,6 +62,8 @@ class ActuatorPlant(LoopNode):
         self.pub_v = self.create_publisher(Float64, "v", LOOP_QOS)
         self.pub_stats = self.create_publisher(String, "loop_stats", LATCHED_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS) if self.lockstep else None
+        # In lock-step every command is applied as sent; u_applied would only cost a publish.
+        self.pub_applied = None if self.lockstep else self.create_publisher(Float64, "u_applied", LOOP_QOS)
         self.create_subscription(Float64, "u", self._on_u, LOOP_QOS, raw=True)
         self._clock_msg = Clock()
         # Start once the controller and the compensator (and any observer) are matched, so
@@ -67,7 +71,8 @@ class ActuatorPlant(LoopNode):
         observers = p["observers"]
         controller, compensator = p["peers.controller"], p["peers.compensator"]
         self.join_when_matched([(self.pub_y, 1 + observers, controller), (self.pub_v, 1 + observers, compensator)]
-                               + ([(self.pub_clock, observers, None)] if self.pub_clock else []), self._ready)
+                               + ([(self.pub_clock, observers, None)] if self.pub_clock else [])
+                               + ([(self.pub_applied, 1, compensator)] if self.pub_applied else []), self._ready)
         self._tick_timer = None
         self.create_timer(0.01, self._watchdog)
         self.on_peer_return(self.resolve_topic_name("y"), controller, self._resend_state)
@@ -171,6 +176,8 @@ class ActuatorPlant(LoopNode):
         done = self.steps is not None and self.k >= self.steps
         if not done:
             self._publish_state()
+        if self.pub_applied is not None:   # before v: the compensator pairs v with the latest one
+            self.pub_applied.publish(topics.encode(self.actuator.u_applied))
         self.pub_v.publish(topics.encode(v))
         if done:
             self._finish()

@@ -1,9 +1,14 @@
 """``drnn_compensator``: the on-line DRNN inverse of the actuator (DRNNC, chapter 5).
 
 Subscribes ``w`` and ``v``; publishes ``u`` and ``compensation_error`` (w − v).
-Float64 carries no sequence number and DDS does not order samples across topics, so
-samples are paired by count: w(k) is turned into u(k) only after v(k−1) has been
-learned, exactly the order of the in-process loop. If the network runs away it falls
+Float64 carries no sequence number and DDS does not order samples across topics. In
+lock-step, samples are paired by count: w(k) is turned into u(k) only after v(k−1) has been
+learned, exactly the order of the in-process loop. In real time w is answered at once, and
+each v is learned together with the command that produced it, ``u_applied`` from the plant
+(published just before v; the latest one is used): when u(k) came too late and the actuator
+held the last command, the network must not learn the held command's v as the answer to
+u(k). Learning it so taught the slope estimator Δv = 0 for Δu ≠ 0 and made the default
+example run away within seconds. If the network runs away it falls
 back to pass-through (see :mod:`hysteresis_control.core.supervisor`) and reports it
 on ``/diagnostics``.
 """
@@ -36,8 +41,8 @@ class DRNNCompensatorNode(LoopNode):
         warm.step(0.0)
         warm.learn(0.0)
         self.pending_w: deque[float] = deque()
-        self.stepped = 0   # u(k) sent for k < stepped
-        self.learned = 0   # v(k) learned for k < learned
+        self.stepped = 0   # u sent
+        self.learned = 0   # v learned
         self.w_last = 0.0
         self.v_last = 0.0
         self.fallbacks_seen = 0
@@ -50,45 +55,52 @@ class DRNNCompensatorNode(LoopNode):
         self.listened = self.track_listeners({"compensation_error": self.pub_e})
         # Join the loop only when the plant and any observer hear both outputs.
         n = p["observers"]
-        self.join_when_matched([(self.pub_u, n + 1, p["peers.plant"]), (self.pub_e, n, None)], lambda: (
-            self.create_subscription(Float64, "w", self._on_w, qos, raw=True),
-            self.create_subscription(Float64, "v", self._on_v, qos, raw=True)))
+        self.u_applied: float | None = None
+        self.join_when_matched([(self.pub_u, n + 1, p["peers.plant"]), (self.pub_e, n, None)], self._join)
+
+    def _join(self) -> None:
+        qos = LOOP_QOS
+        if not self.lockstep:
+            self.create_subscription(Float64, "u_applied", self._on_u_applied, qos, raw=True)
+        self.create_subscription(Float64, "w", self._on_w, qos, raw=True)
+        self.create_subscription(Float64, "v", self._on_v, qos, raw=True)
 
     def apply_parameter(self, name: str, value: Any) -> None:
         build.set_live(self.compensator, name, value)
 
     def _on_w(self, data: bytes) -> None:
         self.pending_w.append(topics.decode(data))
-        if not self.lockstep and self.learned < self.stepped:
-            # Real time: v(k-1) is late; the network must not skip a learning step.
-            self.health.count("late_v", f"v({self.learned}) missing when w({self.stepped}) arrived")
-            self._learn(self.v_last)
         self._drain()
 
+    def _on_u_applied(self, data: bytes) -> None:
+        u = topics.decode(data)
+        self.u_applied = u if finite(u) else None
+
     def _on_v(self, data: bytes) -> None:
-        if self.learned < self.stepped:
-            v = topics.decode(data)
-            if not finite(v):
-                self.health.count("rejected_v", f"v = {v!r}; learning from the last valid v")
-                v = self.v_last
-            self._learn(v)
-            self._drain()
-        # A v without a pending step (real time: the plant repeated a held command) is not new data.
+        if self.lockstep and self.learned == self.stepped:
+            return  # lock-step: only after a step of ours (a v from before it is not new data)
+        v = topics.decode(data)
+        if not finite(v):
+            self.health.count("rejected_v", f"v = {v!r}; learning from the last valid v")
+            v = self.v_last
+        self._learn(v)
+        self._drain()
 
     def _learn(self, v: float) -> None:
         self.v_last = v
-        self.compensator.learn(v)
+        self.compensator.learn(v, self.u_applied)
         self.learned += 1
         if self.listened["compensation_error"]:
             self.pub_e.publish(topics.encode(self.w_last - v))
         fallbacks = getattr(self.compensator, "fallbacks", 0)
         if fallbacks != self.fallbacks_seen:
             self.fallbacks_seen = fallbacks
-            self.health.count("fallback", f"compensator ran away at step {self.learned}; pass-through "
+            reason = getattr(self.compensator, "last_reason", "")
+            self.health.count("fallback", f"compensator ran away at step {self.learned} ({reason}); pass-through "
                                           f"for {self.values['fallback.holdoff']} s, then relearning")
 
     def _drain(self) -> None:
-        while self.pending_w and self.learned == self.stepped:
+        while self.pending_w and (self.learned == self.stepped or not self.lockstep):
             w = self.pending_w.popleft()
             if finite(w):
                 self.w_last = w

@@ -8,6 +8,9 @@ ROS diagnostic aggregator expect.
 
 from __future__ import annotations
 
+import math
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
@@ -22,16 +25,23 @@ class Health:
     def __init__(self, node: Node, period: float = 1.0) -> None:
         self.node = node
         self.counts: dict[str, int] = {}
+        self._logged: dict[str, float] = {}
         self.level = self.OK
         self.message = "running"
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
         node.create_timer(period, self.publish)
 
     def count(self, kind: str, detail: str) -> None:
-        """Record one event of ``kind``; warn in the log (throttled per kind)."""
-        self.counts[kind] = self.counts.get(kind, 0) + 1
-        self.node.get_logger().warn(f"{kind}: {detail} (total {self.counts[kind]})",
-                                    throttle_duration_sec=1.0)
+        """Record one event of ``kind``; warn in the log, at most once a second per kind.
+
+        rclpy's ``throttle_duration_sec`` throttles per call site, and every kind is logged
+        from this one: a frequent kind would hide the first occurrence of a rare one.
+        """
+        n = self.counts[kind] = self.counts.get(kind, 0) + 1
+        now = time.monotonic()
+        if now - self._logged.get(kind, -math.inf) >= 1.0:
+            self._logged[kind] = now
+            self.node.get_logger().warn(f"{kind}: {detail} (total {n})")
 
     def set_state(self, level: bytes, message: str) -> None:
         if (level, message) != (self.level, self.message):

@@ -1,6 +1,7 @@
 """DRNN compensator (chapter 5): residual bound, boundedness, NaN safety, persistence."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -89,6 +90,43 @@ def test_example_7_3_loop_does_not_run_away():
     assert not comp.diverged
     assert np.max(np.abs(traj["compensation_error"][after])) < 0.05
     assert np.max(np.abs(traj["tracking_error"][after])) < 1e-3
+
+
+def _loop_with_held_commands(told: bool, seconds: float = 20.0) -> tuple[float, int]:
+    """Example 7.1 in which, as in a real-time loop, the actuator sometimes holds its last
+    command for 10 samples (u arrived too late). Returns (max |y − x_d| after 2π s, fallbacks)."""
+    from hysteresis_control import build, params
+    from hysteresis_control.core.supervisor import SupervisedCompensator
+
+    config = params.node_parameters(Path(__file__).parents[2] / "config" / "example_7_1.yaml")
+    loop = build.build_loop(config)
+    comp, act, plant = loop.compensator, loop.actuator, loop.plant
+    assert isinstance(comp, SupervisedCompensator)
+    held = np.zeros(int(seconds / 1e-3), dtype=bool)
+    for start in np.random.default_rng(0).choice(held.size - 10, size=int(seconds), replace=False):
+        held[start:start + 10] = True      # ~1 burst of 10 held samples per second
+    x_d = loop.reference.value(np.arange(held.size) * 1e-3)
+    y, command, worst = plant.output, 0.0, 0.0
+    for k in range(held.size):
+        u = comp.step(loop.controller.step(x_d[k], y))
+        if not held[k]:
+            command = u
+        v = act.step(command)
+        y = plant.step(v)
+        comp.learn(v, act.u_applied if told else None)
+        if k * 1e-3 > 2 * math.pi:
+            worst = max(worst, abs(y - x_d[k + 1]) if k + 1 < held.size else worst)
+    return worst, comp.fallbacks
+
+
+def test_learning_from_the_applied_command_survives_held_commands():
+    # Told which command the actuator applied, the loop tracks as if nothing were held;
+    # learning the held command's v as the answer to the new u degrades it 60-fold here
+    # and, with more holds, runs away (the real-time failure this interface was added for).
+    worst, fallbacks = _loop_with_held_commands(told=True)
+    assert fallbacks == 0 and worst < 1.5e-3      # the config's figure without holds: 8.9e-4
+    worst_blind, _ = _loop_with_held_commands(told=False)
+    assert worst_blind > 20 * worst               # measured: 0.056 against 8.9e-4
 
 
 def test_state_dict_roundtrip_and_wrong_shape_rejected():

@@ -16,7 +16,7 @@ class RunsAway:
     def step(self, w):
         return 100.0 * w
 
-    def learn(self, v):
+    def learn(self, v, u=None):
         self.n += 1
 
     @property

@@ -23,7 +23,7 @@ AS_PEER = ("-p", "peers.plant:=test_collector", "-p", "peers.controller:=test_co
 def test_bad_samples_are_held_counted_and_reported():
     # Backlash of width 0 and slope 1, no slew limit: v = clamp(u), so v shows exactly what the
     # actuator applied.
-    probe = Probe(["plant/y", "plant/v", "ctrl/w", "comp/u"])
+    probe = Probe(["plant/y", "plant/v", "plant/u_applied", "ctrl/w", "comp/u"])
     plant = start("actuator_plant", "-p", "mode:=realtime", "-p", "actuator.model:=backlash",
                   "-p", "actuator.backlash_width:=0.0", "-p", f"actuator.command_max:={COMMAND_MAX}",
                  "-p", "actuator.slew_limit:=1000.0",
@@ -53,13 +53,15 @@ def test_bad_samples_are_held_counted_and_reported():
                         "/comp/drnn_compensator": {"rejected_w": 3, "rejected_v": 2}}
             reported = wait_until(lambda: all(
                 {k: probe.counters(n).get(k) for k in c} == c for n, c in expected.items()), 5)
-            v, w, u = (list(probe.samples[t]) for t in ("plant/v", "ctrl/w", "comp/u"))
+            v, w, u, applied = (list(probe.samples[t]) for t in ("plant/v", "ctrl/w", "comp/u", "plant/u_applied"))
         finally:
             outputs = dict(zip(("plant", "controller", "compensator"), stop(*procs)))
     assert reported, {n: probe.counters(n) for n in expected}
     # The actuator applied only the safe start command, the valid one and its own limit.
     assert set(v) <= {0.0, 1.0, COMMAND_MAX}, sorted(set(v))
     assert v[-1] == COMMAND_MAX and v.index(COMMAND_MAX) > v.index(1.0)
+    # ...and says so on u_applied, tick by tick.
+    assert set(applied) <= {0.0, 1.0, COMMAND_MAX} and applied[-1] == COMMAND_MAX, sorted(set(applied))
     # The controller's w during the four bad samples is the w of the last good one.
     assert all(math.isfinite(x) for x in w) and w[3:7] == [w[2]] * 4 and w[7] != w[2]
     # The compensator's u is finite whatever came in.
