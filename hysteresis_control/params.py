@@ -166,8 +166,10 @@ _ACTUATOR_PLANT = (
     P("duration", 0.0, "stop after this much simulated time (0: run until shut down)", "s", 0.0, 1e7),
     P("start_delay", 0.5, "grace period between the peers appearing on the graph and step 0, so "
       "late-matching subscribers (a recorder) miss nothing", "s", 0.0, 60.0),
-    P("command_timeout", 0.05, "without a fresh command for this long the plant applies safe_command "
-      "(realtime) or reports a stalled loop (lockstep)", "s", 1e-3, 60.0, live=True),
+    P("command_timeout", 0.1, "without a fresh command for this long the plant applies safe_command "
+      "(realtime) or reports a stalled loop (lockstep); holding the last command through a short "
+      "hiccup is the gentler of the two (example 7.1 rides out a 100 ms hold, but not a switch "
+      "to 0 after 50 ms)", "s", 1e-3, 60.0, live=True),
     P("lockstep_timeout", 2.0, "lock-step: report a stalled loop after this long without the command "
       "for the current step (the plant keeps waiting and resumes when a peer comes back)", "s", 0.01, 3600.0,
       live=True),

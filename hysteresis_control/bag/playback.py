@@ -2,12 +2,17 @@
 
 No ROS here: :func:`play` calls a ``publish(topic_index, cdr_bytes)`` function, so the
 node, the CLI and the tests share one scheduler. Timing: the scheduler sleeps until
-1 ms before a message's due time, then spins on ``time.perf_counter`` — ``time.sleep``
-alone overshoots by 50–100 µs on Linux, and the p99 target at ×1 is 0.2 ms.
+:data:`SPIN_MARGIN_S` before a message's due time, then spins on ``time.perf_counter``.
+The process's timer slack is cut to 1 µs first (Linux ``PR_SET_TIMERSLACK``): with the
+default 50 µs slack ``time.sleep`` overshoots by 50–100 µs. A wider spin margin is worse,
+not better: spinning 1 ms before every message of a 1 kHz bag kept a core busy, and the
+scheduler then preempted the player for whole time slices (p99 lateness 11.8 ms, measured
+with a recorder on the same two cores).
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -19,8 +24,18 @@ from .cdr import encode_clock
 from .msgtypes import CLOCK, CLOCK_TOPIC
 from .reader import BagContents
 
-SPIN_MARGIN_S = 1e-3
+SPIN_MARGIN_S = 150e-6
 """Sleep until this long before a due time, then busy-wait."""
+
+_PR_SET_TIMERSLACK = 29
+
+
+def _tighten_timer_slack() -> None:
+    """Ask Linux for 1 µs timer slack (best effort: elsewhere sleeps stay as they are)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(1000), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
 
 
 @dataclass(frozen=True)
@@ -199,6 +214,8 @@ def play(
         Count, wall time and lateness.
     """
     paced = bool(rate) and math.isfinite(rate)
+    if paced:
+        _tighten_timer_slack()
     times_s = (plan.times_ns - (plan.times_ns[0] if len(plan.times_ns) else 0)) * 1e-9
     due_offsets = (times_s / rate).tolist() if paced else []
     topics, data = plan.topic_index.tolist(), plan.data

@@ -12,8 +12,13 @@ from __future__ import annotations
 
 import json
 import re
+import struct
+import sys
+from array import array
+from collections import defaultdict
 from collections.abc import Mapping
 from datetime import datetime
+from io import BytesIO
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -21,7 +26,7 @@ from typing import Any
 import numpy as np
 from rosbags.interfaces import Connection, Qos
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-from rosbags.rosbag2.storage_mcap import McapWriter
+from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 
 from .cdr import encode_clock, encode_float64
 from .errors import BagError
@@ -32,19 +37,106 @@ from .runinfo import build_run_info, to_custom_data
 DEFAULT_ROOT = Path("bags")
 
 
+_MESSAGE_RECORD = struct.Struct("<BQHIQQ")
+"""MCAP Message record header: opcode 0x05, record length, channel id, sequence, log and
+publish time (the layout rosbags' ``McapWriter.write`` produces field by field)."""
+_MESSAGE_FIELDS = _MESSAGE_RECORD.size - 9   # the record length counts all but opcode and length
+
+
+def _pending_chunk() -> PendingChunk:
+    """An empty chunk whose message index per channel is a flat uint64 array (log time, offset, …)."""
+    return PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(lambda: array("Q")))
+
+
 class _FlushingMcapWriter(McapWriter):
-    """rosbags' MCAP storage, flushing each finished chunk to the OS."""
+    """rosbags' MCAP storage with a lean message path, flushing each finished chunk to the OS.
+
+    The file is byte for byte what rosbags writes (a test compares them); only the Python
+    work differs. rosbags builds each Message record in a fresh BytesIO with five small
+    writes and keeps the message index as a list of tuples that it writes entry by entry
+    when the chunk closes. Here the record header is one ``struct.pack`` and the index a
+    flat uint64 array written at once: 1.1 µs instead of 3.5 µs per message, 5 ms instead
+    of 17 ms per 1 MiB chunk (12 Float64 topics, measured on the 2-core machine of the
+    README). In a recorder the 17 ms, every ~2.5 s, showed as gaps of 25–58 ms in the log
+    times of every topic.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.chunk = _pending_chunk()
+
+    def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
+        chunk, cid = self.chunk, connection.id
+        if timestamp < self.message_start_time:
+            self.message_start_time = timestamp
+        if timestamp > self.message_end_time:
+            self.message_end_time = timestamp
+        if timestamp < chunk.message_start_time:
+            chunk.message_start_time = timestamp
+        if timestamp > chunk.message_end_time:
+            chunk.message_end_time = timestamp
+        self.channel_stats[cid] += 1
+        bio = chunk.bio
+        index = chunk.msgs[cid]
+        index.append(timestamp)
+        index.append(bio.tell())
+        bio.write(_MESSAGE_RECORD.pack(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
+        bio.write(data)
+        if bio.tell() > 2**20:
+            self.close_chunk()
 
     def close_chunk(self) -> None:
-        """Write the pending chunk and push it out of Python's buffer."""
-        super().close_chunk()
-        self.bio.flush()
+        """Write the pending chunk, its message indexes and its chunk index (the records of
+        rosbags' ``close_chunk``, same bytes); flush the file so a killed recorder leaves it."""
+        chunk, out, compression = self.chunk, self.bio, self.compression.encode()
+        raw = chunk.bio.getvalue()
+        compressed = self.compressor(raw)
+        name = struct.pack("<I", len(compression)) + compression
+        body = (struct.pack("<QQQI", chunk.message_start_time, chunk.message_end_time, len(raw), 0)
+                + name + struct.pack("<Q", len(compressed)))
+        chunk_start = out.tell()
+        out.write(struct.pack("<BQ", 0x06, len(body) + len(compressed)))
+        out.write(body)
+        out.write(compressed)
+        chunk_end = out.tell()
+        offsets = []
+        for cid, index in chunk.msgs.items():
+            offsets.append((cid, out.tell()))
+            if sys.byteorder == "big":   # MCAP is little-endian
+                index.byteswap()
+            entries = index.tobytes()
+            out.write(struct.pack("<BQHI", 0x07, 6 + len(entries), cid, len(entries)))
+            out.write(entries)
+        index = BytesIO()
+        index.write(struct.pack("<QQQQI", chunk.message_start_time, chunk.message_end_time,
+                                chunk_start, chunk_end - chunk_start, 10 * len(offsets)))
+        for cid, offset in offsets:
+            index.write(struct.pack("<HQ", cid, offset))
+        index.write(struct.pack("<Q", out.tell() - chunk_end) + name
+                    + struct.pack("<QQ", len(compressed), len(raw)))
+        self.chunks.append(index)
+        self.chunk = _pending_chunk()
+        out.flush()
 
 
 class _Rosbag2Writer(Writer):
-    """rosbags ``Writer`` whose MCAP storage is :class:`_FlushingMcapWriter`."""
+    """rosbags ``Writer`` whose MCAP storage is :class:`_FlushingMcapWriter`.
+
+    ``write`` skips rosbags' per-message ``connection in self.connections``, a dataclass
+    comparison against every registered topic: connections only come from
+    :meth:`BagWriter.add_topic`. Chunk compression (``CompressionMode.STORAGE``) is the only
+    mode used, so no per-message compression either.
+    """
 
     STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _FlushingMcapWriter}
+
+    def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
+        self.storage.write(connection, timestamp, data)
+        self.counts[connection.id] += 1
+        if timestamp < self.min_timestamp:
+            self.min_timestamp = timestamp
+        if timestamp > self.max_timestamp:
+            self.max_timestamp = timestamp
 
 
 def default_bag_path(run_name: str | None = None, root: Path = DEFAULT_ROOT) -> Path:

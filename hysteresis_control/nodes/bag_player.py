@@ -42,6 +42,7 @@ from hysteresis_control.bag.playback import PlaybackStats, build_plan, parse_rem
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
+from hysteresis_control.nodes.executor import freeze_startup_heap
 
 __all__ = ["BagPlayer", "add_play_arguments", "main", "run_play"]
 
@@ -99,6 +100,7 @@ class BagPlayer(Node):
             Count, wall time and lateness of the replay.
         """
         self._wait_for_subscribers()
+        freeze_startup_heap()   # no full-collection pause (tens of ms) inside the paced loop
         publishers = [p.publish for p in self._publishers]
         stats = play(
             self.plan,

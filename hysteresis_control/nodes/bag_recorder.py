@@ -8,7 +8,7 @@ Parameters
 ----------
 topics : string[]
     Topics to record (relative names resolve in the node's namespace). Default: the
-    loop topics, ``loop_stats`` and ``/clock``. Quote names on the command line
+    loop topics, ``u_applied`` (real time), ``loop_stats`` and ``/clock`` (lock-step). Quote names on the command line
     (``-p "topics:=['y','u']"``): YAML reads a bare ``y`` as ``true``.
 output_dir : string
     Parent folder of the bag (default ``bags``).
@@ -25,7 +25,7 @@ executor : string
 
 On SIGINT or SIGTERM the recorder stops waiting for new work, drains what is already
 queued in its subscriptions, then closes the bag (metadata.yaml + MCAP summary).
-QoS: reliable, volatile, keep-last 1000 (see :mod:`hysteresis_control.bag.qos`).
+QoS: reliable, volatile, keep-last 10 000 (see :mod:`hysteresis_control.bag.qos`).
 """
 
 from __future__ import annotations
@@ -51,10 +51,11 @@ from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.msgtypes import CLOCK_TOPIC, LOOP_STATS_TOPIC, LOOP_TOPICS, topic_type
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path
+from hysteresis_control.nodes.executor import freeze_startup_heap
 
 __all__ = ["BagRecorder", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
 
-DEFAULT_TOPICS = (*LOOP_TOPICS, LOOP_STATS_TOPIC, CLOCK_TOPIC)
+DEFAULT_TOPICS = (*LOOP_TOPICS, "u_applied", LOOP_STATS_TOPIC, CLOCK_TOPIC)
 DRAIN_IDLE_S = 0.05
 """After a stop signal, the bag closes once no message arrived for this long…"""
 DRAIN_LIMIT_S = 2.0
@@ -99,6 +100,10 @@ class BagRecorder(Node):
         self.path = default_bag_path(run_name or None, Path(output_dir))
         self.received = 0
         self._clock = self.get_clock()
+        # Without sim time, ROS time is the system clock: time.time_ns reads it without
+        # building an rclpy Time per message (a tenth of the recorder's Python time, measured).
+        sim_time = self.get_parameter("use_sim_time").value
+        self._stamp = (lambda: self._clock.now().nanoseconds) if sim_time else time.time_ns
         # /run_info is stamped with the start of the recording, so the bag's time span is the run's.
         self._bag = BagWriter(self.path, metadata, metadata.get("ts"),
                               start_ns=self._clock.now().nanoseconds).__enter__()
@@ -112,7 +117,7 @@ class BagRecorder(Node):
         self.get_logger().info(f"recording {len(resolved)} topics to {self.path}")
 
     def _on_message(self, connection: Connection, data: bytes) -> None:
-        self._bag.write(connection, self._clock.now().nanoseconds, data)
+        self._bag.write(connection, self._stamp(), data)
         self.received += 1
 
     def drain(self, executor: Executor) -> None:
@@ -170,6 +175,7 @@ def main(args: list[str] | None = None) -> int:
         node = BagRecorder()
         executor = _make_executor(node.executor_kind)
         executor.add_node(node)
+        freeze_startup_heap()
         while not stop.is_set():
             # A bounded wait, so the Python signal handler gets to run.
             executor.spin_once(timeout_sec=0.1)

@@ -11,6 +11,7 @@ from typing import Any, Callable, Sequence
 import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -72,6 +73,18 @@ class LoopNode(Node):
             raise ParameterError(f"{self.get_name()}: {problem}")
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
+
+    def create_timer(self, timer_period_sec: float, callback: Callable, callback_group: Any = None,
+                     clock: Clock | None = None, autostart: bool = True):
+        """A timer on the steady clock unless ``clock`` says otherwise.
+
+        rclpy's default is ROS time: the system clock without sim time, which NTP may step
+        back (every timer then waits until it has caught up), or ``/clock`` with sim time,
+        which stands still whenever nobody publishes it. The loop's periods — the real-time
+        tick, the watchdog, start-up checks, reports — are wall-clock periods.
+        """
+        return super().create_timer(timer_period_sec, callback, callback_group,
+                                    clock or Clock(clock_type=ClockType.STEADY_TIME), autostart)
 
     def join_when_matched(self, requirements: Sequence[tuple[Any, int, str | None]],
                           join: Callable[[], None], period: float = 0.05) -> None:

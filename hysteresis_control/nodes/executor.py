@@ -20,6 +20,7 @@ Nodes spin through :func:`spin_node`::
 
 from __future__ import annotations
 
+import gc
 import inspect
 import os
 from contextlib import ExitStack
@@ -353,6 +354,17 @@ def make_executor(kind: ExecutorKind = "lean", *, context: Context | None = None
     raise ValueError(f"executor_kind={kind!r} is not one of {EXECUTOR_KINDS}")
 
 
+def freeze_startup_heap() -> None:
+    """Move every object alive now (rclpy, numpy, numba, the nodes) out of the collector's reach.
+
+    A full collection walks all tracked objects: about 118 000 in a loop node, 50–80 ms here
+    (measured), a pause of 50–80 steps of a 1 kHz loop whenever Python decides to run one.
+    Frozen, a full collection only walks what the loop allocated since: microseconds.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def spin_node(
     nodes: Node | Sequence[Node],
     executor_kind: ExecutorKind = "lean",
@@ -385,6 +397,7 @@ def spin_node(
     executor = make_executor(executor_kind, context=node_list[0].context)
     for node in node_list:
         executor.add_node(node)
+    freeze_startup_heap()
     try:
         if executor_kind == "events":
             # rclpy 7.1.5's EventsExecutor.spin() never fires timers and burns a

@@ -1,8 +1,9 @@
 """``hysteresis-control identify BAG``: learn the actuator from a recorded run.
 
-1. Trains the DRNN identifier of chapter 4 (DRNNI, inputs u(k), v(k−1), bias) on the
-   bag's ``u`` and ``v`` and reports the Table 4.1 metric: max |v − y_m| over the last
-   reference period (or the last fifth of the data), as % of the range of v.
+1. Trains the DRNN identifier of chapter 4 (DRNNI, inputs u(k), v(k−1), bias) on line on
+   the bag's ``u`` and ``v``, replayed ``passes`` times forward, and reports the Table 4.1
+   metric of the last pass: max |v − y_m| over the last reference period (or the last fifth
+   of the data), as % of the range of v.
 2. Fits the Duhem parameters (α, c, B1) of (4.2) by recursive least squares — (4.2) is
    linear in (αc, α, B1) — the slope model the compensator's learning rule uses.
 3. Trains the inverse compensator (DRNNC, chapter 5) in closed loop against that fitted
@@ -31,7 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--variant", choices=("fixed", "adaptive"), default="fixed",
                         help="DRNNI variant of chapter 4 (default: fixed input weights, 4.25–4.40)")
     parser.add_argument("--passes", type=int, default=2,
-                        help="passes of the compensator over the recorded w (forth, back, forth, ...)")
+                        help="passes over the data: the identifier replays u, v forward; the compensator "
+                             "runs the recorded w forth, back, forth, ... (default 2)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -42,13 +44,23 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
     from hysteresis_control.core.drnn import DRNNIdentifier
     from hysteresis_control.core.hysteresis import DuhemHysteresis
 
+    if passes < 1:
+        raise ValueError(f"passes = {passes} must be >= 1")
     n = min(len(u), len(v))
     u, v = u[:n], v[:n]
     # The normalised rate: with Θ of a closed-loop recording (|v| ~ 20) the thesis rate (4.22)
     # is too small to follow (measured: 0.109 % against 0.096 % of the range of v).
     ident = DRNNIdentifier(variant=variant, learning_rate="normalised",
                            theta=max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v)))))
-    y_m = np.array([ident.step(a, b) for a, b in zip(u.tolist(), v.tolist())])
+    # On-line identification over the recording replayed ``passes`` times forward, as if the
+    # run had gone on (Table 4.1 judges the identifier after several periods of its signal; a
+    # bag often holds about one). Forward only: a hysteresis loop run backwards in time turns
+    # the wrong way round, so it is not a path of the same actuator.
+    pairs = list(zip(u.tolist(), v.tolist()))
+    for _ in range(passes - 1):
+        for a, b in pairs:
+            ident.step(a, b)
+    y_m = np.array([ident.step(a, b) for a, b in pairs])
     # Table 4.1's window is the last reference period once the identifier has seen a few;
     # a shorter bag is judged on its last fifth.
     tail = round(period / ts) if period and n * ts >= 3 * period else max(1, n // 5)
@@ -87,7 +99,13 @@ def run(args: argparse.Namespace) -> int:
     except BagError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    u, v, w = (signal(bag, name) for name in ("u", "v", "w"))
+    if args.passes < 1:
+        print(f"error: --passes {args.passes}: must be >= 1", file=sys.stderr)
+        return 2
+    # A real-time bag's u_applied is what the actuator did at each tick (u skips held ticks,
+    # so its k-th sample is not the command behind the k-th v).
+    applied, u, v, w = (signal(bag, name) for name in ("u_applied", "u", "v", "w"))
+    u = u if applied is None else applied
     if u is None or v is None:
         print(f"error: {args.bag}: needs both 'u' and 'v' topics to identify the actuator", file=sys.stderr)
         return 2

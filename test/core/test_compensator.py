@@ -92,9 +92,10 @@ def test_example_7_3_loop_does_not_run_away():
     assert np.max(np.abs(traj["tracking_error"][after])) < 1e-3
 
 
-def _loop_with_held_commands(told: bool, seconds: float = 20.0) -> tuple[float, int]:
-    """Example 7.1 in which, as in a real-time loop, the actuator sometimes holds its last
-    command for 10 samples (u arrived too late). Returns (max |y − x_d| after 2π s, fallbacks)."""
+def _loop_with_held_commands(told: bool, held: np.ndarray, after: float) -> tuple[float, int]:
+    """Example 7.1 in which, as in a real-time loop, the actuator holds its last command
+    wherever ``held`` is set (u arrived too late). Returns (max |y − x_d| after ``after`` s,
+    fallbacks)."""
     from hysteresis_control import build, params
     from hysteresis_control.core.supervisor import SupervisedCompensator
 
@@ -102,10 +103,7 @@ def _loop_with_held_commands(told: bool, seconds: float = 20.0) -> tuple[float, 
     loop = build.build_loop(config)
     comp, act, plant = loop.compensator, loop.actuator, loop.plant
     assert isinstance(comp, SupervisedCompensator)
-    held = np.zeros(int(seconds / 1e-3), dtype=bool)
-    for start in np.random.default_rng(0).choice(held.size - 10, size=int(seconds), replace=False):
-        held[start:start + 10] = True      # ~1 burst of 10 held samples per second
-    x_d = loop.reference.value(np.arange(held.size) * 1e-3)
+    x_d = loop.reference.value(np.arange(held.size + 1) * 1e-3)
     y, command, worst = plant.output, 0.0, 0.0
     for k in range(held.size):
         u = comp.step(loop.controller.step(x_d[k], y))
@@ -114,8 +112,8 @@ def _loop_with_held_commands(told: bool, seconds: float = 20.0) -> tuple[float, 
         v = act.step(command)
         y = plant.step(v)
         comp.learn(v, act.u_applied if told else None)
-        if k * 1e-3 > 2 * math.pi:
-            worst = max(worst, abs(y - x_d[k + 1]) if k + 1 < held.size else worst)
+        if k * 1e-3 > after:
+            worst = max(worst, abs(y - x_d[k + 1]))
     return worst, comp.fallbacks
 
 
@@ -123,10 +121,24 @@ def test_learning_from_the_applied_command_survives_held_commands():
     # Told which command the actuator applied, the loop tracks as if nothing were held;
     # learning the held command's v as the answer to the new u degrades it 60-fold here
     # and, with more holds, runs away (the real-time failure this interface was added for).
-    worst, fallbacks = _loop_with_held_commands(told=True)
+    held = np.zeros(20_000, dtype=bool)
+    for start in np.random.default_rng(0).choice(held.size - 10, size=20, replace=False):
+        held[start:start + 10] = True      # ~1 burst of 10 held samples per second
+    worst, fallbacks = _loop_with_held_commands(True, held, 2 * math.pi)
     assert fallbacks == 0 and worst < 1.5e-3      # the config's figure without holds: 8.9e-4
-    worst_blind, _ = _loop_with_held_commands(told=False)
+    worst_blind, _ = _loop_with_held_commands(False, held, 2 * math.pi)
     assert worst_blind > 20 * worst               # measured: 0.056 against 8.9e-4
+
+
+@pytest.mark.parametrize("at", [15_000, 30_000, 49_988])
+def test_the_loop_rides_out_a_100_ms_hold(at):
+    # The reason for command_timeout's default of 0.1 s: holding the last command this long
+    # (a stalled peer process) leaves no trace 5 s later, at any phase of the reference
+    # (measured 4e-4 to 1.5e-3 against 8.9e-4 without the hold); no fallback either.
+    held = np.zeros(at + 10_000, dtype=bool)
+    held[at:at + 100] = True
+    worst, fallbacks = _loop_with_held_commands(True, held, at * 1e-3 + 5.0)
+    assert fallbacks == 0 and worst < 2e-3
 
 
 def test_state_dict_roundtrip_and_wrong_shape_rejected():

@@ -84,7 +84,7 @@ def _atomic(client, **values):
 def test_live_changes_are_all_or_nothing(live_plant):
     client = live_plant
     before = _values(client, "safe_command", "command_timeout", "actuator.command_min", "actuator.command_max")
-    assert before == [0.0, 0.05, -10.0, 10.0]
+    assert before == [0.0, 0.1, -10.0, 10.0]
 
     refused = {
         "out of range": _atomic(client, safe_command=1.5, command_timeout=1000.0),
