@@ -1,5 +1,5 @@
 """Soak: the recorded loop for minutes through ``hysteresis-control bringup``; prints per-process
-RSS growth and CPU, steps, missed steps and messages per topic in the bag.
+RSS growth and CPU, steps, missed steps, messages per topic in the bag and the tracking error.
 
     python benchmarks/soak.py [--minutes 10] [--mode realtime|lockstep]
 
@@ -51,7 +51,11 @@ def soak(minutes: float, mode: str, bag_dir: Path, composed: bool = False) -> di
     cmd = [sys.executable, "-m", "hysteresis_control", "bringup", "--config", str(ROOT / "config" / "example_7_1.yaml"),
            "--mode", mode, "--duration", "0", "--bag-dir", str(bag_dir), "--run-name", "soak",
            *(["--composed"] if composed else [])]
-    bringup = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+    # The output goes to a file, not a pipe read at the end: once a pipe's 64 KiB buffer is
+    # full every node blocks in its next log write. That froze the plant for the rest of each
+    # earlier 10-minute soak (one "stall" of 340-455 s per run, whatever the executor).
+    log = (bag_dir / "bringup.log").open("w+")
+    bringup = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
                                text=True, start_new_session=True)
     first: dict[str, tuple[float, float, float]] = {}
     last: dict[str, tuple[float, float, float]] = {}
@@ -69,11 +73,15 @@ def soak(minutes: float, mode: str, bag_dir: Path, composed: bool = False) -> di
                     last[name] = (now, rss, cpu)
         crashed = bringup.poll() is not None
         bringup.send_signal(signal.SIGINT)  # Ctrl-C: bringup stops the loop, then the recorder
-        output, _ = bringup.communicate(timeout=60)
+        bringup.wait(timeout=60)
     finally:
         if bringup.poll() is None:
             os.killpg(bringup.pid, signal.SIGKILL)
-            bringup.communicate()
+            bringup.wait()
+        log.seek(0)
+        output = log.read()
+        log.close()
+    from hysteresis_control.bag.loop_metrics import loop_metrics
     from hysteresis_control.bag.reader import read_bag
     bag = read_bag(bag_dir / "soak")
     stats = {}
@@ -88,6 +96,7 @@ def soak(minutes: float, mode: str, bag_dir: Path, composed: bool = False) -> di
     return {"mode": mode, "minutes": minutes, "crashed": crashed, "bringup_status": bringup.returncode,
             "processes": procs, "steps": stats.get("steps"), "stale_commands": stats.get("stale_commands"),
             "missed_steps": _missed(mode, stats, bag),
+            "loop_metrics": loop_metrics(bag, 1e-3),
             "loop_stats": stats, "bag_damage": bag.damage,
             "bag_counts": {t: len(s.log_time_ns) for t, s in bag.topics.items()}, "output_tail": output[-2000:]}
 

@@ -1,9 +1,9 @@
 """``hysteresis-control identify BAG``: learn the actuator from a recorded run.
 
-1. Trains the DRNN identifier of chapter 4 (DRNNI, inputs u(k), v(k−1), bias) on line on
-   the bag's ``u`` and ``v``, replayed ``passes`` times forward, and reports the Table 4.1
-   metric of the last pass: max |v − y_m| over the last reference period (or the last fifth
-   of the data), as % of the range of v.
+1. Trains the DRNN identifier of chapter 4 (DRNNI, inputs u(k), v(k−1), bias) on the
+   bag's ``u`` (``u_applied`` of a real-time bag) and ``v`` and reports the Table 4.1
+   metric: max |v − y_m| over the last reference period (or the last fifth of the data),
+   as % of the range of v.
 2. Fits the Duhem parameters (α, c, B1) of (4.2) by recursive least squares — (4.2) is
    linear in (αc, α, B1) — the slope model the compensator's learning rule uses.
 3. Trains the inverse compensator (DRNNC, chapter 5) in closed loop against that fitted
@@ -32,8 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--variant", choices=("fixed", "adaptive"), default="fixed",
                         help="DRNNI variant of chapter 4 (default: fixed input weights, 4.25–4.40)")
     parser.add_argument("--passes", type=int, default=2,
-                        help="passes over the data: the identifier replays u, v forward; the compensator "
-                             "runs the recorded w forth, back, forth, ... (default 2)")
+                        help="passes of the compensator over the recorded w (forth, back, forth, ...)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -52,15 +51,11 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
     # is too small to follow (measured: 0.109 % against 0.096 % of the range of v).
     ident = DRNNIdentifier(variant=variant, learning_rate="normalised",
                            theta=max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v)))))
-    # On-line identification over the recording replayed ``passes`` times forward, as if the
-    # run had gone on (Table 4.1 judges the identifier after several periods of its signal; a
-    # bag often holds about one). Forward only: a hysteresis loop run backwards in time turns
-    # the wrong way round, so it is not a path of the same actuator.
-    pairs = list(zip(u.tolist(), v.tolist()))
-    for _ in range(passes - 1):
-        for a, b in pairs:
-            ident.step(a, b)
-    y_m = np.array([ident.step(a, b) for a, b in pairs])
+    # One on-line pass. Replaying the recording 2, 4 or 8 times forward left the metric at
+    # 0.0949 % on the shipped bag (measured), so it is not under-training: the maximum sits at a
+    # full-rate command reversal (Δu from +0.1 to −0.1 in one step), which the inputs u(k),
+    # v(k−1) alone cannot anticipate.
+    y_m = np.array([ident.step(a, b) for a, b in zip(u.tolist(), v.tolist())])
     # Table 4.1's window is the last reference period once the identifier has seen a few;
     # a shorter bag is judged on its last fifth.
     tail = round(period / ts) if period and n * ts >= 3 * period else max(1, n // 5)
