@@ -21,7 +21,7 @@ from typing import Any
 
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64, String
+from std_msgs.msg import String
 
 from hysteresis_control import build
 from hysteresis_control.core.hysteresis import Limits
@@ -58,13 +58,13 @@ class ActuatorPlant(LoopNode):
         self.started = False
         self.finished = False
 
-        self.pub_y = self.create_publisher(Float64, "y", LOOP_QOS)
-        self.pub_v = self.create_publisher(Float64, "v", LOOP_QOS)
+        self.pub_y = self.create_loop_publisher("y", LOOP_QOS)
+        self.pub_v = self.create_loop_publisher("v", LOOP_QOS)
         self.pub_stats = self.create_publisher(String, "loop_stats", LATCHED_QOS)
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS) if self.lockstep else None
         # In lock-step every command is applied as sent; u_applied would only cost a publish.
-        self.pub_applied = None if self.lockstep else self.create_publisher(Float64, "u_applied", LOOP_QOS)
-        self.create_subscription(Float64, "u", self._on_u, LOOP_QOS, raw=True)
+        self.pub_applied = None if self.lockstep else self.create_loop_publisher("u_applied", LOOP_QOS)
+        self.create_loop_subscription("u", self._on_u, LOOP_QOS)
         self._clock_msg = Clock()
         # Start once the controller and the compensator (and any observer) are matched, so
         # step 0 is not published into the void.

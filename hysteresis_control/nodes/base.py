@@ -16,8 +16,10 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from std_msgs.msg import Float64
 
 from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
                                        load_parameter_file, validate)
 
@@ -56,8 +58,11 @@ class LoopNode(Node):
     :meth:`apply_parameter` for their live parameters.
     """
 
-    def __init__(self, node_name: str, **kwargs: Any) -> None:
+    def __init__(self, node_name: str, bus: LocalBus | None = None, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
+        self.bus = bus
+        if bus is not None:
+            bus.attach(self)
         self.specs = {s.name: s for s in NODE_PARAMETERS[node_name]}
         self.values: dict[str, Any] = {}
         for spec in self.specs.values():
@@ -86,6 +91,20 @@ class LoopNode(Node):
         return super().create_timer(timer_period_sec, callback, callback_group,
                                     clock or Clock(clock_type=ClockType.STEADY_TIME), autostart)
 
+    def create_loop_publisher(self, topic: str, qos: Any) -> Any:
+        """A Float64 loop edge's publisher: rclpy's, or composed on a bus, a :class:`LoopPublisher`."""
+        publisher = self.create_publisher(Float64, topic, qos)
+        if self.bus is None:
+            return publisher
+        return LoopPublisher(publisher, self.bus, self.resolve_topic_name(topic))
+
+    def create_loop_subscription(self, topic: str, callback: Callable[[bytes], None], qos: Any) -> None:
+        """Take a Float64 loop edge as raw CDR: from DDS, or composed on a bus, from the bus."""
+        if self.bus is None:
+            self.create_subscription(Float64, topic, callback, qos, raw=True)
+        else:
+            self.bus.subscribe(self.resolve_topic_name(topic), self.get_name(), callback)
+
     def join_when_matched(self, requirements: Sequence[tuple[Any, int, str | None]],
                           join: Callable[[], None], period: float = 0.05) -> None:
         """Call ``join`` once every publisher has its loop peer and enough matched subscriptions.
@@ -98,8 +117,10 @@ class LoopNode(Node):
         for it in turn.
         """
         def ready(pub: Any, n: int, peer: str | None) -> bool:
-            return pub.get_subscription_count() >= n and (peer is None or any(
-                i.node_name == peer for i in self.get_subscriptions_info_by_topic(pub.topic_name)))
+            topic = pub.topic_name
+            return pub.get_subscription_count() >= n and (
+                peer is None or (self.bus is not None and peer in self.bus.subscribers(topic))
+                or any(i.node_name == peer for i in self.get_subscriptions_info_by_topic(topic)))
 
         def check() -> None:
             if all(ready(*r) for r in requirements):
@@ -246,10 +267,16 @@ def _spin(nodes: Sequence[Node]) -> None:
 
     values = getattr(nodes[0], "values", {})
     kind = values.get("executor", "auto")
+    composed = getattr(nodes[0], "bus", None) is not None
+    if composed and kind == "events":
+        raise ParameterError(f"{nodes[0].get_name()}: executor 'events' cannot run a composed loop "
+                             "(rclpy's EventsExecutor has no guard conditions, which drive the local "
+                             "bus); use auto, lean or default")
     if kind == "auto":
         # events mis-times sim-time timers in this rclpy (lock-step); in real time it needs the
-        # least CPU and gives the fewest stale commands (benchmarks/bench_transport.py).
-        kind = "events" if values.get("mode") == "realtime" else "lean"
+        # least CPU and gives the fewest stale commands (benchmarks/bench_transport.py) — but
+        # it cannot serve the guard condition of a composed loop's bus.
+        kind = "events" if values.get("mode") == "realtime" and not composed else "lean"
     priority = values.get("realtime_priority", 0)
     spin_node(nodes, kind, realtime_priority=priority or None)
 
@@ -274,7 +301,8 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
             except ValueError as exc:  # the core refuses a combination the table allows
                 if isinstance(exc, ParameterError):
                     raise
-                raise ParameterError(f"{getattr(factory, 'NAME', factory.__name__)}: {exc}") from exc
+                cls = getattr(factory, "func", factory)   # a functools.partial in composed mode
+                raise ParameterError(f"{getattr(cls, 'NAME', cls.__name__)}: {exc}") from exc
         (spin or _spin)(nodes)
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)

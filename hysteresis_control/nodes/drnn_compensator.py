@@ -50,7 +50,7 @@ class DRNNCompensatorNode(LoopNode):
         self.health = Health(self)
         self.setup_checkpoint(self.compensator, p["compensator.kind"])
         qos = LOOP_QOS
-        self.pub_u = self.create_publisher(Float64, "u", qos)
+        self.pub_u = self.create_loop_publisher("u", qos)
         self.pub_e = self.create_publisher(Float64, "compensation_error", qos)
         self.listened = self.track_listeners({"compensation_error": self.pub_e})
         # Join the loop only when the plant and any observer hear both outputs.
@@ -61,9 +61,9 @@ class DRNNCompensatorNode(LoopNode):
     def _join(self) -> None:
         qos = LOOP_QOS
         if not self.lockstep:
-            self.create_subscription(Float64, "u_applied", self._on_u_applied, qos, raw=True)
-        self.create_subscription(Float64, "w", self._on_w, qos, raw=True)
-        self.create_subscription(Float64, "v", self._on_v, qos, raw=True)
+            self.create_loop_subscription("u_applied", self._on_u_applied, qos)
+        self.create_loop_subscription("w", self._on_w, qos)
+        self.create_loop_subscription("v", self._on_v, qos)
 
     def apply_parameter(self, name: str, value: Any) -> None:
         build.set_live(self.compensator, name, value)

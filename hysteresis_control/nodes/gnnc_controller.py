@@ -42,9 +42,10 @@ class GNNCController(LoopNode):
         self.health = Health(self)
         self.setup_checkpoint(self.controller, p["controller.kind"])
         qos = LOOP_QOS
-        self.pub = {name: self.create_publisher(Float64, name, qos) for name in OUTPUTS}
+        self.pub = {name: self.create_loop_publisher(name, qos) if name == "w" else
+                    self.create_publisher(Float64, name, qos) for name in OUTPUTS}
         self.listened = self.track_listeners(self.pub)
-        self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
+        self._clock_sub = self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         if p["reference.source"] == "topic":
             self.create_subscription(Float64, "reference_in", self._on_reference, qos, raw=True)
         # Join the loop (take y) only when the compensator and any observer hear every output.
@@ -52,7 +53,7 @@ class GNNCController(LoopNode):
         compensator = p["peers.compensator"]
         self.join_when_matched([(pub, n + (name == "w"), compensator if name == "w" else None)
                                 for name, pub in self.pub.items()],
-                               lambda: self.create_subscription(Float64, "y", self._on_y, qos, raw=True))
+                               lambda: self.create_loop_subscription("y", self._on_y, qos))
         self.on_peer_return(self.resolve_topic_name("w"), compensator, self._resend)
         self._last = {name: 0.0 for name in OUTPUTS}
 
@@ -75,6 +76,8 @@ class GNNCController(LoopNode):
     def _on_y(self, data: bytes) -> None:
         if self.k is None:  # first sample: step 0 of a fresh run, or where a restart joined
             self.k = self.clock_k
+            # From here k counts y; taking /clock every step would only cost time.
+            self.destroy_subscription(self._clock_sub)
         y = topics.decode(data)
         if self.values["reference.source"] == "topic":
             x_d = self.x_d_external

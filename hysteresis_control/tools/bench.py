@@ -21,7 +21,7 @@ from typing import Any
 
 __all__ = ["add_arguments", "run", "bench_simulator", "bench_ros"]
 
-CASES = ("simulator", "lockstep", "composed", "realtime")
+CASES = ("simulator", "lockstep", "composed", "realtime", "realtime-composed")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -116,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
         configs = sorted(Path("config").glob("example_7_*.yaml")) or [args.config]
         rows += bench_simulator(configs)
     for case, mode, composed in (("lockstep", "lockstep", False), ("composed", "lockstep", True),
-                                 ("realtime", "realtime", False)):
+                                 ("realtime", "realtime", False), ("realtime-composed", "realtime", True)):
         if case in cases:
             rows.append(bench_ros(args.config, mode, composed, args.duration, args.executor, args.rt_priority))
     if args.json:
