@@ -45,6 +45,7 @@ from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 from rosbags.interfaces import Connection, Qos, QosDurability
 
 from hysteresis_control.bag.errors import BagError
@@ -176,9 +177,11 @@ def main(args: list[str] | None = None) -> int:
         executor = _make_executor(node.executor_kind)
         executor.add_node(node)
         freeze_startup_heap()
+        never = Future()
         while not stop.is_set():
-            # A bounded wait, so the Python signal handler gets to run.
-            executor.spin_once(timeout_sec=0.1)
+            # Many messages per call (spin_once returns after each one, and the loop around
+            # it cost Python time per message), bounded so the signal handler gets to run.
+            executor.spin_until_future_complete(never, timeout_sec=0.1)
         node.drain(executor)
         return 0
     except (BagError, ValueError) as exc:
