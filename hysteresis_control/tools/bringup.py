@@ -107,16 +107,21 @@ def _recorder_params(args: argparse.Namespace, run_name: str, params: dict) -> P
     """A parameter file carrying the run's description into the bag (JSON in a YAML string)."""
     import tempfile
 
-    import yaml
-
     from hysteresis_control import __version__
 
     info = {"mode": args.mode, "ts": params["actuator_plant"]["ts"], "config_file": str(args.config), "package_version": __version__,
             "duration_s": args.duration, "composed": args.composed, "extra_ros_args": args.extra,
             "parameters": {node: {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
                            for node, values in params.items()}}
+    from hysteresis_control.nodes.bag_recorder import DEFAULT_TOPICS
+
+    # Only what the mode publishes: /clock exists in lock-step, u_applied in real time.
+    absent = "u_applied" if args.mode == "lockstep" else "/clock"
+    topics = [t for t in DEFAULT_TOPICS if t != absent]
     path = Path(tempfile.mkdtemp(prefix="hysteresis_bringup_")) / f"{run_name}_recorder.yaml"
-    path.write_text(yaml.safe_dump({"bag_recorder": {"ros__parameters": {"metadata_json": json.dumps(info)}}}))
+    # JSON is YAML with every string quoted: rcl reads a bare y as a boolean.
+    path.write_text(json.dumps({"bag_recorder": {"ros__parameters": {"metadata_json": json.dumps(info),
+                                                                      "topics": topics}}}))
     return path
 
 
