@@ -29,6 +29,8 @@ LOOP_TOPICS = (
 """Relative names of the Float64 loop topics (the nodes' topic contract)."""
 
 CLOCK_TOPIC = "/clock"
+APPLIED_TOPIC = "u_applied"
+"""Float64 command the actuator applied at each real-time tick (absent in lock-step)."""
 RUN_INFO_TOPIC = "/run_info"
 LOOP_STATS_TOPIC = "loop_stats"
 """``std_msgs/msg/String`` JSON with the plant's timing figures (latched)."""

@@ -11,8 +11,9 @@ One loop step k (DESIGN.md, section 6.4)::
 In real time the actuator may not have applied u(k) (it arrived late and the last command
 was held, or it was clamped): ``learn(v, u)`` then names the command that did produce v,
 and the next step starts from it. Learning a held command's v as the answer to the new u
-teaches the compensator a slope of zero; after a burst of ten held steps the default
-example ran away (measured, DESIGN.md).
+teaches the compensator a slope of zero: with ~1 burst of ten held steps a second, example
+7.1 tracks 60 times worse (test_learning_from_the_applied_command_survives_held_commands),
+and in a real-time run it ran away.
 
 plus ``reset()``, ``diagnostics() -> dict`` (always has ``residual`` = w(k) − v(k), ``u`` and
 ``diverged``), ``state_dict() -> dict`` (JSON-able) and ``load_state_dict(d)`` (raises

@@ -49,14 +49,14 @@ from rclpy.task import Future
 from rosbags.interfaces import Connection, Qos, QosDurability
 
 from hysteresis_control.bag.errors import BagError
-from hysteresis_control.bag.msgtypes import CLOCK_TOPIC, LOOP_STATS_TOPIC, LOOP_TOPICS, topic_type
+from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC, LOOP_STATS_TOPIC, LOOP_TOPICS, topic_type
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path
 from hysteresis_control.nodes.executor import freeze_startup_heap
 
 __all__ = ["BagRecorder", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
 
-DEFAULT_TOPICS = (*LOOP_TOPICS, "u_applied", LOOP_STATS_TOPIC, CLOCK_TOPIC)
+DEFAULT_TOPICS = (*LOOP_TOPICS, APPLIED_TOPIC, LOOP_STATS_TOPIC, CLOCK_TOPIC)
 DRAIN_IDLE_S = 0.05
 """After a stop signal, the bag closes once no message arrived for this long…"""
 DRAIN_LIMIT_S = 2.0

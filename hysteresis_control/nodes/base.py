@@ -59,6 +59,7 @@ class LoopNode(Node):
     """
 
     def __init__(self, node_name: str, bus: LocalBus | None = None, **kwargs: Any) -> None:
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)   # before Node.__init__ may make timers
         super().__init__(node_name, **kwargs)
         self.bus = bus
         if bus is not None:
@@ -89,7 +90,7 @@ class LoopNode(Node):
         tick, the watchdog, start-up checks, reports — are wall-clock periods.
         """
         return super().create_timer(timer_period_sec, callback, callback_group,
-                                    clock or Clock(clock_type=ClockType.STEADY_TIME), autostart)
+                                    clock or self._steady, autostart)
 
     def create_loop_publisher(self, topic: str, qos: Any) -> Any:
         """A Float64 loop edge's publisher: rclpy's, or composed on a bus, a :class:`LoopPublisher`."""

@@ -113,10 +113,11 @@ def _recorder_params(args: argparse.Namespace, run_name: str, params: dict) -> P
             "duration_s": args.duration, "composed": args.composed, "extra_ros_args": args.extra,
             "parameters": {node: {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
                            for node, values in params.items()}}
+    from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC
     from hysteresis_control.nodes.bag_recorder import DEFAULT_TOPICS
 
     # Only what the mode publishes: /clock exists in lock-step, u_applied in real time.
-    absent = "u_applied" if args.mode == "lockstep" else "/clock"
+    absent = APPLIED_TOPIC if args.mode == "lockstep" else CLOCK_TOPIC
     topics = [t for t in DEFAULT_TOPICS if t != absent]
     path = Path(tempfile.mkdtemp(prefix="hysteresis_bringup_")) / f"{run_name}_recorder.yaml"
     # JSON is YAML with every string quoted: rcl reads a bare y as a boolean.

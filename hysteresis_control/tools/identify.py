@@ -94,9 +94,6 @@ def run(args: argparse.Namespace) -> int:
     except BagError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if args.passes < 1:
-        print(f"error: --passes {args.passes}: must be >= 1", file=sys.stderr)
-        return 2
     # A real-time bag's u_applied is what the actuator did at each tick (u skips held ticks,
     # so its k-th sample is not the command behind the k-th v).
     applied, u, v, w = (signal(bag, name) for name in ("u_applied", "u", "v", "w"))
@@ -107,7 +104,11 @@ def run(args: argparse.Namespace) -> int:
     ts = sample_time(bag)
     reference = signal(bag, "reference")
     period = dominant_period(reference, ts) if reference is not None else None
-    report, state = identify(u, v, w, ts, args.variant, args.passes, period)
+    try:
+        report, state = identify(u, v, w, ts, args.variant, args.passes, period)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     out = args.out or Path(str(args.bag).rstrip("/") + "_drnn.json")
     save_checkpoint(out, "drnn", state)
     report["checkpoint"] = str(out)
