@@ -208,7 +208,7 @@ class ActuatorPlant(LoopNode):
         if self.started and not self.finished:
             stats = json.dumps(self.stats(final=True))
             self.get_logger().info("loop stopped: " + stats)
-            # After Ctrl-C rclpy has already shut the context down: nothing can be published.
+            # Gone only after a second Ctrl-C or an external shutdown (nodes.shutdown).
             if self.context.ok():
                 self.pub_stats.publish(String(data=stats))
 

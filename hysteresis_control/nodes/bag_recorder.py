@@ -32,9 +32,7 @@ from __future__ import annotations
 
 import importlib
 import json
-import signal
 import sys
-import threading
 import time
 from functools import partial
 from pathlib import Path
@@ -53,6 +51,7 @@ from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC, LOOP_STA
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path
 from hysteresis_control.nodes.executor import freeze_startup_heap
+from hysteresis_control.nodes.shutdown import stop_on_signals
 
 __all__ = ["BagRecorder", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
 
@@ -130,9 +129,10 @@ class BagRecorder(Node):
             The executor this node is spun by.
         """
         deadline = time.monotonic() + DRAIN_LIMIT_S
+        never = Future()
         while time.monotonic() < deadline:
             before = self.received
-            executor.spin_once(timeout_sec=DRAIN_IDLE_S)
+            executor.spin_until_future_complete(never, timeout_sec=DRAIN_IDLE_S)
             if self.received == before:
                 return
 
@@ -165,33 +165,33 @@ def main(args: list[str] | None = None) -> int:
     int
         0 on a clean stop, 2 when the bag cannot be created or a parameter is invalid.
     """
-    # Our own handlers instead of rclpy's: rclpy's would shut the context down at once,
-    # and messages already queued in the subscriptions could no longer be taken.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    node = None
-    try:
-        node = BagRecorder()
-        executor = _make_executor(node.executor_kind)
-        executor.add_node(node)
-        freeze_startup_heap()
-        never = Future()
-        while not stop.is_set():
-            # Many messages per call (spin_once returns after each one, and the loop around
-            # it cost Python time per message), bounded so the signal handler gets to run.
-            executor.spin_until_future_complete(never, timeout_sec=0.1)
-        node.drain(executor)
-        return 0
-    except (BagError, ValueError) as exc:
-        print(f"bag_recorder: error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    # Not rclpy's handlers: they would shut the context down at once, and messages already
+    # queued in the subscriptions could no longer be taken.
+    with stop_on_signals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        node = None
+        try:
+            node = BagRecorder()
+            executor = _make_executor(node.executor_kind)
+            executor.add_node(node)
+            freeze_startup_heap()
+            never = Future()
+            while not stop.is_set():
+                # Many messages per call (spin_once returns after each one, and the loop around
+                # it cost Python time per message), bounded so the signal handler gets to run.
+                executor.spin_until_future_complete(never, timeout_sec=0.1)
+            node.drain(executor)
+            return 0
+        except (BagError, ValueError) as exc:
+            print(f"bag_recorder: error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:   # a second signal: close what is written
+            return 0
+        finally:
+            if node is not None:
+                node.close()
+                node.destroy_node()
+            rclpy.try_shutdown()
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -16,10 +17,12 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 
 from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
+from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
                                        load_parameter_file, validate)
 
@@ -262,7 +265,7 @@ def check_command_line(argv: Sequence[str]) -> None:
                                      f"(list them with 'hysteresis-control params')")
 
 
-def _spin(nodes: Sequence[Node]) -> None:
+def _spin(nodes: Sequence[Node], stop: threading.Event) -> None:
     """Spin with the executor and scheduling the (first) node's parameters ask for."""
     from hysteresis_control.nodes.executor import spin_node
 
@@ -279,41 +282,54 @@ def _spin(nodes: Sequence[Node]) -> None:
         # it cannot serve the guard condition of a composed loop's bus.
         kind = "events" if values.get("mode") == "realtime" and not composed else "lean"
     priority = values.get("realtime_priority", 0)
-    spin_node(nodes, kind, realtime_priority=priority or None)
+    spin_node(nodes, kind, realtime_priority=priority or None, stop=stop)
 
 
-def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,
-              spin: Callable[[Sequence[Node]], None] | None = None) -> int:
+def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None) -> int:
     """``main()`` body shared by the executables: init, build, spin, clean shutdown.
 
     A parameter problem at start-up is printed once, naming node, parameter, value and
-    range, and the process exits with status 2.
+    range, and the process exits with status 2. SIGINT and SIGTERM stop the spin between
+    two callbacks; the nodes then close (final reports, checkpoints) and every sample
+    they published is acknowledged by its subscribers before the context goes
+    (:mod:`hysteresis_control.nodes.shutdown`).
     """
     nodes: list[Node] = []
     status = 0
-    try:
-        # Before rclpy.init: rcl refuses some files (a key without a value) with a bare
-        # RCLError traceback that names neither node nor parameter.
-        check_command_line(sys.argv if args is None else args)
-        rclpy.init(args=args)
-        for factory in factories:
-            try:
-                nodes.append(factory())
-            except ValueError as exc:  # the core refuses a combination the table allows
-                if isinstance(exc, ParameterError):
-                    raise
-                cls = getattr(factory, "func", factory)   # a functools.partial in composed mode
-                raise ParameterError(f"{getattr(cls, 'NAME', cls.__name__)}: {exc}") from exc
-        (spin or _spin)(nodes)
-    except ParameterError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        status = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        for node in nodes:
-            if isinstance(node, LoopNode):
-                node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    with stop_on_signals() as stop:
+        try:
+            # Before rclpy.init: rcl refuses some files (a key without a value) with a bare
+            # RCLError traceback that names neither node nor parameter.
+            check_command_line(sys.argv if args is None else args)
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+            for factory in factories:
+                try:
+                    nodes.append(factory())
+                except ValueError as exc:  # the core refuses a combination the table allows
+                    if isinstance(exc, ParameterError):
+                        raise
+                    cls = getattr(factory, "func", factory)   # a functools.partial in composed mode
+                    raise ParameterError(f"{getattr(cls, 'NAME', cls.__name__)}: {exc}") from exc
+            _spin(nodes, stop)
+        except ParameterError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            status = 2
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            _close(nodes)
     return status
+
+
+def _close(nodes: Sequence[Node]) -> None:
+    """Final reports and checkpoints, then wait for the subscribers' acknowledgements."""
+    for node in nodes:
+        if isinstance(node, LoopNode):
+            node.close()
+    if nodes and nodes[0].context.ok():
+        pending = flush_publishers(nodes)
+        if pending:
+            nodes[0].get_logger().warning(f"stopping with samples not acknowledged on {', '.join(pending)}")
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()

@@ -24,7 +24,7 @@ import gc
 import inspect
 import os
 from contextlib import ExitStack
-from threading import Lock
+from threading import Event, Lock
 from time import monotonic_ns
 from typing import Any, Callable, Literal, Sequence
 
@@ -42,7 +42,7 @@ from rclpy.waitable import NumberOfEntities, Waitable
 
 ExecutorKind = Literal["lean", "default", "events"]
 EXECUTOR_KINDS: tuple[ExecutorKind, ...] = ("lean", "default", "events")
-EVENTS_SPIN_TIMEOUT = 0.1  # s; only bounds how late a shutdown is noticed
+SPIN_TIMEOUT = 0.1  # s; only bounds how late a stop request is noticed
 
 
 class LeanExecutor(Executor):
@@ -370,12 +370,14 @@ def spin_node(
     executor_kind: ExecutorKind = "lean",
     *,
     realtime_priority: int | None = None,
+    stop: Event | None = None,
 ) -> None:
     """Spin one node, or several composed on one executor, until shutdown.
 
-    Returns when the context is shut down (SIGINT/SIGTERM through rclpy's
-    signal handlers, or ``rclpy.shutdown()``); the nodes stay alive, so the
-    caller can read their results and destroy them.
+    Returns when ``stop`` is set (between two callbacks: see
+    :mod:`hysteresis_control.nodes.shutdown`) or the context is shut down; the
+    nodes stay alive, so the caller can publish final reports, read their
+    results and destroy them.
 
     Parameters
     ----------
@@ -387,6 +389,9 @@ def spin_node(
         If given, :func:`set_realtime_priority` is applied first (recommended
         in real-time mode); without the privilege a warning is logged and the
         node spins under the normal scheduler.
+    stop
+        Event that ends the spin; tested after every wait, which never lasts
+        longer than the LeanExecutor's slow period or ``SPIN_TIMEOUT``.
     """
     node_list = [nodes] if isinstance(nodes, Node) else list(nodes)
     if realtime_priority is not None:
@@ -398,14 +403,13 @@ def spin_node(
     for node in node_list:
         executor.add_node(node)
     freeze_startup_heap()
+    stop = stop or Event()
+    # rclpy 7.1.5's EventsExecutor.spin() never fires timers and burns a core (measured);
+    # its spin_once() with a timeout works.
+    timeout = None if executor_kind == "lean" else SPIN_TIMEOUT
     try:
-        if executor_kind == "events":
-            # rclpy 7.1.5's EventsExecutor.spin() never fires timers and burns a
-            # core (measured); its spin_once() with a timeout works.
-            while executor.context.ok():
-                executor.spin_once(EVENTS_SPIN_TIMEOUT)
-        else:
-            executor.spin()
+        while executor.context.ok() and not stop.is_set():
+            executor.spin_once(timeout)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

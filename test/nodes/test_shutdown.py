@@ -1,0 +1,53 @@
+"""Stopping a node: a signal ends the spin between callbacks, and the samples get out.
+
+Against rclpy's own handlers (which shut the context down at once) the plant could
+publish no final report, and samples its subscribers had not yet acknowledged were lost.
+"""
+
+import json
+import os
+import signal
+import threading
+
+import pytest
+from std_msgs.msg import String
+
+from hysteresis_control.nodes.qos import LATCHED_QOS
+from hysteresis_control.nodes.shutdown import stop_on_signals
+from fault_harness import wait_until
+from loop_harness import CONFIG, Collector, start, stop
+
+
+def test_first_signal_requests_a_stop_second_interrupts_and_handlers_are_restored():
+    before = signal.getsignal(signal.SIGINT)
+    with stop_on_signals() as requested:
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert wait_until(requested.is_set, 1.0, poll=0.001)
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            threading.Event().wait(1.0)   # the handler runs in the main thread, here
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_sigint_mid_run_leaves_every_sample_and_the_final_report_with_the_subscribers():
+    ns = "/shutdown_test"
+    collector = Collector(["y", "v", "u", "w"], namespace=ns)
+    reports = []
+    collector.node.create_subscription(String, "loop_stats", lambda m: reports.append(json.loads(m.data)),
+                                       LATCHED_QOS)
+    common = ("--params-file", str(CONFIG / "example_7_1.yaml"), "-p", "duration:=0.0", "-p", "start_delay:=0.0")
+    procs = [start(name, *common, namespace=ns) for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")]
+    try:
+        assert collector.wait_for("y", 3000, timeout=60), [p.poll() for p in procs]
+        plant = procs[2]
+        outputs = stop(plant, *procs[:2])   # the plant first: time stops at a step boundary
+        assert [p.returncode for p in procs] == [0, 0, 0], outputs
+        assert wait_until(lambda: reports and reports[-1]["final"], 5.0), (reports[-1:], outputs[0][-2000:])
+        steps = reports[-1]["steps"]
+        assert wait_until(lambda: len(collector.samples["v"]) >= steps, 5.0)
+        counts = {name: len(values) for name, values in collector.samples.items()}
+        assert counts["y"] == steps + 1 and counts["v"] == steps, (steps, counts)
+        assert steps <= counts["u"] <= steps + 1 and steps <= counts["w"] <= steps + 1, (steps, counts)
+    finally:
+        stop(*procs)
+        collector.close()
