@@ -33,10 +33,10 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
-def start_recorder(out: Path, name: str, executor: str) -> subprocess.Popen:
+def start_recorder(out: Path, name: str) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args", "-p", f"output_dir:={out}",
-         "-p", f"run_name:={name}", "-p", f"executor:={executor}",
+         "-p", f"run_name:={name}",
          "-p", f"topics:=[{','.join(repr(t) for t in LOOP_TOPICS)}]"],
         env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )
@@ -51,7 +51,7 @@ def stop(process: subprocess.Popen) -> None:
         process.wait()
 
 
-def bench_recorder(out: Path, executor: str, seconds: float) -> dict:
+def bench_recorder(out: Path, seconds: float) -> dict:
     """Recorder CPU while this process publishes 9 Float64 topics at 1 kHz."""
     import rclpy
     from rclpy.context import Context
@@ -59,7 +59,7 @@ def bench_recorder(out: Path, executor: str, seconds: float) -> dict:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64
 
-    recorder = start_recorder(out, f"rec_{executor}", executor)
+    recorder = start_recorder(out, "rec")
     context = Context()
     rclpy.init(context=context, domain_id=int(ENV["ROS_DOMAIN_ID"]))
     node = Node("bench_publisher", context=context)
@@ -89,14 +89,14 @@ def bench_recorder(out: Path, executor: str, seconds: float) -> dict:
         node.destroy_node()
         rclpy.shutdown(context=context)
         stop(recorder)
-    recorded = read_bag(out / f"rec_{executor}").message_count - 1  # minus /run_info
-    return {"executor": executor, "sent": sent, "recorded": recorded, "msgs_per_s": sent / wall,
+    recorded = read_bag(out / "rec").message_count - 1  # minus /run_info
+    return {"sent": sent, "recorded": recorded, "msgs_per_s": sent / wall,
             "cpu_percent_of_one_core": 100 * cpu / (wall + 0.5)}
 
 
 def bench_replay(bag: Path, out: Path, rate: float) -> dict:
     """Player figures (its own lateness stats) with a recorder subscribed as the sink."""
-    recorder = start_recorder(out, f"sink_{rate:g}", "events")
+    recorder = start_recorder(out, f"sink_{rate:g}")
     try:
         done = subprocess.run(
             [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args", "-p", f"bag:={bag}",
@@ -129,7 +129,7 @@ def main() -> None:
         start = time.perf_counter()
         inspect_bag(big)
         results["inspect_60s_s"] = time.perf_counter() - start
-        results["recorder"] = [bench_recorder(out, kind, args.seconds) for kind in ("single_threaded", "events")]
+        results["recorder"] = bench_recorder(out, args.seconds)
         short_steps = int(args.seconds * 1000)
         short = write_trajectory(out / "sim_short", {k: v[:short_steps] for k, v in trajectory.items()}, 1e-3, {})
         results["replay"] = [bench_replay(short, out, rate) for rate in (1.0, 0.0)]

@@ -9,6 +9,8 @@ the encapsulation header, where offset 0 is already 8-aligned. A Clock is the he
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 
 CDR_LE_HEADER = b"\x00\x01\x00\x00"
@@ -54,6 +56,15 @@ def encode_clock(stamp_ns: int) -> bytes:
     """
     sec, nanosec = divmod(stamp_ns, 1_000_000_000)
     return CDR_LE_HEADER + np.array([sec], "<i4").tobytes() + np.array([nanosec], "<u4").tobytes()
+
+
+_CLOCK_FIELDS = struct.Struct("<iI")
+
+
+def clock_ns(data: bytes) -> int:
+    """Time in a serialized ``rosgraph_msgs/msg/Clock`` (the inverse of :func:`encode_clock`)."""
+    sec, nanosec = _CLOCK_FIELDS.unpack_from(data, HEADER_SIZE)
+    return sec * 1_000_000_000 + nanosec
 
 
 def _gather(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, size: int) -> np.ndarray:

@@ -1,8 +1,11 @@
 """``bag_recorder``: record loop topics to a rosbag2 MCAP bag, exactly as received.
 
 Subscriptions are ``raw=True``: rclpy hands over the CDR bytes, which go to the bag
-unchanged (no deserialization). Messages are stamped with the node clock at receipt, so
-``use_sim_time:=true`` gives ``/clock`` stamps like ``ros2 bag record --use-sim-time``.
+unchanged (no deserialization). The recorder takes what arrived every
+:data:`POLL_PERIOD_S` in one batch instead of waking for each message, and stamps each
+message with the time DDS received it, so batching changes no stamp; the batch is
+written in order of receipt. With ``use_sim_time:=true`` a message is stamped with the
+last ``/clock`` received before it, like ``ros2 bag record --use-sim-time``.
 
 Parameters
 ----------
@@ -17,15 +20,16 @@ run_name : string
 metadata_json : string
     JSON object describing the run (mode, config file, every node's parameters, …),
     stored in the bag's ``custom_data`` and ``/run_info``.
-executor : string
-    ``events`` (default: rclpy's experimental EventsExecutor) or ``single_threaded``.
-    Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on a loaded 2-core machine:
-    events kept all 45 000 messages at ~39 % of a core; single_threaded took ~47 % and
-    fell so far behind that keep-last queues overflowed (22 251 of 45 000 recorded).
 
-On SIGINT or SIGTERM the recorder stops waiting for new work, drains what is already
-queued in its subscriptions, then closes the bag (metadata.yaml + MCAP summary).
-QoS: reliable, volatile, keep-last 10 000 (see :mod:`hysteresis_control.bag.qos`).
+Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on the 2-core machine: taking in
+batches costs a third of the Python time of a callback per message (rclpy's
+EventsExecutor, the recorder's executor before, ~17 % of a core; its
+SingleThreadedExecutor fell behind until keep-last queues overflowed).
+
+On SIGINT or SIGTERM the recorder stops, takes what is already queued in its
+subscriptions, then closes the bag (metadata.yaml + MCAP summary). QoS: reliable,
+volatile, keep-last 10 000 (see :mod:`hysteresis_control.bag.qos`): 10 s of messages may
+wait between two batches.
 """
 
 from __future__ import annotations
@@ -34,18 +38,20 @@ import importlib
 import json
 import sys
 import time
-from functools import partial
+from bisect import bisect_right
 from pathlib import Path
 from typing import Any
 
 import rclpy
-from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.callback_groups import CallbackGroup
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from rclpy.task import Future
+from rclpy.subscription import Subscription
 from rosbags.interfaces import Connection, Qos, QosDurability
 
+from hysteresis_control.bag.cdr import clock_ns
 from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC, LOOP_STATS_TOPIC, LOOP_TOPICS, topic_type
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
@@ -56,6 +62,12 @@ from hysteresis_control.nodes.shutdown import stop_on_signals
 __all__ = ["BagRecorder", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
 
 DEFAULT_TOPICS = (*LOOP_TOPICS, APPLIED_TOPIC, LOOP_STATS_TOPIC, CLOCK_TOPIC)
+POLL_PERIOD_S = 0.005
+"""The recorder takes its subscriptions' messages this often."""
+SERVICE_PERIOD_S = 0.05
+"""…and serves its parameter services this often."""
+SETTLE_NS = 1_000_000
+"""Messages younger than this wait for the next batch (see :meth:`BagRecorder.record`)."""
 DRAIN_IDLE_S = 0.05
 """After a stop signal, the bag closes once no message arrived for this long…"""
 DRAIN_LIMIT_S = 2.0
@@ -79,6 +91,23 @@ def rclpy_qos(qos: Qos) -> QoSProfile:
     )
 
 
+class _TakenByRecorder(CallbackGroup):
+    """Keeps executors off the recorded subscriptions: :meth:`BagRecorder.record` takes them."""
+
+    def can_execute(self, entity: Any) -> bool:
+        return False
+
+    def beginning_execution(self, entity: Any) -> bool:
+        return False
+
+    def ending_execution(self, entity: Any) -> None:
+        pass
+
+
+def _not_called(message: Any) -> None:  # pragma: no cover - the executor never runs the group
+    raise AssertionError("recorded subscriptions are taken by BagRecorder.record")
+
+
 class BagRecorder(Node):
     """Node writing every message of its topics to one bag.
 
@@ -94,47 +123,77 @@ class BagRecorder(Node):
         output_dir = self.declare_parameter("output_dir", "bags").value
         run_name = self.declare_parameter("run_name", "").value
         metadata = json.loads(self.declare_parameter("metadata_json", "{}").value)
-        self.executor_kind = self.declare_parameter("executor", "events").value
         resolved = [self.resolve_topic_name(topic) for topic in topics]
         metadata.setdefault("recorder", {"topics": resolved, "namespace": self.get_namespace()})
         self.path = default_bag_path(run_name or None, Path(output_dir))
         self.received = 0
-        self._clock = self.get_clock()
-        # Without sim time, ROS time is the system clock: time.time_ns reads it without
-        # building an rclpy Time per message (a tenth of the recorder's Python time, measured).
-        sim_time = self.get_parameter("use_sim_time").value
-        self._stamp = (lambda: self._clock.now().nanoseconds) if sim_time else time.time_ns
+        self._sim_time = self.get_parameter("use_sim_time").value
+        self._sim_now = 0
+        self._order = "source_timestamp" if self._sim_time else "received_timestamp"
+        self._held: list[tuple[int, Connection | None, bytes]] = []
         # /run_info is stamped with the start of the recording, so the bag's time span is the run's.
         self._bag = BagWriter(self.path, metadata, metadata.get("ts"),
-                              start_ns=self._clock.now().nanoseconds).__enter__()
+                              start_ns=self.get_clock().now().nanoseconds).__enter__()
+        group = _TakenByRecorder()
+        self._readers: list[tuple[Subscription, Connection | None]] = []
         for topic in resolved:
             msgtype = topic_type(topic)
             qos = LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS
-            connection = self._bag.add_topic(topic, msgtype, qos)
-            self.create_subscription(
-                message_class(msgtype), topic, partial(self._on_message, connection), rclpy_qos(qos), raw=True
-            )
+            self._subscribe(topic, msgtype, self._bag.add_topic(topic, msgtype, qos), qos, group)
+        if self._sim_time and CLOCK_TOPIC not in resolved:
+            self._subscribe(CLOCK_TOPIC, topic_type(CLOCK_TOPIC), None, LOOP_QOS, group)  # time, not recorded
         self.get_logger().info(f"recording {len(resolved)} topics to {self.path}")
 
-    def _on_message(self, connection: Connection, data: bytes) -> None:
-        self._bag.write(connection, self._stamp(), data)
-        self.received += 1
+    def _subscribe(self, topic: str, msgtype: str, connection: Connection | None, qos: Qos,
+                   group: CallbackGroup) -> None:
+        subscription = self.create_subscription(message_class(msgtype), topic, _not_called, rclpy_qos(qos),
+                                                callback_group=group, raw=True)
+        self._readers.append((subscription, connection))
 
-    def drain(self, executor: Executor) -> None:
-        """Write what is still queued: spin until the topics fall quiet (bounded).
+    def record(self) -> int:
+        """Take every message that has arrived and write it, in order.
 
-        Parameters
-        ----------
-        executor : rclpy.executors.Executor
-            The executor this node is spun by.
+        The order is that of receipt (``use_sim_time``: of publication, so that a message
+        is paired with the ``/clock`` published before it even when DDS delivered one
+        topic late, as it does for samples repaired after discovery). Messages from the
+        last :data:`SETTLE_NS` wait for the next call: one of them may still be on its
+        way into a subscription already emptied, so writing it would let an earlier one
+        follow it.
+
+        Returns
+        -------
+        int
+            Messages taken (written or waiting for the next call).
         """
+        cutoff = time.time_ns() - SETTLE_NS
+        batch, order = self._held, self._order
+        taken = -len(batch)
+        for subscription, connection in self._readers:
+            with subscription.handle:
+                take, msgtype = subscription.handle.take_message, subscription.msg_type
+                while (message := take(msgtype, True)) is not None:
+                    batch.append((message[1][order], connection, message[0]))
+        taken += len(batch)
+        batch.sort(key=_order_stamp)
+        ready = bisect_right(batch, cutoff, key=_order_stamp)
+        write = self._bag.write
+        for stamp, connection, data in batch[:ready]:
+            if self._sim_time:
+                if connection is None or connection.topic == CLOCK_TOPIC:
+                    self._sim_now = clock_ns(data)
+                stamp = self._sim_now
+            if connection is not None:
+                write(connection, stamp, data)
+                self.received += 1
+        self._held = batch[ready:]
+        return taken
+
+    def drain(self) -> None:
+        """Write what is still queued: take until the topics fall quiet (bounded)."""
         deadline = time.monotonic() + DRAIN_LIMIT_S
-        never = Future()
-        while time.monotonic() < deadline:
-            before = self.received
-            executor.spin_until_future_complete(never, timeout_sec=DRAIN_IDLE_S)
-            if self.received == before:
-                return
+        while self.record() and time.monotonic() < deadline:
+            time.sleep(DRAIN_IDLE_S)
+        self.record()
 
     def close(self) -> None:
         """Close the bag (idempotent)."""
@@ -142,14 +201,8 @@ class BagRecorder(Node):
         self.get_logger().info(f"closed {self.path} after {self.received} messages")
 
 
-def _make_executor(kind: str) -> Executor:
-    if kind == "events":
-        from rclpy.experimental import EventsExecutor
-
-        return EventsExecutor()
-    if kind == "single_threaded":
-        return SingleThreadedExecutor()
-    raise ValueError(f"executor must be 'single_threaded' or 'events', not {kind!r}")
+def _order_stamp(item: tuple[int, Any, bytes]) -> int:
+    return item[0]
 
 
 def main(args: list[str] | None = None) -> int:
@@ -172,15 +225,18 @@ def main(args: list[str] | None = None) -> int:
         node = None
         try:
             node = BagRecorder()
-            executor = _make_executor(node.executor_kind)
+            executor = SingleThreadedExecutor()   # parameter services only
             executor.add_node(node)
             freeze_startup_heap()
-            never = Future()
+            serve_every = round(SERVICE_PERIOD_S / POLL_PERIOD_S)
+            polls = 0
             while not stop.is_set():
-                # Many messages per call (spin_once returns after each one, and the loop around
-                # it cost Python time per message), bounded so the signal handler gets to run.
-                executor.spin_until_future_complete(never, timeout_sec=0.1)
-            node.drain(executor)
+                time.sleep(POLL_PERIOD_S)
+                node.record()
+                polls += 1
+                if polls % serve_every == 0:
+                    executor.spin_once(timeout_sec=0)
+            node.drain()
             return 0
         except (BagError, ValueError) as exc:
             print(f"bag_recorder: error: {exc}", file=sys.stderr)

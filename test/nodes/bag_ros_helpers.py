@@ -49,12 +49,17 @@ class CountingPublisher:
         self.sent: dict[str, list[float]] = {t: [] for t in topics}
 
     def wait_for_subscribers(self, timeout: float = 30.0) -> None:
-        """Block until every topic has a subscriber (discovery), or fail."""
+        """Block until every topic has a subscriber (discovery), or fail.
+
+        Matched here does not yet mean matched on the subscriber's side: samples sent in
+        between arrive only when DDS repairs them, ~0.1 s later and all at once.
+        """
         deadline = time.monotonic() + timeout
         while any(p.get_subscription_count() < 1 for p in self.publishers.values()):
             if time.monotonic() > deadline:
                 raise TimeoutError("recorder subscriptions not discovered")
             time.sleep(0.05)
+        time.sleep(0.5)
 
     def publish(self, steps: int, period: float = 0.0) -> None:
         """Publish ``steps`` samples on every topic."""

@@ -6,12 +6,18 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import rclpy
+from builtin_interfaces.msg import Time
+from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
 
 from hysteresis_control.bag.inspect import inspect_bag
 from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.nodes.qos import LOOP_QOS
 
 from bag_ros_helpers import CountingPublisher, ros_env, start_context
 
@@ -73,6 +79,43 @@ def test_clean_stop_keeps_every_message(tmp_path, ros_context, signum):
     with Reader(tmp_path / "run") as reader:  # independent reader: metadata.yaml counts
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert {t: counts["/" + t] for t in TOPICS} == {t: 400 for t in TOPICS}
+    # Taken in 5 ms batches, stamped when DDS received them: ~0.5 ms apart, not clumped.
+    spacing = np.diff(bag.topics["/y"].log_time_ns) * 1e-6
+    assert 0.3 < np.median(spacing) < 3.0, np.percentile(spacing, [1, 50, 99])
+    with open(next((tmp_path / "run").glob("*.mcap")), "rb") as f:   # written in order of receipt
+        in_file = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
+    assert in_file == sorted(in_file)
+
+
+def test_sim_time_stamps_each_message_with_the_last_clock_before_it(tmp_path, ros_context):
+    process = subprocess.Popen([
+        sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args",
+        "-p", f"output_dir:={tmp_path}", "-p", "run_name:=sim", "-p", "use_sim_time:=true",
+        "-p", "topics:=['/clock','y']"], env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    node = rclpy.create_node("sim_publisher", context=ros_context)
+    clock, y = node.create_publisher(Clock, "/clock", LOOP_QOS), node.create_publisher(Float64, "y", LOOP_QOS)
+    try:
+        deadline = time.monotonic() + 30
+        while min(clock.get_subscription_count(), y.get_subscription_count()) < 1 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)   # as CountingPublisher.wait_for_subscribers
+        for k in range(1, 301):
+            clock.publish(Clock(clock=Time(sec=k // 1000, nanosec=(k % 1000) * 1_000_000)))
+            time.sleep(0.0003)
+            y.publish(Float64(data=float(k)))
+            time.sleep(0.0007)
+        for publisher in (clock, y):
+            assert publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=10))
+        rc, output = stop(process, signal.SIGINT)
+    finally:
+        node.destroy_node()
+        if process.poll() is None:
+            process.kill()
+    assert rc == 0, output
+    bag = read_bag(tmp_path / "sim")
+    assert bag.topics["/y"].values.tolist() == [float(k) for k in range(1, 301)]
+    assert bag.topics["/y"].log_time_ns.tolist() == [k * 1_000_000 for k in range(1, 301)]
+    assert bag.topics["/clock"].log_time_ns.tolist() == [k * 1_000_000 for k in range(1, 301)]
 
 
 def test_sigkill_recovers_a_prefix_and_reports_the_loss(tmp_path, ros_context):

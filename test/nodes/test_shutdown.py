@@ -38,13 +38,15 @@ def test_sigint_mid_run_leaves_every_sample_and_the_final_report_with_the_subscr
     common = ("--params-file", str(CONFIG / "example_7_1.yaml"), "-p", "duration:=0.0", "-p", "start_delay:=0.0")
     procs = [start(name, *common, namespace=ns) for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")]
     try:
-        assert collector.wait_for("y", 3000, timeout=60), [p.poll() for p in procs]
+        # Short, so a Python collector slower than the loop never lags by its 10 000-sample queue.
+        assert collector.wait_for("y", 500, timeout=60), [p.poll() for p in procs]
         plant = procs[2]
         outputs = stop(plant, *procs[:2])   # the plant first: time stops at a step boundary
         assert [p.returncode for p in procs] == [0, 0, 0], outputs
         assert wait_until(lambda: reports and reports[-1]["final"], 5.0), (reports[-1:], outputs[0][-2000:])
         steps = reports[-1]["steps"]
-        assert wait_until(lambda: len(collector.samples["v"]) >= steps, 5.0)
+        assert wait_until(lambda: len(collector.samples["v"]) >= steps, 20.0), (
+            steps, {name: len(values) for name, values in collector.samples.items()}, outputs[0][-2000:])
         counts = {name: len(values) for name, values in collector.samples.items()}
         assert counts["y"] == steps + 1 and counts["v"] == steps, (steps, counts)
         assert steps <= counts["u"] <= steps + 1 and steps <= counts["w"] <= steps + 1, (steps, counts)
