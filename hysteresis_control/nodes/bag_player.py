@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from typing import Any
@@ -43,6 +44,9 @@ from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
 from hysteresis_control.nodes.executor import freeze_startup_heap
+
+PACED_DEPTH = 100
+"""Writer history of a paced replay (see :class:`BagPlayer`)."""
 
 __all__ = ["BagPlayer", "add_play_arguments", "main", "run_play"]
 
@@ -79,10 +83,15 @@ class BagPlayer(Node):
         if not path:
             raise ValueError("parameter 'bag' is required")
         self.plan = build_plan(read_bag(path, keep_raw=True), topics, parse_remap(remap), start_offset, clock)
+        # Paced, the writers keep a short history: with the recorded 10 000 a publish sometimes
+        # stalled for milliseconds with a recorder subscribed (27 publishes over 1 ms in 5 s at
+        # 10 kHz, longest 8 ms; none at depth 100). As fast as possible they outrun any reader,
+        # and a short history drops samples not yet acknowledged (86 260 of 90 000 reached a
+        # recorder at depth 100, all at 10 000), so they keep the recorded depth.
+        paced = bool(self.rate) and math.isfinite(self.rate)
         self._publishers = [
-            self.create_publisher(
-                message_class(msgtype), topic, rclpy_qos(LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS)
-            )
+            self.create_publisher(message_class(msgtype), topic, rclpy_qos(
+                LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS, PACED_DEPTH if paced else None))
             for topic, msgtype in zip(self.plan.topics, self.plan.msgtypes)
         ]
 

@@ -80,12 +80,12 @@ def message_class(msgtype: str) -> type:
     return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
-def rclpy_qos(qos: Qos) -> QoSProfile:
-    """rclpy profile equal to a recorded (rosbags) reliable keep-last profile."""
+def rclpy_qos(qos: Qos, depth: int | None = None) -> QoSProfile:
+    """rclpy profile equal to a recorded (rosbags) reliable keep-last profile, or with ``depth``."""
     durable = qos.durability == QosDurability.TRANSIENT_LOCAL
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=qos.depth,
+        depth=depth or qos.depth,
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE,
     )
