@@ -130,6 +130,15 @@ def test_learning_from_the_applied_command_survives_held_commands():
     assert worst_blind > 20 * worst               # measured: 0.056 against 8.9e-4
 
 
+def test_isolated_held_ticks_leave_the_tracking_as_without_holds():
+    # A loaded real-time loop holds single ticks at random: 15 % of them must not matter
+    # (measured 8.9e-4 over 60 s, as without holds), so the real-time failures on the 2-core
+    # VM come from long stalls, not from the stale-tick rate itself.
+    held = np.random.default_rng(1).random(20_000) < 0.15
+    worst, fallbacks = _loop_with_held_commands(True, held, 2 * math.pi)
+    assert fallbacks == 0 and worst < 1.0e-3
+
+
 @pytest.mark.parametrize("at", [15_000, 30_000, 49_988])
 def test_the_loop_rides_out_a_100_ms_hold(at):
     # The reason for command_timeout's default of 0.1 s: holding the last command this long

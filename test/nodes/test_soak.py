@@ -1,6 +1,7 @@
-"""Issue 5.6 (CI version, 30 s) and 5.5 through bringup: the recorded lock-step loop runs
-without a crash or memory growth, Ctrl-C (SIGINT to bringup) leaves a complete bag, and
-every step's messages are in it. The 10-minute real-time soak is benchmarks/soak.py."""
+"""Issue 5.6 (CI versions, 30 s) and 5.5 through bringup: the recorded loop runs without a
+crash or memory growth, Ctrl-C (SIGINT to bringup) leaves a complete bag, and every step's
+messages are in it (lock-step), every tick's plant outputs (real time). The 10-minute
+soaks are benchmarks/soak.py."""
 
 import importlib.util
 from pathlib import Path
@@ -17,5 +18,18 @@ def test_thirty_seconds_recorded_lockstep_loop(tmp_path):
     assert figures["steps"] and figures["steps"] > 1000, figures["loop_stats"]
     assert figures["missed_steps"] == 0, (figures["loop_stats"], figures["bag_counts"])
     assert set(figures["processes"]) >= {"actuator_plant", "gnnc_controller", "drnn_compensator", "bag_recorder"}
+    for name, p in figures["processes"].items():
+        assert p["rss_growth_mb"] < 10.0, (name, figures["processes"])
+
+
+def test_thirty_seconds_recorded_realtime_loop(tmp_path):
+    figures = soak.soak(0.5, "realtime", tmp_path)
+    assert not figures["crashed"] and figures["bringup_status"] == 0, figures["output_tail"]
+    assert figures["bag_damage"] is None, figures["bag_damage"]
+    steps = figures["steps"]
+    assert steps and steps > 0.9 * figures["loop_stats"]["wall_time_s"] * 1000, figures["loop_stats"]
+    # What the plant published at each tick is all in the bag, however late the loop ran.
+    counts = figures["bag_counts"]
+    assert counts["/y"] >= steps and counts["/v"] == steps and counts["/u_applied"] == steps, (steps, counts)
     for name, p in figures["processes"].items():
         assert p["rss_growth_mb"] < 10.0, (name, figures["processes"])
