@@ -5,7 +5,8 @@ unchanged (no deserialization). The recorder takes what arrived every
 :data:`POLL_PERIOD_S` in one batch instead of waking for each message, and stamps each
 message with the time DDS received it, so batching changes no stamp; the batch is
 written in order of receipt. With ``use_sim_time:=true`` a message is stamped with the
-last ``/clock`` received before it, like ``ros2 bag record --use-sim-time``.
+last ``/clock`` published before it, as ``ros2 bag record --use-sim-time`` stamps with the
+clock at receipt.
 
 Parameters
 ----------
@@ -22,9 +23,9 @@ metadata_json : string
     stored in the bag's ``custom_data`` and ``/run_info``.
 
 Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on the 2-core machine: taking in
-batches costs a third of the Python time of a callback per message (rclpy's
-EventsExecutor, the recorder's executor before, ~17 % of a core; its
-SingleThreadedExecutor fell behind until keep-last queues overflowed).
+batches costs 10–14 % of a core, a callback per message 17 % on rclpy's EventsExecutor (the
+recorder's executor before), and its SingleThreadedExecutor fell behind until keep-last
+queues overflowed.
 
 On SIGINT or SIGTERM the recorder stops, takes what is already queued in its
 subscriptions, then closes the bag (metadata.yaml + MCAP summary). QoS: reliable,
