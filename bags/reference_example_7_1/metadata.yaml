@@ -13,31 +13,35 @@ rosbag2_bagfile_information:
       3.1635, "actuator.command_max": 10.0, "actuator.command_min": -10.0, "actuator.initial_contact":
       "centre", "actuator.model": "duhem", "actuator.pi_thresholds": [0.0, 0.2, 0.4,
       0.6, 0.8], "actuator.pi_weights": [1.0, 0.4, 0.3, 0.2, 0.1], "actuator.slew_limit":
-      1.0, "actuator.v0": 0.0, "command_timeout": 0.05, "duration": 0.0, "executor":
-      "auto", "lockstep_timeout": 2.0, "mode": "lockstep", "observers": 0, "plant.continuous":
-      false, "plant.delay": 1, "plant.denominator": [1.0, -1.9948, 0.99478], "plant.gain":
-      1e-07, "plant.numerator": [5.4735, 5.464], "realtime_priority": 0, "safe_command":
-      0.0, "start_delay": 0.5, "ts": 0.001}, "drnn_compensator": {"checkpoint.file":
-      "", "checkpoint.period": 10.0, "compensator.kind": "drnn", "drnn.anticipate":
-      true, "drnn.command_limit": 1000.0, "drnn.diverge_residual": 0.5, "drnn.diverge_steps":
-      200, "drnn.du_max": 0.1, "drnn.init_weight": 1e-05, "drnn.learning_rule": "normalised",
-      "drnn.mu": 1.0, "drnn.n_hidden": 7, "drnn.omega": 0.9, "drnn.safety": 0.3, "drnn.weight_limit":
-      100.0, "executor": "auto", "fallback.gain": 1.0, "fallback.holdoff": 1.0, "inverse.alpha":
-      1.0, "inverse.b1": 0.345, "inverse.c": 3.1635, "mode": "lockstep", "observers":
-      0, "realtime_priority": 0, "ts": 0.001}, "gnnc_controller": {"checkpoint.file":
-      "", "checkpoint.period": 10.0, "controller.kind": "gnnc", "executor": "auto",
-      "gnnc.beta": 2.0, "gnnc.c_max": 100.0, "gnnc.gamma": 0.1, "gnnc.h_hat0": 1.0,
-      "gnnc.h_max": 10.0, "gnnc.h_min": 0.01, "gnnc.k_a": 2000.0, "gnnc.k_d": 100.0,
-      "gnnc.k_sl": 10.0, "gnnc.lam": 20.0, "gnnc.order": 2, "gnnc.phi": 0.005, "gnnc.psi":
-      0.2, "gnnc.region_nodes": [11.0], "gnnc.theta": 2.0, "gnnc.truncation": 4, "mode":
-      "lockstep", "observers": 0, "pid.derivative_filter": 0.0, "pid.k_d": 0.0, "pid.k_i":
-      0.0, "pid.k_p": 1.0, "pid.tracking_time": 0.05, "realtime_priority": 0, "reference.amplitude":
-      1.0, "reference.bandwidth": 2.0, "reference.components": 12, "reference.duration":
-      20.0, "reference.dwell": 2.0, "reference.f0": 0.05, "reference.f1": 0.5, "reference.fade_in":
-      2.0, "reference.kind": "sine", "reference.levels": [0.0, 0.5, -0.3, 0.8, 0.2],
-      "reference.omega": 1.0, "reference.omegas": [1.0, 0.3333333333333333], "reference.rise":
-      0.5, "reference.seed": 0, "reference.source": "internal", "reference.weights":
-      [0.5, 0.5], "ts": 0.001}}'
+      1.0, "actuator.v0": 0.0, "command_timeout": 0.1, "duration": 0.0, "executor":
+      "auto", "lockstep_timeout": 2.0, "mode": "lockstep", "observers": 0, "peers.compensator":
+      "drnn_compensator", "peers.controller": "gnnc_controller", "peers.plant": "actuator_plant",
+      "plant.continuous": false, "plant.delay": 1, "plant.denominator": [1.0, -1.9948,
+      0.99478], "plant.gain": 1e-07, "plant.numerator": [5.4735, 5.464], "realtime_priority":
+      0, "safe_command": 0.0, "start_delay": 0.5, "ts": 0.001}, "drnn_compensator":
+      {"checkpoint.file": "", "checkpoint.period": 10.0, "compensator.kind": "drnn",
+      "drnn.anticipate": true, "drnn.command_limit": 1000.0, "drnn.diverge_residual":
+      0.5, "drnn.diverge_steps": 200, "drnn.du_max": 0.1, "drnn.init_weight": 1e-05,
+      "drnn.learning_rule": "normalised", "drnn.mu": 1.0, "drnn.n_hidden": 7, "drnn.omega":
+      0.9, "drnn.safety": 0.3, "drnn.weight_limit": 100.0, "executor": "auto", "fallback.gain":
+      1.0, "fallback.holdoff": 1.0, "inverse.alpha": 1.0, "inverse.b1": 0.345, "inverse.c":
+      3.1635, "mode": "lockstep", "observers": 0, "peers.compensator": "drnn_compensator",
+      "peers.controller": "gnnc_controller", "peers.plant": "actuator_plant", "realtime_priority":
+      0, "ts": 0.001}, "gnnc_controller": {"checkpoint.file": "", "checkpoint.period":
+      10.0, "controller.kind": "gnnc", "executor": "auto", "gnnc.beta": 2.0, "gnnc.c_max":
+      100.0, "gnnc.gamma": 0.1, "gnnc.h_hat0": 1.0, "gnnc.h_max": 10.0, "gnnc.h_min":
+      0.01, "gnnc.k_a": 2000.0, "gnnc.k_d": 100.0, "gnnc.k_sl": 10.0, "gnnc.lam":
+      20.0, "gnnc.order": 2, "gnnc.phi": 0.005, "gnnc.psi": 0.2, "gnnc.region_nodes":
+      [11.0], "gnnc.theta": 2.0, "gnnc.truncation": 4, "mode": "lockstep", "observers":
+      0, "peers.compensator": "drnn_compensator", "peers.controller": "gnnc_controller",
+      "peers.plant": "actuator_plant", "pid.derivative_filter": 0.0, "pid.k_d": 0.0,
+      "pid.k_i": 0.0, "pid.k_p": 1.0, "pid.tracking_time": 0.05, "realtime_priority":
+      0, "reference.amplitude": 1.0, "reference.bandwidth": 2.0, "reference.components":
+      12, "reference.duration": 20.0, "reference.dwell": 2.0, "reference.f0": 0.05,
+      "reference.f1": 0.5, "reference.fade_in": 2.0, "reference.kind": "sine", "reference.levels":
+      [0.0, 0.5, -0.3, 0.8, 0.2], "reference.omega": 1.0, "reference.omegas": [1.0,
+      0.3333333333333333], "reference.rise": 0.5, "reference.seed": 0, "reference.source":
+      "internal", "reference.weights": [0.5, 0.5], "ts": 0.001}}'
     hysteresis_control.recorder: '{"namespace": "/", "topics": ["/reference", "/y",
       "/w", "/u", "/v", "/tracking_error", "/compensation_error", "/sliding_surface",
       "/modulation", "/loop_stats", "/clock"]}'
@@ -47,11 +51,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 6999000000
-    message_count: 70007
+    message_count: 70006
     path: reference_example_7_1.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 70007
+  message_count: 70006
   relative_file_paths:
   - reference_example_7_1.mcap
   ros_distro: rosbags
@@ -90,7 +94,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -113,7 +117,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -136,7 +140,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -159,7 +163,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -182,7 +186,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -205,7 +209,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -228,7 +232,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -251,7 +255,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -274,7 +278,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
@@ -289,7 +293,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/Float64
       type_description_hash: 
         RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
-  - message_count: 6
+  - message_count: 5
     topic_metadata:
       name: /loop_stats
       offered_qos_profiles:
@@ -320,7 +324,7 @@ rosbag2_bagfile_information:
         deadline:
           nsec: 854775807
           sec: 9223372036
-        depth: 1000
+        depth: 10000
         durability: volatile
         history: keep_last
         lifespan:
