@@ -30,8 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=20.0,
                         help="simulated seconds per ROS case (the issue's real-time figure uses 60)")
     parser.add_argument("--executor", default=None, help="executor kind passed to the nodes (see nodes/executor.py)")
-    parser.add_argument("--rt-priority", type=int, default=50,
-                        help="SCHED_FIFO priority of the node processes (0: normal scheduling; default %(default)s)")
+    parser.add_argument("--rt-priority", type=int, default=0,
+                        help="SCHED_FIFO priority of the node processes (0, the default: normal scheduling, "
+                             "which gave the better real-time figures on the 2-core VM; see README)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
