@@ -37,7 +37,7 @@ EXAMPLES = {ex: _CONFIG / f"example_{ex.replace('.', '_')}.yaml" for ex in ("7.1
 # The thesis's values of what the tuned files change (chapter 7; λ, γ, ĥ bounds are unstated
 # there, so our defaults stand in for them).
 _THESIS_2 = {"gnnc.k_a": 50.0, "gnnc.lam": 10.0, "gnnc.gamma": 1.0, "gnnc.h_max": 100.0}
-_THESIS_3 = {"gnnc.region_nodes": (11.0,), "gnnc.gamma": 1.0, "gnnc.h_max": 100.0}
+_THESIS_3 = {"gnnc.k_d": 220.0, "gnnc.region_nodes": (11.0,), "gnnc.gamma": 1.0, "gnnc.h_max": 100.0}
 _PID_2 = {"controller.kind": "pid", "pid.k_p": 2500.0, "pid.k_i": 25000.0, "pid.k_d": 78.0,
           "pid.derivative_filter": 1e-3}
 _PID_3 = {"controller.kind": "pid", "pid.k_p": 4.9, "pid.k_i": 1.2, "pid.k_d": 4.7,
