@@ -33,9 +33,11 @@
     reference.fade_in: 2.0       # s: x_d starts at rest (quintic smoothstep), inside the excluded first period
     controller.kind: gnnc
     gnnc.order: 3
-    gnnc.k_d: 500.0      # thesis 220: max |e| 1.1e-4 there, 7.5e-5 here (sin t, 3 periods), the uncompensated
-                         # loop at the same gains 8.2e-4, so the DRNN's margin is 11x (7.8x at 220);
-                         # 300-700 give 10.6-11x and no fallback (with k_sl 40 instead, 300 ran away)
+    gnnc.k_d: 300.0      # thesis 220. The DRNN loop's margin over the uncompensated one at the same gains
+                         # is then >= 10x (7.8x at 220). Higher k_d tracks a little better but rides out
+                         # a 334 ms command gap (100 ms hold, then safe_command) no more: 300 and 220
+                         # end at 8e-5 / 1.1e-4 without a fallback, 400 and 500 at 0.54 and 0.11
+                         # (simulated). With k_sl 40 instead of 20, 300 ran away.
     gnnc.k_a: 0.01       # thesis
     gnnc.k_sl: 20.0      # thesis
     gnnc.phi: 0.005      # thesis
