@@ -194,6 +194,7 @@ def play(
     publish: Callable[[int, bytes], None],
     rate: float | None = 1.0,
     repeat: int | None = 1,
+    stop: Callable[[], bool] = lambda: False,
 ) -> PlaybackStats:
     """Publish a plan at ``rate`` × bag time.
 
@@ -206,7 +207,9 @@ def play(
     rate : float or None
         Speed factor (0.1 … any); None, 0 or inf: as fast as possible.
     repeat : int or None
-        Passes over the plan; None: until interrupted.
+        Passes over the plan; None: until ``stop``.
+    stop : callable
+        Asked before each message; True ends the replay there (a Ctrl-C).
 
     Returns
     -------
@@ -222,14 +225,19 @@ def play(
     lateness: list[float] = []
     clock = time.perf_counter
     start = clock()
-    passes = 0
-    while repeat is None or passes < repeat:
+    passes = sent = 0
+    while (repeat is None or passes < repeat) and not stop():
         if not paced:
             for i, raw in zip(topics, data):
+                if stop():
+                    break
                 publish(i, raw)
+                sent += 1
         else:
             origin = clock()
             for i, raw, offset in zip(topics, data, due_offsets):
+                if stop():
+                    break
                 due = origin + offset
                 remaining = due - clock()
                 if remaining > SPIN_MARGIN_S:
@@ -239,5 +247,6 @@ def play(
                     now = clock()
                 lateness.append(now - due)
                 publish(i, raw)
+                sent += 1
         passes += 1
-    return PlaybackStats(passes * len(data), clock() - start, np.asarray(lateness))
+    return PlaybackStats(sent, clock() - start, np.asarray(lateness))

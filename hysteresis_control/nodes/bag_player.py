@@ -30,13 +30,13 @@ import json
 import math
 import sys
 import time
-from typing import Any
+from typing import Any, Callable
 
 import rclpy
-from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 
 from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.playback import PlaybackStats, build_plan, parse_remap, play
@@ -44,6 +44,7 @@ from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
 from hysteresis_control.nodes.executor import freeze_startup_heap
+from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 
 PACED_DEPTH = 100
 """Writer history of a paced replay (see :class:`BagPlayer`)."""
@@ -100,8 +101,9 @@ class BagPlayer(Node):
         while time.monotonic() < deadline and any(p.get_subscription_count() < 1 for p in self._publishers):
             time.sleep(0.02)
 
-    def run(self) -> PlaybackStats:
-        """Wait for subscribers (if asked), replay, then wait for acknowledgements.
+    def run(self, stop: Callable[[], bool] = lambda: False) -> PlaybackStats:
+        """Wait for subscribers (if asked), replay until done or ``stop()``, then wait for
+        acknowledgements.
 
         Returns
         -------
@@ -116,30 +118,32 @@ class BagPlayer(Node):
             lambda index, data: publishers[index](data),
             rate=self.rate or None,
             repeat=None if self.loop else 1,
+            stop=stop,
         )
-        for publisher in self._publishers:
-            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+        flush_publishers([self], ACK_TIMEOUT_S)
         return stats
 
 
 def _replay(args: list[str] | None, overrides: list[Parameter]) -> int:
-    """Shared body of :func:`main` and :func:`run_play`."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = BagPlayer(parameter_overrides=overrides)
-        stats = node.run()
-        print(json.dumps(stats.as_dict()))
-        return 0
-    except (BagError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Shared body of :func:`main` and :func:`run_play`: Ctrl-C or SIGTERM ends the replay
+    after the message in flight, and what was published still reaches its subscribers."""
+    with stop_on_signals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        node = None
+        try:
+            node = BagPlayer(parameter_overrides=overrides)
+            stats = node.run(stop.is_set)
+            print(json.dumps(stats.as_dict()))
+            return 0
+        except (BagError, ValueError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except (KeyboardInterrupt, ExternalShutdownException):   # a second signal
+            return 0
+        finally:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
 
 
 def main(args: list[str] | None = None) -> int:

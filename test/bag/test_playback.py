@@ -54,3 +54,15 @@ def test_bad_topic_and_bad_rule(bag):
         build_plan(bag, ["nope"])
     with pytest.raises(ValueError, match="from:=to"):
         parse_remap(["a=b"])
+
+
+@pytest.mark.parametrize("rate", [None, 1.0])
+def test_stop_ends_an_endless_replay_after_the_message_in_flight(bag, rate):
+    plan = build_plan(bag, ["y"])
+    out = []
+
+    def publish(i, data):
+        out.append(data)
+
+    stats = play(plan, publish, rate=rate, repeat=None, stop=lambda: len(out) >= 250)
+    assert len(out) == 250 and stats.messages == 250   # a pass and a quarter (y + /clock), counted exactly
