@@ -19,6 +19,7 @@ import json
 import time
 from typing import Any
 
+from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
@@ -188,9 +189,11 @@ class ActuatorPlant(LoopNode):
         stats = self.stats()
         self.pub_stats.publish(String(data=json.dumps(stats)))
         self.get_logger().info("loop finished: " + json.dumps(stats))
-        # A run with a duration is a finished experiment: end the process. Closing waits until
-        # every subscriber (a recorder, a slow viewer) has acknowledged the last samples.
-        self.request_stop()
+        # A run with a duration is a finished experiment: end the process, but only once every
+        # subscriber (a recorder, a slow viewer) has acknowledged the last samples.
+        for pub in (self.pub_y, self.pub_v, self.pub_stats):
+            pub.wait_for_all_acked(Duration(seconds=5.0))
+        self.create_timer(0.1, self.context.try_shutdown)
 
     def stats(self, final: bool = True) -> dict[str, Any]:
         return {"final": final, "steps": self.k, "planned_steps": self.steps, "mode": self.values["mode"],

@@ -82,17 +82,6 @@ class LoopNode(Node):
             raise ParameterError(f"{self.get_name()}: {problem}")
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
-        self._stop_request: Callable[[], None] = self.context.try_shutdown
-
-    def request_stop(self) -> None:
-        """End the process's spin after the current callback, as a Ctrl-C would.
-
-        :func:`run_nodes` wires this to its stop event, so the nodes close (and flush)
-        with a valid context; shutting the context down from a callback instead left the
-        executor serving the other callbacks of the same wait with an invalid one (an
-        RCLError in ``get_subscription_count``). A node spun elsewhere shuts its context down.
-        """
-        self._stop_request()
 
     def create_timer(self, timer_period_sec: float, callback: Callable, callback_group: Any = None,
                      clock: Clock | None = None, autostart: bool = True):
@@ -321,9 +310,6 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
                         raise
                     cls = getattr(factory, "func", factory)   # a functools.partial in composed mode
                     raise ParameterError(f"{getattr(cls, 'NAME', cls.__name__)}: {exc}") from exc
-            for node in nodes:
-                if isinstance(node, LoopNode):
-                    node._stop_request = stop.set
             _spin(nodes, stop)
         except ParameterError as exc:
             print(f"error: {exc}", file=sys.stderr)

@@ -182,10 +182,16 @@ class LeanExecutor(Executor):
         by_pointer = self._by_pointer
         for pointer in wait_set.get_ready_entities("timer"):
             tmr = by_pointer[pointer]
+            # A timer may shut the context down (a finished run): the rest of this wait's
+            # entities are then invalid (an RCLError in get_subscription_count, seen in CI).
+            if not self._context.ok():
+                return
             # rcl reports cancelled timers as ready; the default executor checks too.
             if tmr.handle.is_timer_ready():
                 tmr.handle.call_timer()
                 self._call(tmr.callback)
+        if not self._context.ok():
+            return
         for pointer in wait_set.get_ready_entities("subscription"):
             sub = by_pointer[pointer]
             taken = sub.handle.take_message(sub.msg_type, sub.raw)
