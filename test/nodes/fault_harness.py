@@ -43,11 +43,17 @@ class Probe(Collector):
         return self.reports[node][-1][2] if self.reports.get(node) else {}
 
     def publish(self, topic: str, values, period: float = 0.0, timeout: float = 30.0) -> None:
-        """Publish Float64 ``values`` on ``topic`` once a subscriber has matched."""
-        if topic not in self._publishers:
-            self._publishers[topic] = self.node.create_publisher(Float64, topic, LOOP_QOS)
-        pub = self._publishers[topic]
-        assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout), f"nobody subscribes {topic}"
+        """Publish Float64 ``values`` on ``topic`` once a subscriber has matched.
+
+        A new publisher waits 0.5 s more after matching: matched here does not yet mean
+        matched on the subscriber's side, and samples sent in between arrive only when DDS
+        repairs them ~0.1 s later, possibly after samples sent later on another topic.
+        """
+        pub = self._publishers.get(topic)
+        if pub is None:
+            pub = self._publishers[topic] = self.node.create_publisher(Float64, topic, LOOP_QOS)
+            assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout), f"nobody subscribes {topic}"
+            time.sleep(0.5)
         for x in values:
             pub.publish(Float64(data=float(x)))
             if period:

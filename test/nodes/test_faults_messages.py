@@ -43,9 +43,13 @@ def test_bad_samples_are_held_counted_and_reported():
             assert wait_until(lambda: COMMAND_MAX in probe.samples["plant/v"], 10)
             # The controller: each y is one step; a bad y must repeat the last w.
             probe.publish("ctrl/y", [0.0, 0.01, 0.02, *BAD, 0.03], timeout=60)
-            # The compensator pairs w(k) with v(k−1); bad samples on both inputs.
-            probe.publish("comp/w", [0.1, math.nan, math.inf, 1e300, 0.2], timeout=60)
-            probe.publish("comp/v", [0.05, math.nan, -math.inf, 0.1])
+            # The compensator turns w(k) into u(k) once it has learned v(k−1); bad samples on
+            # both inputs, each v sent only after the u it answers (DDS does not order topics).
+            probe.publish("comp/w", [0.1], timeout=60)
+            for k, (v, w) in enumerate(zip([0.05, math.nan, -math.inf, 0.1], [math.nan, math.inf, 1e300, 0.2])):
+                assert wait_until(lambda: len(probe.samples["comp/u"]) == k + 1, 30), probe.samples["comp/u"]
+                probe.publish("comp/v", [v])
+                probe.publish("comp/w", [w])
             assert wait_until(lambda: len(probe.samples["ctrl/w"]) == 8 and len(probe.samples["comp/u"]) == 5,
                               60), (probe.samples["ctrl/w"], probe.samples["comp/u"])
             expected = {"/plant/actuator_plant": {"rejected_command": 4},
