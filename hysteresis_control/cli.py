@@ -24,6 +24,8 @@ SUBCOMMANDS = {
     "inspect": ("hysteresis_control.tools.inspect_cmd",
                 "summarise a bag: topics, counts, rates, gaps, loop metrics; --json, --plot"),
     "play": ("hysteresis_control.tools.play_cmd", "republish a bag's topics with /clock at a chosen rate"),
+    "excite": ("hysteresis_control.tools.excite",
+               "write an excitation bag (u = A sin t, as Table 4.1) to replay into the actuator for identify"),
     "identify": ("hysteresis_control.tools.identify",
                  "train the DRNN identifier and inverse from a bag's u and v; save warm-start weights"),
     "params": ("hysteresis_control.tools.params_cmd",

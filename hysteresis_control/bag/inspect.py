@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import BagError
 from .loop_metrics import loop_metrics
-from .msgtypes import LOOP_TOPICS
+from .msgtypes import CLOCK_TOPIC, LOOP_TOPICS
 from .reader import BagContents, read_bag
 from .summary import bag_summary
 
@@ -24,7 +24,9 @@ DEFAULT_TS = 1e-3
 
 
 def sample_time(bag: BagContents) -> float:
-    """The run's sample time: from its description, else the loop topics' median period.
+    """The run's sample time: from its description, else the median step of a recorded
+    ``/clock`` (a lock-step plant's sim time: the loop may have run faster or slower than
+    real time), else the loop topics' median period.
 
     Parameters
     ----------
@@ -38,6 +40,11 @@ def sample_time(bag: BagContents) -> float:
     """
     if "ts" in bag.run_info:
         return float(bag.run_info["ts"])
+    clock = bag.topics.get(CLOCK_TOPIC)
+    if clock is not None and clock.values is not None and clock.count > 2:
+        step = float(np.median(np.diff(clock.values))) * 1e-9
+        if step > 0:
+            return step
     periods = [
         np.median(np.diff(t.log_time_ns)) * 1e-9
         for t in bag.topics.values()

@@ -17,8 +17,12 @@ start_offset : double
 clock : bool
     Publish ``/clock`` with bag time unless the bag's own ``/clock`` is replayed (default true).
 wait_for_subscribers : double
-    Wait up to this many seconds for every topic to have a subscriber before starting
-    (reliable topics only deliver to subscribers already matched).
+    Wait up to this many seconds for every topic to have ``subscribers`` subscribers before
+    starting (a volatile topic only delivers to subscribers already matched).
+subscribers : int
+    How many subscribers each topic waits for (default 1): 2 when a recorder records the
+    commands a plant receives, or it misses what was sent before DDS matched it (seconds,
+    if a discovery announcement was missed).
 
 The CLI's ``play`` is :func:`add_play_arguments` / :func:`run_play`.
 """
@@ -27,7 +31,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
+import os
 import sys
 import time
 from typing import Any, Callable
@@ -44,10 +48,8 @@ from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
 from hysteresis_control.nodes.executor import freeze_startup_heap
+from hysteresis_control.nodes.qos import fast_heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
-
-PACED_DEPTH = 100
-"""Writer history of a paced replay (see :class:`BagPlayer`)."""
 
 __all__ = ["BagPlayer", "add_play_arguments", "main", "run_play"]
 
@@ -81,24 +83,25 @@ class BagPlayer(Node):
         start_offset = self.declare_parameter("start_offset", 0.0).value
         clock = self.declare_parameter("clock", True).value
         self.wait_s = self.declare_parameter("wait_for_subscribers", 0.0).value
+        self.subscribers = self.declare_parameter("subscribers", 1).value
+        if self.subscribers < 1:
+            raise ValueError(f"subscribers = {self.subscribers} must be >= 1")
         if not path:
             raise ValueError("parameter 'bag' is required")
         self.plan = build_plan(read_bag(path, keep_raw=True), topics, parse_remap(remap), start_offset, clock)
-        # Paced, the writers keep a short history: with the recorded 10 000 a publish sometimes
-        # stalled for milliseconds with a recorder subscribed (27 publishes over 1 ms in 5 s at
-        # 10 kHz, longest 8 ms; none at depth 100). As fast as possible they outrun any reader,
-        # and a short history drops samples not yet acknowledged (86 260 of 90 000 reached a
-        # recorder at depth 100, all at 10 000), so they keep the recorded depth.
-        paced = bool(self.rate) and math.isfinite(self.rate)
+        # The recorded depth (10 000): a keep-last writer drops what a slow subscriber has not
+        # acknowledged beyond it (at 100, a lock-step actuator_plant fed at ×5 lost 7 939 of the
+        # 18 850 commands, and a recorder 4 % of a replay as fast as possible).
         self._publishers = [
-            self.create_publisher(message_class(msgtype), topic, rclpy_qos(
-                LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS, PACED_DEPTH if paced else None))
+            self.create_publisher(message_class(msgtype), topic,
+                                  rclpy_qos(LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS))
             for topic, msgtype in zip(self.plan.topics, self.plan.msgtypes)
         ]
 
     def _wait_for_subscribers(self) -> None:
         deadline = time.monotonic() + self.wait_s
-        while time.monotonic() < deadline and any(p.get_subscription_count() < 1 for p in self._publishers):
+        while time.monotonic() < deadline and any(p.get_subscription_count() < self.subscribers
+                                                  for p in self._publishers):
             time.sleep(0.02)
 
     def run(self, stop: Callable[[], bool] = lambda: False) -> PlaybackStats:
@@ -127,6 +130,8 @@ class BagPlayer(Node):
 def _replay(args: list[str] | None, overrides: list[Parameter]) -> int:
     """Shared body of :func:`main` and :func:`run_play`: Ctrl-C or SIGTERM ends the replay
     after the message in flight, and what was published still reaches its subscribers."""
+    # Deep histories publish without stalls only with a short heartbeat (nodes.qos).
+    os.environ.update(fast_heartbeat_environment())
     with stop_on_signals() as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         node = None
@@ -179,6 +184,8 @@ def add_play_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-clock", action="store_true", help="do not publish /clock")
     parser.add_argument("--wait", type=float, default=2.0, metavar="SECONDS",
                         help="wait up to this long for subscribers before starting (default 2)")
+    parser.add_argument("--subscribers", type=int, default=1, metavar="N",
+                        help="subscribers each topic waits for (default 1; e.g. 2 for a plant and a recorder)")
 
 
 def run_play(args: argparse.Namespace) -> int:
@@ -201,6 +208,7 @@ def run_play(args: argparse.Namespace) -> int:
         Parameter("start_offset", value=float(args.start_offset)),
         Parameter("clock", value=not args.no_clock),
         Parameter("wait_for_subscribers", value=float(args.wait)),
+        Parameter("subscribers", value=int(args.subscribers)),
     ]
     overrides += [Parameter(name, Parameter.Type.STRING_ARRAY, list(values))
                   for name, values in (("topics", args.topics), ("remap", args.remap)) if values]

@@ -64,6 +64,56 @@ UDP_LOOPBACK_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 """
 
 
+# A writer learns what a reliable reader holds from the reader's ACKNACK, which answers the
+# writer's heartbeat (every 3 s by default). Until then every sample sent stays in the
+# writer's history, and an ACKNACK releases them in one batch, under the writer's lock:
+# with a 10 000-deep history a replay's publishes stalled for milliseconds (p99 lateness
+# 7.5-20 ms at ×1 with a recorder subscribed); a 10 ms heartbeat keeps that batch small
+# (p99 0.43-0.83 ms, every sample delivered; benchmarks/bench_bag.py).
+FAST_HEARTBEAT_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="hysteresis_control_fast_heartbeat" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod>
+    </times>
+  </data_writer>
+</profiles>
+"""
+
+
+def _profile_file(name: str, text: str) -> str:
+    """Path of a Fast DDS XML profile in the temp directory, written if it differs from ``text``."""
+    path = os.path.join(tempfile.gettempdir(), name)
+    try:
+        with open(path) as f:
+            current = f.read()
+    except FileNotFoundError:
+        current = None
+    if current != text:
+        # Write-then-rename so a process starting concurrently never reads half a file.
+        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), suffix=".xml")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    return path
+
+
+def fast_heartbeat_environment() -> dict[str, str]:
+    """Environment variables that give a process's writers a 10 ms heartbeat
+    (:data:`FAST_HEARTBEAT_PROFILE`); set before ``rclpy.init()``.
+
+    Returns
+    -------
+    dict of str to str
+        ``FASTRTPS_DEFAULT_PROFILES_FILE``, or nothing if the environment already names a
+        profile file: the user's (or the UDP transport's) profile is kept.
+    """
+    if os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
+        return {}
+    return {"FASTRTPS_DEFAULT_PROFILES_FILE":
+            _profile_file("hysteresis_control_fastdds_fast_heartbeat.xml", FAST_HEARTBEAT_PROFILE)}
+
+
 def transport_environment(kind: TransportKind = "udp") -> dict[str, str]:
     """Environment variables that select the DDS transport of a node's process.
 
@@ -86,16 +136,5 @@ def transport_environment(kind: TransportKind = "udp") -> dict[str, str]:
         return {}
     if kind != "udp":
         raise ValueError(f"kind={kind!r} is not one of {TRANSPORT_KINDS}")
-    path = os.path.join(tempfile.gettempdir(), "hysteresis_control_fastdds_udp_loopback.xml")
-    try:
-        with open(path) as f:
-            current = f.read()
-    except FileNotFoundError:
-        current = None
-    if current != UDP_LOOPBACK_PROFILE:
-        # Write-then-rename so a process starting concurrently never reads half a file.
-        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), suffix=".xml")
-        with os.fdopen(fd, "w") as f:
-            f.write(UDP_LOOPBACK_PROFILE)
-        os.replace(tmp, path)
-    return {"FASTRTPS_DEFAULT_PROFILES_FILE": path}
+    return {"FASTRTPS_DEFAULT_PROFILES_FILE":
+            _profile_file("hysteresis_control_fastdds_udp_loopback.xml", UDP_LOOPBACK_PROFILE)}

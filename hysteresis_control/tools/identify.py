@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["add_arguments", "run", "identify"]
+__all__ = ["add_arguments", "run", "identify", "moving_span"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,6 +34,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--passes", type=int, default=2,
                         help="passes of the compensator over the recorded w (forth, back, forth, ...)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def moving_span(u: np.ndarray) -> slice:
+    """The samples from the command's first change to its last (all of ``u`` if it never moves)."""
+    changes = np.flatnonzero(np.diff(u))
+    return slice(int(changes[0]), int(changes[-1]) + 2) if len(changes) else slice(0, len(u))
 
 
 def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, variant: str = "fixed",
@@ -49,18 +55,21 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
     u, v = u[:n], v[:n]
     # The normalised rate: with Θ of a closed-loop recording (|v| ~ 20) the thesis rate (4.22)
     # is too small to follow (measured: 0.109 % against 0.096 % of the range of v).
-    ident = DRNNIdentifier(variant=variant, learning_rate="normalised",
-                           theta=max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v)))))
+    ident = DRNNIdentifier.for_data(u, v, variant)
     # One on-line pass. Replaying the recording 2, 4 or 8 times forward left the metric at
     # 0.0949 % on the shipped bag (measured), so it is not under-training: the maximum sits at a
     # full-rate command reversal (Δu from +0.1 to −0.1 in one step), which the inputs u(k),
     # v(k−1) alone cannot anticipate.
     y_m = np.array([ident.step(a, b) for a, b in zip(u.tolist(), v.tolist())])
     # Table 4.1's window is the last reference period once the identifier has seen a few;
-    # a shorter bag is judged on its last fifth.
-    tail = round(period / ts) if period and n * ts >= 3 * period else max(1, n // 5)
-    v_range = float(np.ptp(v)) or 1.0
-    ident_error = float(np.max(np.abs(v[-tail:] - y_m[-tail:])))
+    # a shorter bag is judged on its last fifth. Both end where the command last moved: an
+    # experiment's recording goes on while the actuator rests, and a rest is no test.
+    moving = moving_span(u)
+    end, length = moving.stop, moving.stop - moving.start
+    tail = round(period / ts) if period and length * ts >= 3 * period else max(1, length // 5)
+    window = slice(end - tail, end)
+    v_range = float(np.ptp(v[moving])) or 1.0
+    ident_error = float(np.max(np.abs(v[window] - y_m[window])))
 
     slopes = SlopeEstimator()
     for k in range(1, n):
@@ -73,7 +82,7 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
     # The recorded w, repeated back and forth so the command path stays continuous at the joins.
     path = np.concatenate([target if i % 2 == 0 else target[::-1] for i in range(passes)])
     residual = path - compensate(comp, actuator, path)[1]
-    report = {"samples": n, "metric_window_s": tail * ts, "identifier_variant": variant,
+    report = {"samples": n, "metric_window_s": [window.start * ts, window.stop * ts], "identifier_variant": variant,
               "identifier_max_error": ident_error,
               "identifier_max_error_percent": 100.0 * ident_error / v_range,
               "table_4_1_target_percent": 0.05,
@@ -102,8 +111,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {args.bag}: needs both 'u' and 'v' topics to identify the actuator", file=sys.stderr)
         return 2
     ts = sample_time(bag)
+    # An experiment's excitation has no reference topic: its own period is the one.
     reference = signal(bag, "reference")
-    period = dominant_period(reference, ts) if reference is not None else None
+    cycle = reference if reference is not None else u[moving_span(u)]
+    period = dominant_period(cycle, ts)
     try:
         report, state = identify(u, v, w, ts, args.variant, args.passes, period)
     except ValueError as exc:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...core.drnn import DRNNIdentifier
+from ...core.drnn import NORMALISED_MU, DRNNIdentifier
 from ...core.hysteresis import DuhemHysteresis
 
 __all__ = ["THESIS_TABLE_4_1", "TARGET_PERCENT", "run_identification", "run_table_4_1", "plot_chapter4"]
@@ -31,7 +31,7 @@ DUHEM = dict(alpha=1.0, c=3.1635, b1=0.345)
 
 
 def run_identification(amplitude: float, variant: str = "fixed", config: str = "thesis",
-                       periods: float = 3.0, ts: float = 1e-3, mu: float = 1.6,
+                       periods: float = 3.0, ts: float = 1e-3, mu: float = NORMALISED_MU,
                        record: bool = False, decimate: int = 10) -> dict:
     """One identification run; returns a JSON-able dict (traces only if ``record``)."""
     period = 2.0 * math.pi
@@ -39,14 +39,10 @@ def run_identification(amplitude: float, variant: str = "fixed", config: str = "
     k = np.arange(1, n + 1)
     u = amplitude * np.sin(k * ts)
     v = DuhemHysteresis(**DUHEM).run(u)
-    theta = max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v))))
-    kw = dict(variant=variant, theta=theta, spread_input_weights=False, n_hidden=5)
-    if config == "thesis":
-        idf = DRNNIdentifier(learning_rate="thesis", **kw)
-    elif config == "normalised":
-        idf = DRNNIdentifier(learning_rate="normalised", mu=mu, **kw)
-    else:
+    if config not in ("thesis", "normalised"):
         raise ValueError(f"config must be 'thesis' or 'normalised', got {config!r}")
+    idf = DRNNIdentifier.for_data(u, v, variant, learning_rate=config, mu=mu)
+    theta = idf.theta
     y = np.empty(n)
     e = np.empty(n)
     for i in range(n):
