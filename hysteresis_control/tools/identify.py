@@ -53,13 +53,13 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
         raise ValueError(f"passes = {passes} must be >= 1")
     n = min(len(u), len(v))
     u, v = u[:n], v[:n]
-    # The normalised rate: with Θ of a closed-loop recording (|v| ~ 20) the thesis rate (4.22)
-    # is too small to follow (measured: 0.109 % against 0.096 % of the range of v).
+    # Table 4.1's identifier with the normalised rate: with Θ of a closed-loop recording
+    # (|v| ~ 20) the thesis rate (4.22) is too small to follow.
     ident = DRNNIdentifier.for_data(u, v, variant)
-    # One on-line pass. Replaying the recording 2, 4 or 8 times forward left the metric at
-    # 0.0949 % on the shipped bag (measured), so it is not under-training: the maximum sits at a
-    # full-rate command reversal (Δu from +0.1 to −0.1 in one step), which the inputs u(k),
-    # v(k−1) alone cannot anticipate.
+    # One on-line pass: on an open-loop excitation it meets Table 4.1's target. On the shipped
+    # closed-loop bag (0.10 %) replaying 2, 4 or 8 times forward did not help (measured), so it
+    # is not under-training: the maximum sits at a full-rate command reversal (Δu from +0.1 to
+    # −0.1 in one step), which the inputs u(k), v(k−1) alone cannot anticipate.
     y_m = np.array([ident.step(a, b) for a, b in zip(u.tolist(), v.tolist())])
     # Table 4.1's window is the last reference period once the identifier has seen a few;
     # a shorter bag is judged on its last fifth. Both end where the command last moved: an
