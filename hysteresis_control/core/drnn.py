@@ -376,8 +376,8 @@ class DRNNIdentifier:
         """The Table 4.1 identifier for the signals ``u``, ``v`` it will learn.
 
         2×5×1 as in the thesis, Θ = max(1, |u|, |v|) as Theorem 4.1 requires, fixed input
-        weights all at the bound (4.39) rather than spread (the thesis's choice; spreading
-        them changed the metric by < 0.001 % of the range, measured).
+        weights all at the bound (4.39) (spreading them changed the metric by < 0.001 % of
+        the range, measured).
         """
         theta = max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v))))
         return cls(variant=variant, n_hidden=5, theta=theta, learning_rate=learning_rate, mu=mu,
