@@ -11,6 +11,7 @@ PACKAGE = "hysteresis_control"
 NODES = {
     "actuator_plant": "hysteresis_control.nodes.actuator_plant:main",
     "drnn_compensator": "hysteresis_control.nodes.drnn_compensator:main",
+    "drnn_identifier": "hysteresis_control.nodes.drnn_identifier:main",
     "gnnc_controller": "hysteresis_control.nodes.gnnc_controller:main",
     "composed_loop": "hysteresis_control.nodes.composed:main",
     "bag_recorder": "hysteresis_control.nodes.bag_recorder:main",

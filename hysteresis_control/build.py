@@ -13,7 +13,8 @@ from hysteresis_control.core.hysteresis import (Backlash, DuhemHysteresis, Hyste
 from hysteresis_control.core.plant import DiscreteTransferFunction
 from hysteresis_control.core.references import FadeIn, Reference, make_reference
 
-__all__ = ["build_actuator", "build_plant", "build_reference", "build_controller", "build_compensator", "build_loop", "set_live"]
+__all__ = ["build_actuator", "build_plant", "build_reference", "build_controller", "build_compensator",
+           "build_identifier", "build_loop", "set_live"]
 
 _REFERENCE_FIELDS = {
     "sine": ("amplitude", "omega"),
@@ -95,6 +96,14 @@ def build_compensator(p: Mapping[str, Any]):
     return SupervisedCompensator(DRNNCompensator(**_section(p, "drnn")),
                                  holdoff_steps=max(1, round(p["fallback.holdoff"] / p["ts"])),
                                  fallback_gain=p["fallback.gain"])
+
+
+def build_identifier(p: Mapping[str, Any]):
+    """The on-line DRNN identifier of ``drnn_identifier`` (DRNNI, chapter 4)."""
+    from hysteresis_control.core.drnn import DRNNIdentifier
+    return DRNNIdentifier(variant=p["identifier.variant"], n_hidden=p["identifier.n_hidden"],
+                          theta=p["identifier.theta"], learning_rate=p["identifier.learning_rate"],
+                          mu=p["identifier.mu"], spread_input_weights=False)
 
 
 def build_loop(params: Mapping[str, Mapping[str, Any]]):

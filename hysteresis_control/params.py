@@ -245,10 +245,27 @@ _COMPENSATOR = (
     P("inverse.b1", 0.345, "B1 the duhem_inverse assumes", "", -1e3, 1e3),
 )
 
+_IDENTIFIER = (
+    P("identifier.command_topic", "u", "the command each v is paired with, sample by sample: u (a lock-step "
+      "run, an excitation) or u_applied (a real-time run, whose u skips held ticks)", choices=("u", "u_applied")),
+    P("identifier.variant", "fixed", "DRNNI of chapter 4: fixed input weights (4.25–4.40) or adaptive input "
+      "and output weights (4.12)", choices=("fixed", "adaptive")),
+    P("identifier.n_hidden", 5, "hidden neurons (thesis 2×5×1)", "", 1, 100),
+    P("identifier.theta", 40.0, "Θ >= max |u|, |v| the identifier will see (Theorem 4.1; e.g. the command "
+      "limit times the hysteresis' slope c)", "", 1e-6, 1e9),
+    P("identifier.learning_rate", "normalised", "thesis: the fixed rate (4.22)/(4.24); normalised: "
+      "η_k = μ/(ε + ‖∂O/∂W‖²)", choices=("normalised", "thesis")),
+    P("identifier.mu", 1.6, "normalised step μ (0 < μ < 2; 1.6 meets Table 4.1's target)", "", 1e-6, 1.999,
+      live=True),
+    P("identifier.report_samples", 6283, "the final report's max |e_m| is over the last this many samples "
+      "(Table 4.1: the last period; 6283 = one period of sin t at 1 ms)", "", 1, 10**8),
+)
+
 NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
     "actuator_plant": _COMMON + _ACTUATOR_PLANT,
     "gnnc_controller": _COMMON + _REFERENCE + _CONTROLLER + _CHECKPOINT,
     "drnn_compensator": _COMMON + _COMPENSATOR + _CHECKPOINT,
+    "drnn_identifier": _IDENTIFIER,
 }
 NODE_NAMES = tuple(NODE_PARAMETERS)
 

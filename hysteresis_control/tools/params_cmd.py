@@ -19,6 +19,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="rewrite the table between the params:begin/end markers of FILE")
 
 
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell: a bare | would end the cell (|w − v| in a description)."""
+    return text.replace("|", "\\|")
+
+
 def markdown_table(nodes=None) -> str:
     """One Markdown table per node: name, default, range, unit, live or read-only, meaning."""
     out = []
@@ -28,7 +33,7 @@ def markdown_table(nodes=None) -> str:
         for s in NODE_PARAMETERS[node]:
             default = ", ".join(f"{x:g}" for x in s.default) if s.kind is tuple else s.default
             out.append(f"| `{s.name}` | `{default}` | {s.range_text()} | {s.unit} | "
-                       f"{'live' if s.live else 'read-only'} | {s.description} |")
+                       f"{'live' if s.live else 'read-only'} | {_cell(s.description)} |")
         out.append("")
     return "\n".join(out)
 

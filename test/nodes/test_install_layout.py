@@ -14,7 +14,7 @@ import pytest
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 
 ROOT = Path(__file__).resolve().parents[2]
-EXECUTABLES = ("actuator_plant", "drnn_compensator", "gnnc_controller", "composed_loop",
+EXECUTABLES = ("actuator_plant", "drnn_compensator", "drnn_identifier", "gnnc_controller", "composed_loop",
                "bag_recorder", "bag_player")
 
 
