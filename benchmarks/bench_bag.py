@@ -94,13 +94,14 @@ def bench_recorder(out: Path, seconds: float) -> dict:
             "cpu_percent_of_one_core": 100 * cpu / (wall + 0.5)}
 
 
-def bench_replay(bag: Path, out: Path, rate: float) -> dict:
+def bench_replay(bag: Path, out: Path, rate: float, priority: int = 0) -> dict:
     """Player figures (its own lateness stats) with a recorder subscribed as the sink."""
-    recorder = start_recorder(out, f"sink_{rate:g}")
+    name = f"sink_{rate:g}_{priority}"
+    recorder = start_recorder(out, name)
     try:
         done = subprocess.run(
             [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args", "-p", f"bag:={bag}",
-             "-p", f"rate:={rate}", "-p", "wait_for_subscribers:=20.0",
+             "-p", f"rate:={rate}", "-p", "wait_for_subscribers:=20.0", "-p", f"realtime_priority:={priority}",
              "-p", f"topics:=[{','.join(repr(t) for t in LOOP_TOPICS)}]"],
             env=ENV, capture_output=True, text=True, timeout=600,
         )
@@ -108,8 +109,8 @@ def bench_replay(bag: Path, out: Path, rate: float) -> dict:
         time.sleep(1.0)
         stop(recorder)
     stats = json.loads(done.stdout.strip().splitlines()[-1])
-    stats["rate"] = rate
-    stats["received_by_recorder"] = read_bag(out / f"sink_{rate:g}").message_count - 1
+    stats["rate"], stats["realtime_priority"] = rate, priority
+    stats["received_by_recorder"] = read_bag(out / name).message_count - 1
     return stats
 
 
@@ -132,7 +133,9 @@ def main() -> None:
         results["recorder"] = bench_recorder(out, args.seconds)
         short_steps = int(args.seconds * 1000)
         short = write_trajectory(out / "sim_short", {k: v[:short_steps] for k, v in trajectory.items()}, 1e-3, {})
-        results["replay"] = [bench_replay(short, out, rate) for rate in (1.0, 0.0)]
+        # ×1 at normal scheduling and with the publishing thread at SCHED_FIFO 10, then as fast as possible.
+        results["replay"] = [bench_replay(short, out, rate, priority)
+                             for rate, priority in ((1.0, 0), (1.0, 10), (0.0, 0))]
     print(json.dumps(results, indent=2))
 
 

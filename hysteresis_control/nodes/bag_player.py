@@ -23,6 +23,13 @@ subscribers : int
     How many subscribers each topic waits for (default 1): 2 when a recorder records the
     commands a plant receives, or it misses what was sent before DDS matched it (seconds,
     if a discovery announcement was missed).
+realtime_priority : int
+    SCHED_FIFO priority of the publishing thread only, 1–99 (needs root or CAP_SYS_NICE;
+    refused: a warning, normal scheduling); 0 (default): normal scheduling. Paced at ×1
+    with a recorder subscribed, lateness p99 was 0.16–0.22 ms with priority 10 and
+    0.31–0.42 ms without in 4 runs on the 2-core VM (``benchmarks/bench_bag.py``): the
+    subscriber's wake-ups no longer delay a due message; what remains is the ~10 µs each
+    publish of a burst (10 messages per ms there) adds to the next.
 
 The CLI's ``play`` is :func:`add_play_arguments` / :func:`run_play`.
 """
@@ -86,6 +93,9 @@ class BagPlayer(Node):
         self.subscribers = self.declare_parameter("subscribers", 1).value
         if self.subscribers < 1:
             raise ValueError(f"subscribers = {self.subscribers} must be >= 1")
+        self.priority = self.declare_parameter("realtime_priority", 0).value
+        if not 0 <= self.priority <= 99:
+            raise ValueError(f"realtime_priority = {self.priority} must be in [0, 99]")
         if not path:
             raise ValueError("parameter 'bag' is required")
         self.plan = build_plan(read_bag(path, keep_raw=True), topics, parse_remap(remap), start_offset, clock)
@@ -115,6 +125,11 @@ class BagPlayer(Node):
         """
         self._wait_for_subscribers()
         freeze_startup_heap()   # no full-collection pause (tens of ms) inside the paced loop
+        if self.priority:
+            try:   # this thread only: the DDS threads deliver to subscribers at normal priority
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.priority))
+            except PermissionError as exc:
+                self.get_logger().warning(f"SCHED_FIFO not granted, replay timing will suffer: {exc}")
         publishers = [p.publish for p in self._publishers]
         stats = play(
             self.plan,
@@ -186,6 +201,9 @@ def add_play_arguments(parser: argparse.ArgumentParser) -> None:
                         help="wait up to this long for subscribers before starting (default 2)")
     parser.add_argument("--subscribers", type=int, default=1, metavar="N",
                         help="subscribers each topic waits for (default 1; e.g. 2 for a plant and a recorder)")
+    parser.add_argument("--rt-priority", type=int, default=0, metavar="P",
+                        help="SCHED_FIFO priority of the publishing thread (needs root or CAP_SYS_NICE; "
+                             "default 0: normal scheduling)")
 
 
 def run_play(args: argparse.Namespace) -> int:
@@ -209,6 +227,7 @@ def run_play(args: argparse.Namespace) -> int:
         Parameter("clock", value=not args.no_clock),
         Parameter("wait_for_subscribers", value=float(args.wait)),
         Parameter("subscribers", value=int(args.subscribers)),
+        Parameter("realtime_priority", value=int(args.rt_priority)),
     ]
     overrides += [Parameter(name, Parameter.Type.STRING_ARRAY, list(values))
                   for name, values in (("topics", args.topics), ("remap", args.remap)) if values]

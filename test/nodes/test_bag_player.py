@@ -58,12 +58,13 @@ def replay(bag_path, *params):
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("rate", ["0.0", "1.0"], ids=["fast", "x1"])
-def test_replay_reproduces_the_recorded_sequence(bag, rate):
+@pytest.mark.parametrize("rate, priority", [("0.0", 0), ("1.0", 0), ("1.0", 10)], ids=["fast", "x1", "x1-fifo"])
+def test_replay_reproduces_the_recorded_sequence(bag, rate, priority):
     path, trajectory = bag
     listener = Listener({"/y": Float64, "/renamed_u": Float64, "/clock": Clock})
     try:
-        stats = replay(path, f"rate:={rate}", "topics:=['y','u']", "remap:=['u:=renamed_u']")
+        stats = replay(path, f"rate:={rate}", "topics:=['y','u']", "remap:=['u:=renamed_u']",
+                       f"realtime_priority:={priority}")
         deadline = threading.Event()
         for _ in range(100):
             if len(listener.received["/renamed_u"]) == STEPS:
@@ -78,6 +79,14 @@ def test_replay_reproduces_the_recorded_sequence(bag, rate):
     assert stats["messages"] == 3 * STEPS
     if rate == "1.0":
         assert 0.29 <= stats["wall_s"] < 1.0
+
+
+def test_out_of_range_priority_exits_2_with_the_reason(bag):
+    command = [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
+               "-p", f"bag:={bag[0]}", "-p", "realtime_priority:=100"]
+    done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "realtime_priority = 100 must be in [0, 99]" in done.stderr
 
 
 def test_unusable_bag_exits_2_with_the_reason(tmp_path):
