@@ -4,6 +4,7 @@ live changes validated all-or-nothing, and the ``main()`` that ``ros2 run`` call
 from __future__ import annotations
 
 import math
+import os
 import sys
 import threading
 from pathlib import Path
@@ -22,11 +23,12 @@ from std_msgs.msg import Float64
 
 from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
+from hysteresis_control.nodes.qos import fast_heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
                                        load_parameter_file, validate)
 
-__all__ = ["LoopNode", "run_nodes", "finite"]
+__all__ = ["LoopNode", "run_nodes", "finite", "requested_mode"]
 
 
 def finite(x: float, limit: float = 1e12) -> bool:
@@ -265,6 +267,22 @@ def check_command_line(argv: Sequence[str]) -> None:
                                      f"(list them with 'hysteresis-control params')")
 
 
+def requested_mode(argv: Sequence[str]) -> str:
+    """The timing mode a node's command line asks for, read before ``rclpy.init()``.
+
+    ``-p mode:=…`` wins over ``--params-file`` files, as rcl applies them; default lockstep.
+    """
+    argv = list(argv)
+    from_file = from_option = None
+    for i, arg in enumerate(argv[:-1]):
+        if arg == "--params-file":
+            for values in load_parameter_file(argv[i + 1]).values():
+                from_file = values.get("mode", from_file)
+        elif arg in ("-p", "--param") and argv[i + 1].startswith("mode:="):
+            from_option = argv[i + 1].split(":=", 1)[1]
+    return from_option or from_file or "lockstep"
+
+
 def _spin(nodes: Sequence[Node], stop: threading.Event) -> None:
     """Spin with the executor and scheduling the (first) node's parameters ask for."""
     from hysteresis_control.nodes.executor import spin_node
@@ -300,7 +318,13 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
         try:
             # Before rclpy.init: rcl refuses some files (a key without a value) with a bare
             # RCLError traceback that names neither node nor parameter.
-            check_command_line(sys.argv if args is None else args)
+            argv = sys.argv if args is None else args
+            check_command_line(argv)
+            if requested_mode(argv) == "realtime":
+                # Writers release acknowledged samples in batches once per heartbeat; at Fast
+                # DDS's 3 s a release of ~3000 stalls a tick (nodes.qos). In lock-step the
+                # extra heartbeats cost more than they save (measured, see README).
+                os.environ.update(fast_heartbeat_environment())
             rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
             for factory in factories:
                 try:

@@ -69,7 +69,11 @@ UDP_LOOPBACK_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 # writer's history, and an ACKNACK releases them in one batch, under the writer's lock:
 # with a 10 000-deep history a replay's publishes stalled for milliseconds (p99 lateness
 # 7.5-20 ms at ×1 with a recorder subscribed); a 10 ms heartbeat keeps that batch small
-# (p99 0.43-0.83 ms, every sample delivered; benchmarks/bench_bag.py).
+# (p99 0.43-0.83 ms, every sample delivered; benchmarks/bench_bag.py). The loop's writers
+# do the same in real time: with ~10 writers the releases stalled a tick every few hundred
+# ms; with the 10 ms heartbeat, stale ticks fell from a median 0.84 % to 0.36 % and jitter
+# p99 from 158 to 113 µs in 6 interleaved 10-s pairs (better in 5), while lock-step ran a
+# median 2.17× against 2.44× real time, so only real-time nodes use it (nodes.base).
 FAST_HEARTBEAT_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <data_writer profile_name="hysteresis_control_fast_heartbeat" is_default_profile="true">
