@@ -53,20 +53,20 @@ def test_realtime_plant_applies_safe_command_while_the_compensator_is_dead():
             procs["compensator"] = start("drnn_compensator", *loop_args)
             assert wait_until(lambda: _reported(probe, OK, "commands resumed"), 60), probe.reports
             assert wait_until(lambda: probe.samples["v"][-1] != SAFE, 10)
-            # Judge the resumed loop from 1 s on: the restarted node's first moments (its
-            # subscriptions still matching) held the plant on safe_command for a few
-            # hundred ms in 3 of 7 clean-clone runs.
+            # Judge the resumed loop from 3 s on, over 2 s: the restarted node's first moments
+            # (its subscriptions still matching) held the plant on safe_command for a few
+            # hundred ms in 3 of 7 clean-clone runs, and in 1 of 12 still 1 s after the resume.
             n_back = len(probe.samples["v"])
-            assert wait_until(lambda: len(probe.samples["v"]) > n_back + 1000, 10)
+            assert wait_until(lambda: len(probe.samples["v"]) > n_back + 3000, 20)
             n_back = len(probe.samples["v"])
-            assert wait_until(lambda: len(probe.samples["v"]) > n_back + 500, 10)
+            assert wait_until(lambda: len(probe.samples["v"]) > n_back + 2000, 20)
             resumed = probe.samples["v"][n_back:]
             counters = probe.counters(PLANT)
         finally:
             outputs = stop(*procs.values())
     assert set(held) == {SAFE}, set(held)
     # A loaded CI machine may starve the loop past the timeout now and then, but no longer for good.
-    assert resumed.count(SAFE) < 0.2 * len(resumed), "the plant stayed on safe_command"
+    assert resumed.count(SAFE) < 0.2 * len(resumed), ("the plant stayed on safe_command", counters, outputs[-1][-3000:])
     assert counters.get("command_timeout", 0) >= 1, counters
     assert "applying safe_command" in outputs[-1], outputs[-1]
 
