@@ -54,7 +54,7 @@ from hysteresis_control.bag.playback import PlaybackStats, build_plan, parse_rem
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
-from hysteresis_control.nodes.executor import freeze_startup_heap
+from hysteresis_control.nodes.executor import freeze_startup_heap, set_realtime_priority
 from hysteresis_control.nodes.qos import fast_heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 
@@ -126,8 +126,8 @@ class BagPlayer(Node):
         self._wait_for_subscribers()
         freeze_startup_heap()   # no full-collection pause (tens of ms) inside the paced loop
         if self.priority:
-            try:   # this thread only: the DDS threads deliver to subscribers at normal priority
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.priority))
+            try:
+                set_realtime_priority(self.priority, this_thread_only=True)
             except PermissionError as exc:
                 self.get_logger().warning(f"SCHED_FIFO not granted, replay timing will suffer: {exc}")
         publishers = [p.publish for p in self._publishers]

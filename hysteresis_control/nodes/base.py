@@ -28,7 +28,7 @@ from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
                                        load_parameter_file, validate)
 
-__all__ = ["LoopNode", "run_nodes", "finite", "requested_mode"]
+__all__ = ["LoopNode", "run_nodes", "finite", "check_command_line"]
 
 
 def finite(x: float, limit: float = 1e12) -> bool:
@@ -248,38 +248,30 @@ class LoopNode(Node):
                 self.apply_parameter(p.name, value)
 
 
-def check_command_line(argv: Sequence[str]) -> None:
-    """Refuse what rclpy would silently ignore: unknown names in ``--params-file`` files and ``-p``.
+def check_command_line(argv: Sequence[str]) -> str:
+    """Refuse what rclpy would silently ignore, and return the timing mode asked for.
 
-    Each file is checked section by section against the nodes' tables; a ``-p`` name must
-    belong to at least one node, since it applies to every node of the process.
+    Unknown names in ``--params-file`` files and ``-p`` are refused: each file is checked
+    section by section against the nodes' tables; a ``-p`` name must belong to at least one
+    node, since it applies to every node of the process. The mode is read here because the
+    DDS profile depends on it and must be set before ``rclpy.init()``: ``-p mode:=…`` wins
+    over the files, as rcl applies them; default lockstep.
     """
     argv = list(argv)
     known = {s.name for specs in NODE_PARAMETERS.values() for s in specs} | {"use_sim_time"}
+    from_file = from_option = None
     for i, arg in enumerate(argv[:-1]):
         if arg == "--params-file":
             for node, values in load_parameter_file(argv[i + 1]).items():
                 validate(node, values)
+                from_file = values.get("mode", from_file)
         elif arg in ("-p", "--param"):
-            name = argv[i + 1].split(":=", 1)[0]
+            name, _, value = argv[i + 1].partition(":=")
             if name not in known:
                 raise ParameterError(f"-p {argv[i + 1]}: no node has a parameter '{name}' "
                                      f"(list them with 'hysteresis-control params')")
-
-
-def requested_mode(argv: Sequence[str]) -> str:
-    """The timing mode a node's command line asks for, read before ``rclpy.init()``.
-
-    ``-p mode:=…`` wins over ``--params-file`` files, as rcl applies them; default lockstep.
-    """
-    argv = list(argv)
-    from_file = from_option = None
-    for i, arg in enumerate(argv[:-1]):
-        if arg == "--params-file":
-            for values in load_parameter_file(argv[i + 1]).values():
-                from_file = values.get("mode", from_file)
-        elif arg in ("-p", "--param") and argv[i + 1].startswith("mode:="):
-            from_option = argv[i + 1].split(":=", 1)[1]
+            if name == "mode":
+                from_option = value
     return from_option or from_file or "lockstep"
 
 
@@ -318,9 +310,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
         try:
             # Before rclpy.init: rcl refuses some files (a key without a value) with a bare
             # RCLError traceback that names neither node nor parameter.
-            argv = sys.argv if args is None else args
-            check_command_line(argv)
-            if requested_mode(argv) == "realtime":
+            if check_command_line(sys.argv if args is None else args) == "realtime":
                 # Writers release acknowledged samples in batches once per heartbeat; at Fast
                 # DDS's 3 s a release of ~3000 stalls a tick (nodes.qos). In lock-step the
                 # extra heartbeats cost more than they save (measured, see README).

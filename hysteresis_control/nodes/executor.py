@@ -304,8 +304,9 @@ class LeanExecutor(Executor):
             self._wait_set = None
 
 
-def set_realtime_priority(priority: int) -> None:
-    """Move every thread of this process (DDS threads included) to SCHED_FIFO.
+def set_realtime_priority(priority: int, this_thread_only: bool = False) -> None:
+    """Move every thread of this process (DDS threads included), or only the calling
+    thread, to SCHED_FIFO.
 
     In real-time mode the loop's three processes share two cores with
     everything else on the machine; under SCHED_OTHER a busy neighbour delays
@@ -321,6 +322,9 @@ def set_realtime_priority(priority: int) -> None:
     ----------
     priority
         SCHED_FIFO priority, 1 (lowest) to 99.
+    this_thread_only
+        Only the caller: the bag player's pacing thread, whose subscribers' deliveries
+        stay with the DDS threads at normal priority.
 
     Raises
     ------
@@ -330,7 +334,7 @@ def set_realtime_priority(priority: int) -> None:
     if not 1 <= priority <= 99:
         raise ValueError(f"priority={priority!r} is outside [1, 99]")
     param = os.sched_param(priority)
-    for tid in os.listdir("/proc/self/task"):
+    for tid in [0] if this_thread_only else os.listdir("/proc/self/task"):
         os.sched_setscheduler(int(tid), os.SCHED_FIFO, param)
 
 
