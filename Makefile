@@ -24,7 +24,8 @@ test: $(STAMP)
 	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$$(( $$$$ % 100 + 100 ))} $(BIN)/python -m pytest -q test
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/run_all.py
+	$(BIN)/hysteresis-control bench --duration 60
+	$(BIN)/python benchmarks/bench_bag.py --seconds 10
 
 reproduce: $(STAMP)
 	$(BIN)/hysteresis-control reproduce

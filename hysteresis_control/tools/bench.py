@@ -74,8 +74,8 @@ def bench_ros(config: Path, mode: str, composed: bool, duration: float,
     """One loop run over DDS; the plant's final ``loop_stats`` plus per-process CPU."""
     from hysteresis_control.tools.bringup import LOOP_EXECUTABLES, node_command
 
-    env = dict(os.environ)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    # A domain of its own, on this host only: a benchmark must not join (or disturb) a live system.
+    env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 80), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     common = ["--params-file", str(config), "-p", f"mode:={mode}", "-p", f"realtime_priority:={rt_priority}"]
     if executor:
         common += ["-p", f"executor:={executor}"]
