@@ -16,7 +16,7 @@ import struct
 import sys
 from array import array
 from collections import defaultdict
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from datetime import datetime
 from io import BytesIO
 from pathlib import Path
@@ -65,25 +65,44 @@ class _FlushingMcapWriter(McapWriter):
         super().__init__(*args, **kwargs)
         self.chunk = _pending_chunk()
 
+    def write_many(self, records: Iterable[tuple[int, Connection, bytes | memoryview]]) -> None:
+        """Append (log time, connection, CDR) records in order; one loop with local names,
+        since a recorder calls it for every batch of 9 000 messages/s."""
+        chunk = self.chunk
+        bio, msgs, stats = chunk.bio, chunk.msgs, self.channel_stats
+        put, tell, pack = bio.write, bio.tell, _MESSAGE_RECORD.pack
+        first, last = chunk.message_start_time, chunk.message_end_time
+        for timestamp, connection, data in records:
+            cid = connection.id
+            if timestamp < first:
+                first = timestamp
+            if timestamp > last:
+                last = timestamp
+            stats[cid] += 1
+            index = msgs[cid]
+            index.append(timestamp)
+            index.append(tell())
+            put(pack(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
+            put(data)
+            if tell() > 2**20:
+                self._end_chunk_times(first, last)
+                self.close_chunk()
+                chunk = self.chunk
+                bio, msgs = chunk.bio, chunk.msgs
+                put, tell = bio.write, bio.tell
+                first, last = chunk.message_start_time, chunk.message_end_time
+        self._end_chunk_times(first, last)
+
     def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
-        chunk, cid = self.chunk, connection.id
-        if timestamp < self.message_start_time:
-            self.message_start_time = timestamp
-        if timestamp > self.message_end_time:
-            self.message_end_time = timestamp
-        if timestamp < chunk.message_start_time:
-            chunk.message_start_time = timestamp
-        if timestamp > chunk.message_end_time:
-            chunk.message_end_time = timestamp
-        self.channel_stats[cid] += 1
-        bio = chunk.bio
-        index = chunk.msgs[cid]
-        index.append(timestamp)
-        index.append(bio.tell())
-        bio.write(_MESSAGE_RECORD.pack(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
-        bio.write(data)
-        if bio.tell() > 2**20:
-            self.close_chunk()
+        self.write_many(((timestamp, connection, data),))
+
+    def _end_chunk_times(self, first: int, last: int) -> None:
+        chunk = self.chunk
+        chunk.message_start_time, chunk.message_end_time = first, last
+        if first < self.message_start_time:
+            self.message_start_time = first
+        if last > self.message_end_time:
+            self.message_end_time = last
 
     def close_chunk(self) -> None:
         """Write the pending chunk, its message indexes and its chunk index (the records of
@@ -122,21 +141,29 @@ class _FlushingMcapWriter(McapWriter):
 class _Rosbag2Writer(Writer):
     """rosbags ``Writer`` whose MCAP storage is :class:`_FlushingMcapWriter`.
 
-    ``write`` skips rosbags' per-message ``connection in self.connections``, a dataclass
-    comparison against every registered topic: connections only come from
-    :meth:`BagWriter.add_topic`. Chunk compression (``CompressionMode.STORAGE``) is the only
+    ``write_many`` skips rosbags' per-message ``connection in self.connections``, a dataclass
+    comparison against every registered topic (connections only come from
+    :meth:`BagWriter.add_topic`), and leaves the per-topic counts and the time span to the
+    storage, which keeps them anyway. Chunk compression (``CompressionMode.STORAGE``) is the only
     mode used, so no per-message compression either.
     """
 
     STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _FlushingMcapWriter}
 
+    def write_many(self, records: Iterable[tuple[int, Connection, bytes | memoryview]]) -> None:
+        self.storage.write_many(records)
+
     def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
-        self.storage.write(connection, timestamp, data)
-        self.counts[connection.id] += 1
-        if timestamp < self.min_timestamp:
-            self.min_timestamp = timestamp
-        if timestamp > self.max_timestamp:
-            self.max_timestamp = timestamp
+        self.storage.write_many(((timestamp, connection, data),))
+
+    def close(self) -> None:
+        # The storage counted every message and its time span; rosbags' metadata.yaml reads
+        # these, which its own write() keeps per message.
+        storage = self.storage
+        self.counts = {cid: storage.channel_stats.get(cid, 0) for cid in self.counts}
+        if any(self.counts.values()):
+            self.min_timestamp, self.max_timestamp = storage.message_start_time, storage.message_end_time
+        super().close()
 
 
 def default_bag_path(run_name: str | None = None, root: Path = DEFAULT_ROOT) -> Path:
@@ -243,6 +270,11 @@ class BagWriter:
         """
         self._writer.write(connection, stamp_ns, data)
 
+    def write_many(self, records: Iterable[tuple[int, Connection, bytes]]) -> None:
+        """Append (stamp in ns, connection, CDR) records in order: :meth:`write` for a batch,
+        without a Python call per message."""
+        self._writer.write_many(records)
+
     def close(self) -> None:
         """Finish the file; safe to call twice."""
         if self._writer.storage is not None:
@@ -291,8 +323,7 @@ def write_trajectory(
     with BagWriter(path, metadata, ts) as bag:
         clock = bag.add_topic(CLOCK_TOPIC, CLOCK)
         topics = [(bag.add_topic("/" + name.lstrip("/")), encode_float64(values)) for name, values in signals.items()]
-        for k, stamp in enumerate(stamps):
-            bag.write(clock, stamp, encode_clock(stamp))
-            for connection, messages in topics:
-                bag.write(connection, stamp, messages[k])
+        bag.write_many(record for k, stamp in enumerate(stamps)
+                       for record in ((stamp, clock, encode_clock(stamp)),
+                                      *((stamp, connection, messages[k]) for connection, messages in topics)))
     return Path(path)

@@ -177,17 +177,21 @@ class BagRecorder(Node):
         taken += len(batch)
         batch.sort(key=_order_stamp)
         ready = bisect_right(batch, cutoff, key=_order_stamp)
-        write = self._bag.write
-        for stamp, connection, data in batch[:ready]:
-            if self._sim_time:
-                if connection is None or connection.topic == CLOCK_TOPIC:
-                    self._sim_now = clock_ns(data)
-                stamp = self._sim_now
-            if connection is not None:
-                write(connection, stamp, data)
-                self.received += 1
+        records = self._sim_stamped(batch[:ready]) if self._sim_time else batch[:ready]
+        self._bag.write_many(records)
+        self.received += len(records)
         self._held = batch[ready:]
         return taken
+
+    def _sim_stamped(self, batch: list[tuple[int, Connection | None, bytes]]) -> list[tuple[int, Connection, bytes]]:
+        """The batch's recorded messages, each stamped with the last ``/clock`` before it."""
+        records = []
+        for _, connection, data in batch:
+            if connection is None or connection.topic == CLOCK_TOPIC:
+                self._sim_now = clock_ns(data)
+            if connection is not None:
+                records.append((self._sim_now, connection, data))
+        return records
 
     def drain(self) -> None:
         """Write what is still queued: take until the topics fall quiet (bounded)."""
