@@ -30,7 +30,7 @@ from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 
 from .cdr import encode_clock, encode_float64
 from .errors import BagError
-from .msgtypes import CLOCK, CLOCK_TOPIC, FLOAT64, RUN_INFO_TOPIC, STRING, TYPESTORE, message_type
+from .msgtypes import AFTER_THE_STEP, CLOCK, CLOCK_TOPIC, FLOAT64, RUN_INFO_TOPIC, STRING, TYPESTORE, message_type
 from .qos import LATCHED_QOS, LOOP_QOS
 from .runinfo import build_run_info, to_custom_data
 
@@ -287,8 +287,10 @@ def write_trajectory(
     """Write an in-process simulation in the format of a recorded lock-step run.
 
     Each key except ``"t"`` becomes the Float64 topic ``/<key>``; ``/clock`` carries the
-    step time. Message k of every topic is stamped ``k * ts`` (ns); step by step the
-    order is ``/clock`` then the topics in the mapping's order.
+    step time. Message k is stamped ``k * ts`` (ns), or on the topics of
+    :data:`~hysteresis_control.bag.msgtypes.AFTER_THE_STEP` with the next step's clock (the
+    last clock for the last message), as a recorded lock-step run stamps them; step by step the order is ``/clock`` then the topics in the mapping's order
+    (so the file is in time order only within each topic).
 
     Parameters
     ----------
@@ -322,8 +324,10 @@ def write_trajectory(
     stamps = (np.arange(steps, dtype=np.int64) * round(ts * 1e9)).tolist()
     with BagWriter(path, metadata, ts) as bag:
         clock = bag.add_topic(CLOCK_TOPIC, CLOCK)
-        topics = [(bag.add_topic("/" + name.lstrip("/")), encode_float64(values)) for name, values in signals.items()]
+        topics = [(bag.add_topic("/" + name.lstrip("/")), encode_float64(values),
+                   stamps[1:] + stamps[-1:] if name.lstrip("/") in AFTER_THE_STEP else stamps)
+                  for name, values in signals.items()]
         bag.write_many(record for k, stamp in enumerate(stamps)
                        for record in ((stamp, clock, encode_clock(stamp)),
-                                      *((stamp, connection, messages[k]) for connection, messages in topics)))
+                                      *((at[k], connection, messages[k]) for connection, messages, at in topics)))
     return Path(path)

@@ -109,13 +109,19 @@ class ActuatorPlant(LoopNode):
 
     # -- the loop ---------------------------------------------------------------------
     def _publish_state(self) -> None:
-        """Publish y(k), which starts the round trip to u(k), then /clock(k)."""
-        self.timing.state_sent(time.perf_counter())
-        self.pub_y.publish(topics.encode(self.plant.output))
+        """Publish /clock(k) (lock-step), then y(k), which starts the round trip to u(k).
+
+        Clock first: everything computed from y(k) (w, u, the controller's outputs) is then
+        published after /clock(k), so a recorder stamping by the clock at publication puts it
+        at k·ts (y first left w(k) at (k−1)·ts in a third of the steps, from a race with the
+        controller). It cost no measurable speed: 2.30/2.56/2.46× against 2.44/2.60/2.33×.
+        """
         if self.pub_clock is not None:
             ns = round(self.k * self.ts * 1e9)
             self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(ns, 1_000_000_000)
             self.pub_clock.publish(self._clock_msg)
+        self.timing.state_sent(time.perf_counter())
+        self.pub_y.publish(topics.encode(self.plant.output))
 
     def _on_u(self, data: bytes) -> None:
         if not self.started or self.finished:

@@ -60,7 +60,7 @@ from hysteresis_control.bag.writer import BagWriter, default_bag_path
 from hysteresis_control.nodes.executor import freeze_startup_heap
 from hysteresis_control.nodes.shutdown import stop_on_signals
 
-__all__ = ["BagRecorder", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
+__all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
 
 DEFAULT_TOPICS = (*LOOP_TOPICS, APPLIED_TOPIC, LOOP_STATS_TOPIC, CLOCK_TOPIC)
 POLL_PERIOD_S = 0.005
@@ -129,7 +129,7 @@ class BagRecorder(Node):
         self.path = default_bag_path(run_name or None, Path(output_dir))
         self.received = 0
         self._sim_time = self.get_parameter("use_sim_time").value
-        self._sim_now = 0
+        self._clocks = ClockHistory()
         self._order = "source_timestamp" if self._sim_time else "received_timestamp"
         self._held: list[tuple[int, Connection | None, bytes]] = []
         # /run_info is stamped with the start of the recording, so the bag's time span is the run's.
@@ -184,13 +184,13 @@ class BagRecorder(Node):
         return taken
 
     def _sim_stamped(self, batch: list[tuple[int, Connection | None, bytes]]) -> list[tuple[int, Connection, bytes]]:
-        """The batch's recorded messages, each stamped with the last ``/clock`` before it."""
-        records = []
-        for _, connection, data in batch:
+        """The batch's recorded messages, each stamped with the last ``/clock`` published before it."""
+        clocks, records = self._clocks, []
+        for published, connection, data in batch:
             if connection is None or connection.topic == CLOCK_TOPIC:
-                self._sim_now = clock_ns(data)
+                clocks.add(published, clock_ns(data))
             if connection is not None:
-                records.append((self._sim_now, connection, data))
+                records.append((clocks.at(published), connection, data))
         return records
 
     def drain(self) -> None:
@@ -204,6 +204,43 @@ class BagRecorder(Node):
         """Close the bag (idempotent)."""
         self._bag.close()
         self.get_logger().info(f"closed {self.path} after {self.received} messages")
+
+
+class ClockHistory:
+    """Recent ``/clock`` samples by publication time: the simulated time at any recent instant.
+
+    A message DDS delivers late (its recorder thread descheduled for a few ms) is taken in a
+    later batch, after clocks published after it; stamping it with the latest clock put up to
+    19 consecutive ``/y`` samples of a lock-step run on one time (seen in a 20-s bringup
+    run). Looking the clock up by the message's own publication time stamps it right.
+
+    Parameters
+    ----------
+    keep
+        Samples kept (at 1 kHz, 20 s: more than a subscription's 10 000-sample queue holds).
+    """
+
+    def __init__(self, keep: int = 20_000) -> None:
+        self._published: list[int] = []
+        self._clock: list[int] = []
+        self._keep = keep
+        self._before_first = 0   # what a sim-time node's clock reads before the first /clock
+
+    def add(self, published_ns: int, clock_ns: int) -> None:
+        """Record that ``/clock`` read ``clock_ns`` from ``published_ns`` (wall time) on."""
+        at = bisect_right(self._published, published_ns)
+        self._published.insert(at, published_ns)
+        self._clock.insert(at, clock_ns)
+        if len(self._published) > 2 * self._keep:
+            del self._published[:-self._keep], self._clock[:-self._keep]
+            self._before_first = self._clock[0]
+
+    def at(self, published_ns: int) -> int:
+        """Simulated time (ns) when a message was published: the last clock published before
+        it; before the first, 0 (as a sim-time node's clock reads), or the oldest kept clock
+        once older ones were dropped."""
+        i = bisect_right(self._published, published_ns) - 1
+        return self._clock[i] if i >= 0 else self._before_first
 
 
 def _order_stamp(item: tuple[int, Any, bytes]) -> int:

@@ -13,6 +13,8 @@ from hysteresis_control.bag.msgtypes import LOOP_TOPICS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.bag.writer import write_trajectory
 
+from lockstep_stamps import expected_stamps
+
 
 def test_values_times_and_run_info(written_bag, trajectory, run_metadata):
     bag = read_bag(written_bag)
@@ -21,7 +23,7 @@ def test_values_times_and_run_info(written_bag, trajectory, run_metadata):
     for name in LOOP_TOPICS:
         topic = bag.topics["/" + name]
         assert topic.values.view(np.uint64).tolist() == trajectory[name].view(np.uint64).tolist()
-        assert topic.log_time_ns.tolist() == [k * 1_000_000 for k in range(steps)]
+        assert topic.log_time_ns.tolist() == expected_stamps(name, steps)
     assert bag.topics["/clock"].values.tolist() == bag.topics["/clock"].log_time_ns.tolist()
     assert bag.run_info["parameters"] == run_metadata["parameters"]
     assert bag.message_count == steps * (len(LOOP_TOPICS) + 1) + 1

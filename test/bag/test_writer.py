@@ -20,6 +20,8 @@ from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.msgtypes import LOOP_TOPICS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path, write_trajectory
 
+from lockstep_stamps import expected_stamps
+
 TS = 1e-3
 
 ROS_TYPES = {"std_msgs/msg/Float64": Float64, "rosgraph_msgs/msg/Clock": Clock, "std_msgs/msg/String": String}
@@ -52,7 +54,7 @@ def test_rosbags_reads_every_value_bit_exact(written_bag, trajectory):
             stamps.setdefault(conn.topic, []).append(stamp)
     for name in LOOP_TOPICS:
         assert bits([m.data for m in seen["/" + name]]) == bits(trajectory[name])
-        assert stamps["/" + name] == [k * 1_000_000 for k in range(steps)]
+        assert stamps["/" + name] == expected_stamps(name, steps)
     assert [m.clock.sec * 10**9 + m.clock.nanosec for m in seen["/clock"]] == stamps["/clock"]
 
 

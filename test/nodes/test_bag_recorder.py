@@ -17,6 +17,7 @@ from std_msgs.msg import Float64
 
 from hysteresis_control.bag.inspect import inspect_bag
 from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.nodes.bag_recorder import ClockHistory
 from hysteresis_control.nodes.qos import LOOP_QOS
 
 from bag_ros_helpers import CountingPublisher, ros_env, start_context
@@ -116,6 +117,21 @@ def test_sim_time_stamps_each_message_with_the_last_clock_before_it(tmp_path, ro
     assert bag.topics["/y"].values.tolist() == [float(k) for k in range(1, 301)]
     assert bag.topics["/y"].log_time_ns.tolist() == [k * 1_000_000 for k in range(1, 301)]
     assert bag.topics["/clock"].log_time_ns.tolist() == [k * 1_000_000 for k in range(1, 301)]
+
+
+def test_clock_history_stamps_by_publication_time_whatever_the_arrival_order():
+    clocks = ClockHistory(keep=3)
+    assert clocks.at(5) == 0                      # before any /clock: a sim-time node reads 0
+    for published, sim in ((10, 1000), (20, 2000), (30, 3000)):
+        clocks.add(published, sim)
+    # A message published at 15 and delivered after the clock of 30 still belongs to 1000.
+    assert [clocks.at(t) for t in (9, 10, 15, 20, 29, 31)] == [0, 1000, 1000, 2000, 2000, 3000]
+    clocks.add(25, 2500)                          # a clock delivered late goes where it was published
+    assert [clocks.at(24), clocks.at(26), clocks.at(30)] == [2000, 2500, 3000]
+    for published in range(40, 80, 10):           # past 2 * keep samples the oldest are dropped
+        clocks.add(published, published * 100)
+    assert clocks.at(100) == 7000 and clocks.at(50) == 5000
+    assert clocks.at(1) == clocks.at(45) == 4000  # before the oldest kept: the oldest, not 0
 
 
 def test_sigkill_recovers_a_prefix_and_reports_the_loss(tmp_path, ros_context):

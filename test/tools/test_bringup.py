@@ -9,6 +9,7 @@ import numpy as np
 
 from hysteresis_control import build
 from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.bag.writer import write_trajectory
 from hysteresis_control.params import node_parameters
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,5 +31,14 @@ def test_lockstep_bag_is_complete_and_equals_the_simulator(tmp_path):
         assert counts["/" + name] == steps, name
         np.testing.assert_array_equal(bag.topics["/" + name].values, expected[name], err_msg=name)
     assert counts["/clock"] == steps
+    # Stamped by /clock at publication, as the simulator stamps them: exactly for the loop
+    # edges, whose order causality fixes (the controller's other outputs race the next clock).
+    simulated = read_bag(write_trajectory(tmp_path / "simulated", expected, 1e-3, {}))
+    for name in ("y", "w", "u", "v", "compensation_error"):
+        np.testing.assert_array_equal(bag.topics["/" + name].log_time_ns, simulated.topics["/" + name].log_time_ns,
+                                      err_msg=name)
+    k = np.arange(steps) * 1_000_000
+    np.testing.assert_array_equal(simulated.topics["/u"].log_time_ns, k)
+    np.testing.assert_array_equal(simulated.topics["/v"].log_time_ns, np.minimum(k + 1_000_000, k[-1]))
     info = bag.run_info
     assert info["mode"] == "lockstep" and info["parameters"]["gnnc_controller"]["gnnc.k_d"] > 0
