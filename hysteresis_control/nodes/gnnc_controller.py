@@ -56,6 +56,11 @@ class GNNCController(LoopNode):
                                lambda: self.create_loop_subscription("y", self._on_y, qos))
         self.on_peer_return(self.resolve_topic_name("w"), compensator, self._resend)
         self._last = {name: 0.0 for name in OUTPUTS}
+        # Lock-step: w last, so every output of step k is out before the loop can move /clock
+        # on and a recorder stamps all of them k·ts (w first left up to 5 % of the diagnostics
+        # on k + 1; recorded runs 1.42× against 1.49× real time, median of 3; unrecorded, the
+        # diagnostics are not published at all). Real time: w first, it is the loop's latency.
+        self._order = OUTPUTS[1:] + OUTPUTS[:1] if p["mode"] == "lockstep" else OUTPUTS
 
     def apply_parameter(self, name: str, value: Any) -> None:
         if name.startswith("reference."):
@@ -93,9 +98,9 @@ class GNNCController(LoopNode):
         w = self.controller.step(x_d, y)
         ctrl = self.controller
         # NaN for a controller without a sliding surface (PID), as the simulator records it.
-        for name, value in zip(OUTPUTS, (w, x_d, y - x_d, getattr(ctrl, "s", math.nan),
-                                         getattr(ctrl, "m", math.nan))):
-            self._publish(name, value)
+        values = dict(zip(OUTPUTS, (w, x_d, y - x_d, getattr(ctrl, "s", math.nan), getattr(ctrl, "m", math.nan))))
+        for name in self._order:
+            self._publish(name, values[name])
 
     def _publish(self, name: str, value: float) -> None:
         self._last[name] = value = float(value)

@@ -31,10 +31,9 @@ def test_lockstep_bag_is_complete_and_equals_the_simulator(tmp_path):
         assert counts["/" + name] == steps, name
         np.testing.assert_array_equal(bag.topics["/" + name].values, expected[name], err_msg=name)
     assert counts["/clock"] == steps
-    # Stamped by /clock at publication, as the simulator stamps them: exactly for the loop
-    # edges, whose order causality fixes (the controller's other outputs race the next clock).
+    # Stamped by /clock at publication, exactly as the simulator stamps them.
     simulated = read_bag(write_trajectory(tmp_path / "simulated", expected, 1e-3, {}))
-    for name in ("y", "w", "u", "v", "compensation_error"):
+    for name in LOOP:
         np.testing.assert_array_equal(bag.topics["/" + name].log_time_ns, simulated.topics["/" + name].log_time_ns,
                                       err_msg=name)
     k = np.arange(steps) * 1_000_000
