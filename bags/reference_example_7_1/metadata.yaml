@@ -27,21 +27,23 @@ rosbag2_bagfile_information:
       1.0, "fallback.holdoff": 1.0, "inverse.alpha": 1.0, "inverse.b1": 0.345, "inverse.c":
       3.1635, "mode": "lockstep", "observers": 0, "peers.compensator": "drnn_compensator",
       "peers.controller": "gnnc_controller", "peers.plant": "actuator_plant", "realtime_priority":
-      0, "ts": 0.001}, "gnnc_controller": {"checkpoint.file": "", "checkpoint.period":
-      10.0, "controller.kind": "gnnc", "executor": "auto", "gnnc.beta": 2.0, "gnnc.c_max":
-      100.0, "gnnc.gamma": 0.1, "gnnc.h_hat0": 1.0, "gnnc.h_max": 10.0, "gnnc.h_min":
-      0.01, "gnnc.k_a": 2000.0, "gnnc.k_d": 100.0, "gnnc.k_sl": 10.0, "gnnc.lam":
-      20.0, "gnnc.order": 2, "gnnc.phi": 0.005, "gnnc.psi": 0.2, "gnnc.region_nodes":
-      [11.0], "gnnc.theta": 2.0, "gnnc.truncation": 4, "mode": "lockstep", "observers":
-      0, "peers.compensator": "drnn_compensator", "peers.controller": "gnnc_controller",
-      "peers.plant": "actuator_plant", "pid.derivative_filter": 0.0, "pid.k_d": 0.0,
-      "pid.k_i": 0.0, "pid.k_p": 1.0, "pid.tracking_time": 0.05, "realtime_priority":
-      0, "reference.amplitude": 1.0, "reference.bandwidth": 2.0, "reference.components":
-      12, "reference.duration": 20.0, "reference.dwell": 2.0, "reference.f0": 0.05,
-      "reference.f1": 0.5, "reference.fade_in": 2.0, "reference.kind": "sine", "reference.levels":
-      [0.0, 0.5, -0.3, 0.8, 0.2], "reference.omega": 1.0, "reference.omegas": [1.0,
-      0.3333333333333333], "reference.rise": 0.5, "reference.seed": 0, "reference.source":
-      "internal", "reference.weights": [0.5, 0.5], "ts": 0.001}}'
+      0, "ts": 0.001}, "drnn_identifier": {"identifier.command_topic": "u", "identifier.learning_rate":
+      "normalised", "identifier.mu": 1.6, "identifier.n_hidden": 5, "identifier.report_samples":
+      6283, "identifier.theta": 40.0, "identifier.variant": "fixed"}, "gnnc_controller":
+      {"checkpoint.file": "", "checkpoint.period": 10.0, "controller.kind": "gnnc",
+      "executor": "auto", "gnnc.beta": 2.0, "gnnc.c_max": 100.0, "gnnc.gamma": 0.1,
+      "gnnc.h_hat0": 1.0, "gnnc.h_max": 10.0, "gnnc.h_min": 0.01, "gnnc.k_a": 2000.0,
+      "gnnc.k_d": 100.0, "gnnc.k_sl": 10.0, "gnnc.lam": 20.0, "gnnc.order": 2, "gnnc.phi":
+      0.005, "gnnc.psi": 0.2, "gnnc.region_nodes": [11.0], "gnnc.theta": 2.0, "gnnc.truncation":
+      4, "mode": "lockstep", "observers": 0, "peers.compensator": "drnn_compensator",
+      "peers.controller": "gnnc_controller", "peers.plant": "actuator_plant", "pid.derivative_filter":
+      0.0, "pid.k_d": 0.0, "pid.k_i": 0.0, "pid.k_p": 1.0, "pid.tracking_time": 0.05,
+      "realtime_priority": 0, "reference.amplitude": 1.0, "reference.bandwidth": 2.0,
+      "reference.components": 12, "reference.duration": 20.0, "reference.dwell": 2.0,
+      "reference.f0": 0.05, "reference.f1": 0.5, "reference.fade_in": 2.0, "reference.kind":
+      "sine", "reference.levels": [0.0, 0.5, -0.3, 0.8, 0.2], "reference.omega": 1.0,
+      "reference.omegas": [1.0, 0.3333333333333333], "reference.rise": 0.5, "reference.seed":
+      0, "reference.source": "internal", "reference.weights": [0.5, 0.5], "ts": 0.001}}'
     hysteresis_control.recorder: '{"namespace": "/", "topics": ["/reference", "/y",
       "/w", "/u", "/v", "/tracking_error", "/compensation_error", "/sliding_surface",
       "/modulation", "/loop_stats", "/clock"]}'
