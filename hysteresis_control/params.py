@@ -15,6 +15,9 @@ from typing import Any, Mapping, Sequence, Union
 
 import yaml
 
+DEFAULT_CONFIG = "example_7_1.yaml"
+"""The default example of every command (thesis example 7.1)."""
+
 __all__ = ["ParameterSpec", "ParameterError", "NODE_PARAMETERS", "NODE_NAMES", "spec_for",
            "validate", "load_parameter_file", "node_parameters"]
 
@@ -303,6 +306,20 @@ def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
         else:
             flat[name] = tuple(value) if isinstance(value, list) else value
     return flat
+
+
+def config_dir() -> Path:
+    """The folder of the shipped parameter files: ``./config`` in the source tree (where
+    ``make run`` works), else the installed ``share/hysteresis_control/config``, else the one
+    beside this package (an editable install run from elsewhere)."""
+    local = Path("config")
+    if (local / DEFAULT_CONFIG).exists():
+        return local
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory("hysteresis_control")) / "config"
+    except Exception:  # noqa: BLE001 - not installed through ament
+        return Path(__file__).resolve().parents[1] / "config"
 
 
 def load_parameter_file(path: str | Path) -> dict[str, dict[str, Any]]:

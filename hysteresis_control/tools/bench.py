@@ -19,6 +19,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from hysteresis_control.params import DEFAULT_CONFIG, config_dir
+
 __all__ = ["add_arguments", "run", "bench_simulator", "bench_ros"]
 
 CASES = ("simulator", "lockstep", "composed", "realtime", "realtime-composed")
@@ -26,7 +28,8 @@ CASES = ("simulator", "lockstep", "composed", "realtime", "realtime-composed")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cases", default=",".join(CASES), help=f"comma-separated subset of {', '.join(CASES)}")
-    parser.add_argument("--config", type=Path, default=Path("config/example_7_1.yaml"))
+    parser.add_argument("--config", type=Path, default=config_dir() / DEFAULT_CONFIG,
+                        help="parameter YAML of the ROS cases (default: %(default)s)")
     parser.add_argument("--duration", type=float, default=20.0,
                         help="simulated seconds per ROS case (the issue's real-time figure uses 60)")
     parser.add_argument("--executor", default=None, help="executor kind passed to the nodes (see nodes/executor.py)")
@@ -114,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
     rows: list[dict[str, Any]] = []
     if "simulator" in cases:
-        configs = sorted(Path("config").glob("example_7_*.yaml")) or [args.config]
+        configs = sorted(config_dir().glob("example_7_*.yaml"))
         rows += bench_simulator(configs)
     for case, mode, composed in (("lockstep", "lockstep", False), ("composed", "lockstep", True),
                                  ("realtime", "realtime", False), ("realtime-composed", "realtime", True)):

@@ -19,6 +19,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from hysteresis_control.params import DEFAULT_CONFIG, config_dir
+
 __all__ = ["add_arguments", "run", "LOOP_EXECUTABLES", "node_command"]
 
 #: Executables of the loop, in start order (consumers before the producer that owns time).
@@ -26,7 +28,7 @@ LOOP_EXECUTABLES = ("drnn_compensator", "gnnc_controller", "actuator_plant")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--config", type=Path, default=_default_config(),
+    parser.add_argument("--config", type=Path, default=config_dir() / DEFAULT_CONFIG,
                         help="parameter YAML file (default: %(default)s)")
     parser.add_argument("--duration", type=float, default=20.0,
                         help="simulated seconds to run; 0 runs until Ctrl-C (default: %(default)s)")
@@ -40,17 +42,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--run-name", default=None, help="bag name (default: <config>_<mode>_<time>)")
     parser.add_argument("--ros-args", dest="extra", nargs=argparse.REMAINDER, default=[],
                         help="extra ROS arguments passed to every loop node (e.g. -p k_d:=120.0)")
-
-
-def _default_config() -> Path:
-    local = Path("config/example_7_1.yaml")
-    if local.exists():
-        return local
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory("hysteresis_control")) / "config" / "example_7_1.yaml"
-    except Exception:  # noqa: BLE001 - not installed through ament: fall back to the source tree
-        return Path(__file__).resolve().parents[2] / "config" / "example_7_1.yaml"
 
 
 def node_command(executable: str, ros_args: list[str]) -> list[str]:

@@ -14,11 +14,13 @@ import sys
 import time
 from pathlib import Path
 
+from hysteresis_control.params import DEFAULT_CONFIG, config_dir
+
 __all__ = ["add_arguments", "run", "progress_bar"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--config", type=Path, default=Path("config/example_7_1.yaml"),
+    parser.add_argument("--config", type=Path, default=config_dir() / DEFAULT_CONFIG,
                         help="parameter YAML file, as for the ROS nodes (default: %(default)s)")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds (default: %(default)s)")
     parser.add_argument("--bag", type=Path, default=None,
