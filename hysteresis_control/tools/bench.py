@@ -39,8 +39,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
-def bench_simulator(configs: list[Path], duration: float = 20.0) -> list[dict[str, Any]]:
-    """× real time of the in-process loop per config (after one warm-up run for numba)."""
+def bench_simulator(configs: list[Path], duration: float = 20.0, repeats: int = 5) -> list[dict[str, Any]]:
+    """× real time of the in-process loop per config: the median of ``repeats`` runs of
+    ``duration`` simulated seconds (after one warm-up run for numba), and the range.
+
+    One 20-s run takes ~0.2 s of wall time, short enough for one hiccup of this VM to move it
+    by a third (83× and 122× in consecutive runs of example 7.3): hence several, and the median.
+    """
     from hysteresis_control import build
     from hysteresis_control.params import node_parameters
 
@@ -48,12 +53,17 @@ def bench_simulator(configs: list[Path], duration: float = 20.0) -> list[dict[st
     for path in configs:
         params = node_parameters(path)
         build.build_loop(params).run(duration=1.0)  # compile the numba kernels
-        loop = build.build_loop(params)
-        start = time.perf_counter()
-        traj = loop.run(duration=duration)
-        wall = time.perf_counter() - start
-        rows.append({"case": f"simulator {path.stem}", "steps": traj.steps, "wall_time_s": wall,
-                     "x_real_time": traj.steps * loop.ts / wall, "us_per_step": wall / traj.steps * 1e6})
+        walls = []
+        for _ in range(repeats):
+            loop = build.build_loop(params)
+            start = time.perf_counter()
+            steps = loop.run(duration=duration).steps
+            walls.append(time.perf_counter() - start)
+        speeds = sorted(steps * loop.ts / wall for wall in walls)
+        wall = sorted(walls)[len(walls) // 2]
+        rows.append({"case": f"simulator {path.stem}", "steps": steps, "wall_time_s": wall,
+                     "x_real_time": speeds[len(speeds) // 2], "x_real_time_min": speeds[0],
+                     "x_real_time_max": speeds[-1], "us_per_step": wall / steps * 1e6})
     return rows
 
 
@@ -128,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"machine: {_machine()}")
     for r in rows:
-        keys = ("x_real_time", "steady_x_real_time", "us_per_step", "round_trip_p50_us", "round_trip_p99_us", "jitter_p99_us",
+        keys = ("x_real_time", "x_real_time_min", "x_real_time_max", "steady_x_real_time", "us_per_step", "round_trip_p50_us", "round_trip_p99_us", "jitter_p99_us",
                 "stale_fraction", "cpu_percent_total")
         figures = "  ".join(f"{k}={r[k]:.4g}" for k in keys if isinstance(r.get(k), (int, float)))
         print(f"{r['case']:<34} {figures}")
