@@ -289,8 +289,9 @@ def write_trajectory(
     Each key except ``"t"`` becomes the Float64 topic ``/<key>``; ``/clock`` carries the
     step time. Message k is stamped ``k * ts`` (ns), or on the topics of
     :data:`~hysteresis_control.bag.msgtypes.AFTER_THE_STEP` with the next step's clock (the
-    last clock for the last message), as a recorded lock-step run stamps them; step by step the order is ``/clock`` then the topics in the mapping's order
-    (so the file is in time order only within each topic).
+    last clock for the last message), as a recorded lock-step run stamps them. Step by step
+    the order is ``/clock`` then the topics in the mapping's order, so the file is in time
+    order within each topic (readers that merge topics sort by time: rosbag2, rosbags, ours).
 
     Parameters
     ----------
