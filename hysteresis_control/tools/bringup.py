@@ -38,6 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the three nodes in one process on one executor (faster)")
     parser.add_argument("--no-record", dest="record", action="store_false",
                         help="do not start the bag recorder")
+    parser.add_argument("--rt-priority", type=int, default=None, metavar="P",
+                        help="SCHED_FIFO priority 1-99 of the loop processes (realtime_priority; needs root or "
+                             "CAP_SYS_NICE). 50 kept a recorded composed real-time run within every target here; "
+                             "three processes on two cores did worse with it (see README)")
     parser.add_argument("--bag-dir", type=Path, default=Path("bags"), help="folder for recorded bags")
     parser.add_argument("--run-name", default=None, help="bag name (default: <config>_<mode>_<time>)")
     parser.add_argument("--ros-args", dest="extra", nargs=argparse.REMAINDER, default=[],
@@ -61,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     run_name = args.run_name or f"{args.config.stem}_{args.mode}_{time.strftime('%Y%m%d_%H%M%S')}"
+    priority = [] if args.rt_priority is None else ["-p", f"realtime_priority:={args.rt_priority}"]
     common = ["--params-file", str(args.config), "-p", f"mode:={args.mode}",
-              "-p", f"observers:={1 if args.record else 0}", *args.extra]
+              "-p", f"observers:={1 if args.record else 0}", *priority, *args.extra]
     plant_args = [*common, "-p", f"duration:={float(args.duration)}"]
 
     procs: dict[str, subprocess.Popen] = {}
