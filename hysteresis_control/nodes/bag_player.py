@@ -28,8 +28,9 @@ realtime_priority : int
     refused: a warning, normal scheduling); 0 (default): normal scheduling. Paced at ×1
     with a recorder subscribed, lateness p99 was 0.16–0.22 ms with priority 10 and
     0.31–0.42 ms without in 4 runs on the 2-core VM (``benchmarks/bench_bag.py``): the
-    subscriber's wake-ups no longer delay a due message; what remains is the ~10 µs each
-    publish of a burst (10 messages per ms there) adds to the next.
+    subscriber's wake-ups no longer delay a due message; what remains is the burst of
+    messages due in the same ms (there 9: the first publish ~33 µs, as it wakes the
+    subscriber's idle DDS thread, each other ~7 µs).
 
 The CLI's ``play`` is :func:`add_play_arguments` / :func:`run_play`.
 """

@@ -60,7 +60,9 @@ class GNNCController(LoopNode):
         # on and a recorder stamps all of them k·ts (w first left up to 5 % of the diagnostics
         # on k + 1; recorded runs 1.42× against 1.49× real time, median of 3; unrecorded, the
         # diagnostics are not published at all). Real time: w first, it is the loop's latency.
-        self._order = OUTPUTS[1:] + OUTPUTS[:1] if p["mode"] == "lockstep" else OUTPUTS
+        self._order = tuple(enumerate(OUTPUTS))
+        if p["mode"] == "lockstep":
+            self._order = self._order[1:] + self._order[:1]
 
     def apply_parameter(self, name: str, value: Any) -> None:
         if name.startswith("reference."):
@@ -98,9 +100,9 @@ class GNNCController(LoopNode):
         w = self.controller.step(x_d, y)
         ctrl = self.controller
         # NaN for a controller without a sliding surface (PID), as the simulator records it.
-        values = dict(zip(OUTPUTS, (w, x_d, y - x_d, getattr(ctrl, "s", math.nan), getattr(ctrl, "m", math.nan))))
-        for name in self._order:
-            self._publish(name, values[name])
+        values = (w, x_d, y - x_d, getattr(ctrl, "s", math.nan), getattr(ctrl, "m", math.nan))
+        for i, name in self._order:
+            self._publish(name, values[i])
 
     def _publish(self, name: str, value: float) -> None:
         self._last[name] = value = float(value)

@@ -59,11 +59,11 @@ def bench_simulator(configs: list[Path], duration: float = 20.0, repeats: int = 
             start = time.perf_counter()
             steps = loop.run(duration=duration).steps
             walls.append(time.perf_counter() - start)
-        speeds = sorted(steps * loop.ts / wall for wall in walls)
-        wall = sorted(walls)[len(walls) // 2]
+        walls.sort()
+        wall, simulated = walls[len(walls) // 2], steps * loop.ts
         rows.append({"case": f"simulator {path.stem}", "steps": steps, "wall_time_s": wall,
-                     "x_real_time": speeds[len(speeds) // 2], "x_real_time_min": speeds[0],
-                     "x_real_time_max": speeds[-1], "us_per_step": wall / steps * 1e6})
+                     "x_real_time": simulated / wall, "x_real_time_min": simulated / walls[-1],
+                     "x_real_time_max": simulated / walls[0], "us_per_step": wall / steps * 1e6})
     return rows
 
 

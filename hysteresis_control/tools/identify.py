@@ -44,7 +44,13 @@ def moving_span(u: np.ndarray) -> slice:
 
 def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, variant: str = "fixed",
              passes: int = 2, period: float | None = None) -> tuple[dict[str, Any], dict]:
-    """Identifier metric, fitted Duhem parameters and a trained compensator state from data."""
+    """Identifier metric, fitted Duhem parameters and a trained compensator state from data.
+
+    ``period`` is the reference's (the metric's window is its last one); ``None`` takes the
+    command's own dominant period over the span where it moves, as an excitation has no
+    reference, and a command without one is judged on its last fifth.
+    """
+    from hysteresis_control.bag.loop_metrics import dominant_period
     from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator, compensate
     from hysteresis_control.core.drnn import DRNNIdentifier
     from hysteresis_control.core.hysteresis import DuhemHysteresis
@@ -66,6 +72,8 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
     # experiment's recording goes on while the actuator rests, and a rest is no test.
     moving = moving_span(u)
     end, length = moving.stop, moving.stop - moving.start
+    if period is None:
+        period = dominant_period(u[moving], ts)
     tail = round(period / ts) if period and length * ts >= 3 * period else max(1, length // 5)
     window = slice(end - tail, end)
     v_range = float(np.ptp(v[moving])) or 1.0
@@ -111,10 +119,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {args.bag}: needs both 'u' and 'v' topics to identify the actuator", file=sys.stderr)
         return 2
     ts = sample_time(bag)
-    # An experiment's excitation has no reference topic: its own period is the one.
     reference = signal(bag, "reference")
-    cycle = reference if reference is not None else u[moving_span(u)]
-    period = dominant_period(cycle, ts)
+    period = dominant_period(reference, ts) if reference is not None else None
     try:
         report, state = identify(u, v, w, ts, args.variant, args.passes, period)
     except ValueError as exc:
