@@ -249,9 +249,66 @@ class SlopeEstimator:
 # Layout of the DRNNC's parameter vector ``par`` and state vector ``st`` (one numba call per step).
 (_P_MODEL_A, _P_MODEL_C, _P_MODEL_B1, _P_USE_MODEL, _P_ANTICIPATE, _P_SAFETY, _P_MU, _P_EPS,
  _P_DU_MAX, _P_LIMIT, _P_CMD_LIMIT, _P_BIAS, _P_RLS_LAM, _P_RLS_DU_REF, _P_RLS_DU_MIN, _P_RLS_P_COV,
- _P_SIZE) = range(17)
+ _P_DIV_RESIDUAL, _P_DIV_STEPS, _P_SIZE) = range(19)
+# st[:_S_SIZE] is the step memory a checkpoint keeps; the _R_ slots after it are the run-away
+# monitor's statistics of this run, which reset() clears and a checkpoint does not carry.
 (_S_U1, _S_U2, _S_V1, _S_V2, _S_W0, _S_W1, _S_W2, _S_FRESH, _S_LATCHED, _S_BRANCH, _S_YS,
  _S_ETA, _S_WMAX, _S_SIZE) = range(14)
+(_R_W, _R_W_MIN, _R_W_MAX, _R_V_MIN, _R_V_MAX, _R_N_LARGE, _R_PEAK, _R_U_APPLIED, _R_STEPPED,
+ _R_RESIDUAL, _ST_LEN) = range(_S_SIZE, _S_SIZE + 11)
+#: Run-away codes of :func:`_monitor` (0: none).
+_RUNAWAY_RESIDUAL, _RUNAWAY_WEIGHT, _RUNAWAY_COMMAND = 1, 2, 3
+
+
+@njit(cache=True)
+def _take_v(st, v, u, has_u):
+    """Store the measured v(k) (and the applied u(k) if ``has_u``); True if step(k) made the
+    command that produced it, i.e. e(k) = w(k) − v(k) is a learning sample (then in st)."""
+    st[_S_V2], st[_S_V1] = st[_S_V1], v
+    stepped = st[_R_STEPPED] != 0.0
+    if has_u:
+        st[_S_U2], st[_S_U1] = st[_R_U_APPLIED], u
+        st[_R_U_APPLIED] = u
+    elif not stepped:    # no command of ours produced this v: not a slope sample
+        st[_S_V2], st[_S_FRESH] = v, 0.0
+        return False
+    st[_S_FRESH] = 1.0
+    if not stepped:
+        return False
+    st[_R_STEPPED] = 0.0
+    st[_R_RESIDUAL] = st[_R_W] - v
+    return True
+
+
+@njit(cache=True)
+def _monitor(st, par, v, weight_max):
+    """Run-away test (:meth:`DRNNCompensator._runaway_reason`) on e(k) = st[_R_RESIDUAL]: the code of
+    the first sign that holds (_RUNAWAY_*), or 0."""
+    if v < st[_R_V_MIN]:
+        st[_R_V_MIN] = v
+    if v > st[_R_V_MAX]:
+        st[_R_V_MAX] = v
+    span_w = st[_R_W_MAX] - st[_R_W_MIN]
+    scale = max(min(span_w, st[_R_V_MAX] - st[_R_V_MIN]), 1e-3)
+    if span_w > 1e-3 and abs(st[_R_RESIDUAL]) > par[_P_DIV_RESIDUAL] * scale:
+        st[_R_N_LARGE] += 1.0
+    else:
+        st[_R_N_LARGE] = 0.0
+    if st[_R_N_LARGE] > par[_P_DIV_STEPS]:
+        return _RUNAWAY_RESIDUAL
+    if max(st[_R_PEAK], weight_max) >= par[_P_LIMIT]:
+        return _RUNAWAY_WEIGHT
+    if abs(st[_S_U1]) >= par[_P_CMD_LIMIT]:
+        return _RUNAWAY_COMMAND
+    return 0
+
+
+@njit(cache=True)
+def _normalised_learn(st, par, v, u, has_u):
+    """learn(v) of the normalised rule (its adaptation is in the step): the run-away code."""
+    if not _take_v(st, v, u, has_u):
+        return 0
+    return _monitor(st, par, v, st[_S_WMAX])
 
 
 @njit(cache=True)
@@ -262,6 +319,11 @@ def _normalised_step(W_I, W_o, X, S, Q, p, P, par, st, w):
     last measured move, the branch solver gives δu* for the target w(k) itself, and the
     weights move along ∂O/∂W so that O(k) = u(k−1) + δu* to first order.
     """
+    st[_R_W] = w
+    if w < st[_R_W_MIN]:
+        st[_R_W_MIN] = w
+    if w > st[_R_W_MAX]:
+        st[_R_W_MAX] = w
     u1, u2, v1, v2 = st[_S_U1], st[_S_U2], st[_S_V1], st[_S_V2]
     if st[_S_FRESH] != 0.0:
         rls_update(p, P, u1 - u2, u2, v2, v1 - v2, par[_P_RLS_LAM], par[_P_RLS_DU_REF],
@@ -294,7 +356,9 @@ def _normalised_step(W_I, W_o, X, S, Q, p, P, par, st, w):
     o = drnn_forward(W_I, W_o, X, S, Q, inp)
     go, gi = drnn_grad_norm_sq(W_o, X, Q, True)
     eta = normalised_rate(par[_P_MU], go + gi, 1.0, par[_P_EPS])   # y_s folded into δu*
+    before = st[_S_WMAX]     # a weight on the bound counts even if this step leaves it
     st[_S_WMAX] = drnn_update(W_I, W_o, X, Q, u1 + du - o, eta, eta, True, par[_P_LIMIT])
+    st[_R_PEAK] = max(before, st[_S_WMAX])
     X[:] = X0
     Q[:] = Q0
     o = drnn_forward(W_I, W_o, X, S, Q, inp)
@@ -303,6 +367,7 @@ def _normalised_step(W_I, W_o, X, S, Q, p, P, par, st, w):
     st[_S_U2], st[_S_U1], st[_S_FRESH] = u1, u, 0.0
     st[_S_LATCHED] = 1.0 if latched else 0.0
     st[_S_BRANCH], st[_S_YS], st[_S_ETA] = code, slope, eta
+    st[_R_STEPPED] = 1.0
     return o, u
 
 
@@ -338,7 +403,7 @@ class DRNNCompensator(Compensator):
     command_limit : float
         |u| is clipped to this, command units, > 0.
     diverge_residual, diverge_steps : float, int
-        Run-away test, see :meth:`_check`.
+        Run-away test, see :meth:`_runaway_reason`.
     """
 
     name = "drnn"
@@ -377,11 +442,11 @@ class DRNNCompensator(Compensator):
         self._par[_P_LIMIT] = float(weight_limit)
         self.anticipate, self.safety, self.mu = anticipate, safety, mu
         self.du_max, self.command_limit = du_max, command_limit
-        self.diverge_residual, self.diverge_steps = float(diverge_residual), int(diverge_steps)
+        self.diverge_residual, self.diverge_steps = diverge_residual, diverge_steps
         self.net = DiagonalRecurrentNet(3, n_hidden, init_weight, weight_limit=weight_limit)
         self.slopes = sl = SlopeEstimator()
         self._par[_P_RLS_LAM:_P_RLS_P_COV + 1] = sl.lam, sl.du_ref, sl.du_min, sl.p_cov
-        self._st = np.zeros(_S_SIZE)
+        self._st = np.zeros(_ST_LEN)
         self.reset()
 
     # -- live parameters (``drnn.mu`` etc. may change while the loop runs): kept in the kernel's vector
@@ -398,6 +463,8 @@ class DRNNCompensator(Compensator):
     anticipate = _live(_P_ANTICIPATE, bool, "reverse early before a turning point of w")
     du_max = _live(_P_DU_MAX, doc="largest per-step command correction")
     command_limit = _live(_P_CMD_LIMIT, doc="|u| is clipped to this")
+    diverge_residual = _live(_P_DIV_RESIDUAL, doc="run-away test: residual fraction of the range")
+    diverge_steps = _live(_P_DIV_STEPS, int, "run-away test: consecutive steps above it")
     bias = _live(_P_BIAS, doc="bias input")
     del _live
 
@@ -415,21 +482,22 @@ class DRNNCompensator(Compensator):
     def reset(self) -> None:
         self.net.reset()
         self.slopes.reset()
-        self._st[:] = 0.0
-        self._st[_S_W0:_S_W2 + 1] = math.nan   # no history of w: no turning-point prediction yet
-        self._st[_S_YS] = 1.0
-        self.w = 0.0
-        self.residual = 0.0
+        st = self._st
+        st[:] = 0.0
+        st[_S_W0:_S_W2 + 1] = math.nan   # no history of w: no turning-point prediction yet
+        st[_S_YS] = 1.0
+        st[_S_WMAX] = self.net.max_abs_weight
+        st[_R_W_MIN] = st[_R_V_MIN] = math.inf
+        st[_R_W_MAX] = st[_R_V_MAX] = -math.inf
         self.theta_run = 1.0
-        self.w_min, self.w_max = math.inf, -math.inf
-        self.v_min, self.v_max = math.inf, -math.inf
         self.diverged = False
         self.diverge_reason = ""
         self.n_nonfinite = 0
-        self.n_large = 0
-        self._weight_peak = 0.0
-        self._stepped = False
-        self._u_applied = 0.0
+
+    @property
+    def residual(self) -> float:
+        """e(k) = w(k) − v(k) of the last learned step."""
+        return self._st.item(_R_RESIDUAL)
 
     def step(self, w: float) -> float:
         """u(k) for w(k) (normalised rule: the net is adapted first, see the module docstring)."""
@@ -437,34 +505,30 @@ class DRNNCompensator(Compensator):
         st = self._st
         if not math.isfinite(w):
             self.n_nonfinite += 1
-            self._stepped = False
+            st[_R_STEPPED] = 0.0
             return st.item(_S_U1)
-        self.w = w
-        if w < self.w_min:
-            self.w_min = w
-        if w > self.w_max:
-            self.w_max = w
-        net, sl = self.net, self.slopes
+        net = self.net
         if self.learning_rule == "thesis":
+            st[_R_W], st[_R_W_MIN], st[_R_W_MAX] = w, min(w, st.item(_R_W_MIN)), max(w, st.item(_R_W_MAX))
+            st[_R_STEPPED] = 1.0
             inp = net.I
             inp[0], inp[1], inp[2] = w, st.item(_S_V1), self.bias
             o = drnn_forward(net.W_I, net.W_o, net.X, net.S, net.Q, inp)
             u = min(self.command_limit, max(-self.command_limit, o))
             st[_S_U2], st[_S_U1] = st[_S_U1], u
         else:
-            before = net.max_abs_weight     # a weight on the bound counts even if this step leaves it
+            sl = self.slopes
             o, u = _normalised_step(net.W_I, net.W_o, net.X, net.S, net.Q, sl.p, sl.P, self._par, st, w)
             net.max_abs_weight = st.item(_S_WMAX)
-            self._weight_peak = max(before, net.max_abs_weight)
         if not math.isfinite(o):     # cannot happen with bounded weights; never pass it on
             net.reset_state()
+            st[_S_WMAX] = net.max_abs_weight
             self.n_nonfinite += 1
             self._diverge(f"non-finite net output {o!r}")
-            self._stepped = False
+            st[_R_STEPPED] = 0.0
             st[_S_U1] = st[_S_U2]
             return st.item(_S_U1)
         net.output = o
-        self._stepped = True
         return u
 
     def learn(self, v: float, u: float | None = None) -> None:
@@ -479,57 +543,43 @@ class DRNNCompensator(Compensator):
         if not math.isfinite(v):
             self.n_nonfinite += 1
             return
+        has_u = u is not None and math.isfinite(u)
+        u = float(u) if has_u else 0.0
         st = self._st
-        st[_S_V2], st[_S_V1] = st[_S_V1], v
-        if u is not None and math.isfinite(u):
-            st[_S_U2], st[_S_U1] = self._u_applied, u
-            self._u_applied = float(u)
-        elif not self._stepped:    # no command of ours produced this v: not a slope sample
-            st[_S_V2], st[_S_FRESH] = v, 0.0
-            return
-        st[_S_FRESH] = 1.0
-        if not self._stepped:
-            return
-        self._stepped = False
-        e = self.w - v
-        self.residual = e
-        if self.learning_rule == "thesis":
-            self.theta_run = max(self.theta_run, abs(self.w), abs(v), abs(st.item(_S_U1)))
+        if self.learning_rule != "thesis":
+            code = _normalised_learn(st, self._par, v, u, has_u)
+        elif _take_v(st, v, u, has_u):
+            w = st.item(_R_W)
+            self.theta_run = max(self.theta_run, abs(w), abs(v), abs(st.item(_S_U1)))
             theta = self.theta_fixed if self.theta_fixed is not None else self.theta_run
             eta = lr_compensator_thesis(self.net.n_inputs, self.net.n_hidden, theta, self.omega)[2]  # (5.33)
             st[_S_ETA] = eta
-            self.net.update(e, eta, eta)                                                          # (5.34a/b)
-        self._check(e, v)
+            self.net.update(w - v, eta, eta)                                                      # (5.34a/b)
+            code = _monitor(st, self._par, v, self.net.max_abs_weight)
+        else:
+            code = 0
+        if code:
+            self._diverge(self._runaway_reason(code))
 
-    def _check(self, e: float, v: float) -> None:
-        """Raise the sticky ``diverged`` flag on a run-away.
+    def _runaway_reason(self, code: int) -> str:
+        """The run-away test (:func:`_monitor`) and why it raised ``diverged``.
 
-        Three signs: a weight on its projection bound; u on ``command_limit``; or |e| above
-        ``diverge_residual`` × min(range of w, range of the achieved v) for more than
-        ``diverge_steps`` consecutive steps (counted once w has moved by 1e-3). The smaller
-        range is the scale: a controller that winds up behind a compensator that has lost
-        the actuator inflates the range of w with the very error it should reveal (example
-        7.3 before the fix: |w − v| of 4e10 stayed below half the range of w), and a stuck
+        Three signs: |e| above ``diverge_residual`` × min(range of w, range of the achieved
+        v) for more than ``diverge_steps`` consecutive steps (counted once w has moved by
+        1e-3); a weight on its projection bound; or u on ``command_limit``. The smaller range
+        is the scale: a controller that winds up behind a compensator that has lost the
+        actuator inflates the range of w with the very error it should reveal (example 7.3
+        before the fix: |w − v| of 4e10 stayed below half the range of w), and a stuck
         actuator has no range of v at all.
         """
-        if v < self.v_min:
-            self.v_min = v
-        if v > self.v_max:
-            self.v_max = v
-        span_w = self.w_max - self.w_min
-        scale = max(min(span_w, self.v_max - self.v_min), 1e-3)
-        if span_w > 1e-3 and abs(e) > self.diverge_residual * scale:
-            self.n_large += 1
-        else:
-            self.n_large = 0
-        peak = max(self._weight_peak, self.net.max_abs_weight)
-        if self.n_large > self.diverge_steps:
-            self._diverge(f"|w − v| = {abs(e):.3g} above {self.diverge_residual:g} × {scale:.3g} "
-                          f"for {self.n_large} steps")
-        elif peak >= self.net.weight_limit:
-            self._diverge(f"a weight reached its bound {self.net.weight_limit:g}")
-        elif abs(self._st.item(_S_U1)) >= self.command_limit:
-            self._diverge(f"u = {self._st.item(_S_U1):.3g} on the command limit {self.command_limit:g}")
+        st = self._st
+        if code == _RUNAWAY_RESIDUAL:
+            scale = max(min(st[_R_W_MAX] - st[_R_W_MIN], st[_R_V_MAX] - st[_R_V_MIN]), 1e-3)
+            return (f"|w − v| = {abs(st[_R_RESIDUAL]):.3g} above {self.diverge_residual:g} × "
+                    f"{scale:.3g} for {int(st[_R_N_LARGE])} steps")
+        if code == _RUNAWAY_WEIGHT:
+            return f"a weight reached its bound {self.net.weight_limit:g}"
+        return f"u = {st[_S_U1]:.3g} on the command limit {self.command_limit:g}"
 
     def _diverge(self, reason: str) -> None:
         self.diverged = True
@@ -546,7 +596,8 @@ class DRNNCompensator(Compensator):
     def state_dict(self) -> dict:
         """Weights, recurrent state, slope estimate and the step memory as float64 arrays."""
         d = {k: np.asarray(x) for k, x in self.net.state_dict().items()}
-        d.update(slope_p=self.slopes.p.copy(), slope_P=self.slopes.P.copy(), memory=self._st.copy())
+        d.update(slope_p=self.slopes.p.copy(), slope_P=self.slopes.P.copy(),
+                 memory=self._st[:_S_SIZE].copy())
         return d
 
     def load_state_dict(self, state: dict) -> None:
@@ -557,13 +608,14 @@ class DRNNCompensator(Compensator):
         if p.shape != (3,) or P.shape != (3, 3) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(P))):
             raise ValueError(f"slope estimator state needs finite slope_p (3,) and slope_P (3, 3), "
                              f"got {p.shape} and {P.shape}")
-        mem = np.array(state.get("memory", self._st), dtype=float)
+        mem = np.array(state.get("memory", self._st[:_S_SIZE]), dtype=float)
         if mem.shape != (_S_SIZE,) or not np.all(np.isfinite(mem[:_S_W0])):
             raise ValueError(f"memory must be a finite ({_S_SIZE},) array, got shape {mem.shape}")
         self.slopes.p, self.slopes.P = p, P
         self.net.max_abs_weight = self.net.weight_norm()
-        self._st[:] = mem
-        self._u_applied = mem.item(_S_U1)
+        self._st[:_S_SIZE] = mem
+        self._st[_S_WMAX] = self.net.max_abs_weight
+        self._st[_R_U_APPLIED] = mem.item(_S_U1)
 
 
 def compensate(compensator: Compensator, actuator, w) -> tuple[np.ndarray, np.ndarray]:

@@ -54,9 +54,29 @@ class HystereticActuator:
         self.slew_limit = float(slew_limit)
         self.u_applied = 0.0
 
+    # The limits are kept as plain floats too: a Limits.clamp call per sample was a tenth of
+    # the simulator's step.
+    @property
+    def command_limits(self) -> Limits:
+        """Limits on u, applied before the model sees it (may be replaced while running)."""
+        return self._command_limits
+
+    @command_limits.setter
+    def command_limits(self, limits: Limits) -> None:
+        self._command_limits, self._u_low, self._u_high = limits, limits.low, limits.high
+
+    @property
+    def output_limits(self) -> Limits:
+        """Limits on v (a saturating stage)."""
+        return self._output_limits
+
+    @output_limits.setter
+    def output_limits(self, limits: Limits) -> None:
+        self._output_limits, self._v_low, self._v_high = limits, limits.low, limits.high
+
     def step(self, u: float) -> float:
         """Apply command u(k) (clamped to the limits) and return the actuator output v(k)."""
-        u = self.command_limits.clamp(float(u))
+        u = min(self._u_high, max(self._u_low, float(u)))
         last, slew = self.u_applied, self.slew_limit
         u = min(last + slew, max(last - slew, u))
         self.u_applied = u
@@ -120,10 +140,10 @@ class DuhemHysteresis(HystereticActuator):
         return self.alpha * math.copysign(1.0, du_sign) * (self.c * self.u_prev - self.v_prev) + self.b1
 
     def _advance(self, u: float) -> float:
-        du = u - self.u_prev
-        v = (self.v_prev + self.alpha * abs(du) * (self.c * self.u_prev - self.v_prev)
-             + self.b1 * du)
-        v = self.output_limits.clamp(v)
+        u_prev, v_prev = self.u_prev, self.v_prev
+        du = u - u_prev
+        v = v_prev + self.alpha * abs(du) * (self.c * u_prev - v_prev) + self.b1 * du
+        v = min(self._v_high, max(self._v_low, v))
         self.u_prev, self.v_prev = u, v
         return v
 
@@ -173,7 +193,7 @@ class Backlash(HystereticActuator):
     def _advance(self, u: float) -> float:
         half = 0.5 * self.width
         v = max(self.slope * (u - half), min(self.slope * (u + half), self.v_prev))
-        v = self.output_limits.clamp(v)
+        v = min(self._v_high, max(self._v_low, v))
         self.v_prev = v
         return v
 

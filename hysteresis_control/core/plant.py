@@ -10,8 +10,34 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 __all__ = ["DiscreteTransferFunction", "EXAMPLE_PLANTS"]
+
+
+@njit(cache=True)
+def _difference_equation(buf, nb, na, nv, v):
+    """y(k+1) of the class's difference equation; shifts v(k) and y(k+1) into the histories.
+
+    ``buf`` = [b_0 … b_m, a_1 … a_n, v(k) … v(k−nv+1), y(k) … y(k−n+1)]: one array, because
+    each array argument of a numba call costs as much as this whole sum.
+    """
+    vo = nb + na
+    yo = vo + nv
+    for i in range(nv - 1, 0, -1):
+        buf[vo + i] = buf[vo + i - 1]
+    buf[vo] = v
+    vd = vo + nv - nb          # v(k+1-d-j) sits at vd + j
+    acc = 0.0
+    for j in range(nb):
+        acc += buf[j] * buf[vd + j]
+    for i in range(na):
+        acc -= buf[nb + i] * buf[yo + i]
+    for i in range(na - 1, 0, -1):
+        buf[yo + i] = buf[yo + i - 1]
+    if na:
+        buf[yo] = acc
+    return acc
 
 
 class DiscreteTransferFunction:
@@ -74,27 +100,17 @@ class DiscreteTransferFunction:
         return len(self.a)
 
     def reset(self) -> None:
-        # Plain lists, newest first: at these lengths (2–4) insert/pop beat a deque's indexing.
-        self._y = [self.y0] * max(len(self.a), 1)        # _y[i] = y(k-i)
-        self._v = [0.0] * (self.delay - 1 + len(self.b))  # _v[i] = v(k-i) once v(k) is in
-        self._v_window = slice(self.delay - 1, None)
+        nb, na = len(self.b), len(self.a)
+        self._sizes = (nb, na, self.delay - 1 + nb)
+        # coefficients, then v(k-i) (zero: no past input), then y(k-i) = y0
+        self._buf = np.concatenate((self.b, self.a, np.zeros(self._sizes[2]), np.full(na, self.y0)))
         self.output = self.y0
 
     def step(self, v: float) -> float:
-        """Apply v(k); return y(k+1)."""
-        vh, yh = self._v, self._y
-        vh.pop()
-        vh.insert(0, float(v))
-        # y(k+1) = sum b_j v(k+1-d-j) - sum a_i y(k+1-i), summed in this order
-        acc = 0.0
-        for bj, vj in zip(self.b, vh[self._v_window]):
-            acc += bj * vj
-        for ai, yi in zip(self.a, yh):
-            acc -= ai * yi
-        yh.pop()
-        yh.insert(0, acc)
-        self.output = acc
-        return acc
+        """Apply v(k); return y(k+1) = Σ b_j v(k+1−d−j) − Σ a_i y(k+1−i), summed in this order."""
+        nb, na, nv = self._sizes
+        self.output = y = _difference_equation(self._buf, nb, na, nv, float(v))
+        return y
 
 
 #: The plants of chapter 7 as (numerator, denominator, delay, gain).

@@ -56,6 +56,14 @@ def test_command_limits_and_slew_limit_bound_what_the_model_sees():
         Limits(1.0, -1.0)
 
 
+def test_limits_replaced_while_running_hold_from_the_next_sample():
+    act = DuhemHysteresis()
+    act.step(0.5)
+    act.command_limits = Limits(-0.2, 0.2)       # as the node applies a live parameter
+    act.output_limits = Limits(-0.1, 0.1)
+    assert act.step(0.5) == 0.1 and act.u_prev == 0.2
+
+
 def test_backlash_dead_band_and_contact():
     bl = Backlash(width=0.2, slope=2.0)
     # Inside the gap the output does not move; beyond it, it follows with the slope.

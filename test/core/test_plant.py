@@ -19,6 +19,15 @@ def test_example_plants_equal_lfilter(name):
     assert np.max(np.abs(y_next[:-1] - expected[1:])) <= 1e-8 * np.max(np.abs(expected))
 
 
+@pytest.mark.parametrize("num, den, delay", [([0.5, -0.2, 0.1], [1.0, -0.9], 3),   # longer delay
+                                             ([0.25, 0.5], [1.0], 2)])             # FIR: no poles
+def test_delays_and_fir_plants_equal_lfilter(num, den, delay):
+    plant = DiscreteTransferFunction(num, den, delay)
+    v = np.cos(np.arange(200) * 0.05)
+    y_next = np.array([plant.step(x) for x in v])
+    np.testing.assert_allclose(y_next[:-1], lfilter(np.r_[np.zeros(delay), num], den, v)[1:], atol=1e-12)
+
+
 def test_second_order_plant_has_the_unstable_pole_of_its_denominator():
     poles = np.roots(EXAMPLE_PLANTS["second_order"][1])
     assert max(abs(poles)) == pytest.approx(1.00257, abs=1e-4)
