@@ -23,9 +23,10 @@ metadata_json : string
     stored in the bag's ``custom_data`` and ``/run_info``.
 
 Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on the 2-core machine: taking in
-batches costs 10–14 % of a core, a callback per message 17 % on rclpy's EventsExecutor (the
-recorder's executor before), and its SingleThreadedExecutor fell behind until keep-last
-queues overflowed.
+batches costs 8–10 % of a core (about half of it Fast DDS's receive thread, and 2.4 µs per
+message rclpy's take), a callback per message 17 % on rclpy's EventsExecutor (the recorder's
+executor before), and its SingleThreadedExecutor fell behind until keep-last queues
+overflowed.
 
 On SIGINT or SIGTERM the recorder stops, takes what is already queued in its
 subscriptions, then closes the bag (metadata.yaml + MCAP summary). QoS: reliable,
@@ -37,6 +38,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import operator
 import sys
 import time
 from bisect import bisect_right
@@ -63,8 +65,10 @@ from hysteresis_control.nodes.shutdown import stop_on_signals
 __all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
 
 DEFAULT_TOPICS = (*LOOP_TOPICS, APPLIED_TOPIC, LOOP_STATS_TOPIC, CLOCK_TOPIC)
-POLL_PERIOD_S = 0.005
-"""The recorder takes its subscriptions' messages this often."""
+POLL_PERIOD_S = 0.02
+"""The recorder takes its subscriptions' messages this often. Each poll costs a wake-up and a
+take on every subscription: at 5 ms the recorder cost 9.0–10.6 % of a core, at 20 ms
+7.5–10.3 % (interleaved pairs, benchmarks/bench_bag.py)."""
 SERVICE_PERIOD_S = 0.05
 """…and serves its parameter services this often."""
 SETTLE_NS = 1_000_000
@@ -73,6 +77,7 @@ DRAIN_IDLE_S = 0.05
 """After a stop signal, the bag closes once no message arrived for this long…"""
 DRAIN_LIMIT_S = 2.0
 """…or after this long, if publishers are still running."""
+_ORDER_STAMP = operator.itemgetter(0)   # of a batch's (stamp, connection, data)
 
 
 def message_class(msgtype: str) -> type:
@@ -175,8 +180,8 @@ class BagRecorder(Node):
                 while (message := take(msgtype, True)) is not None:
                     batch.append((message[1][order], connection, message[0]))
         taken += len(batch)
-        batch.sort(key=_order_stamp)
-        ready = bisect_right(batch, cutoff, key=_order_stamp)
+        batch.sort(key=_ORDER_STAMP)
+        ready = bisect_right(batch, cutoff, key=_ORDER_STAMP)
         records = self._sim_stamped(batch[:ready]) if self._sim_time else batch[:ready]
         self._bag.write_many(records)
         self.received += len(records)
@@ -241,10 +246,6 @@ class ClockHistory:
         once older ones were dropped."""
         i = bisect_right(self._published, published_ns) - 1
         return self._clock[i] if i >= 0 else self._before_first
-
-
-def _order_stamp(item: tuple[int, Any, bytes]) -> int:
-    return item[0]
 
 
 def main(args: list[str] | None = None) -> int:
