@@ -187,25 +187,43 @@ def duhem_branch_step(d: float, z: float, alpha: float, c: float, b1: float, tra
 # ----------------------------------------------------------------------------- slope estimator
 @njit(cache=True)
 def rls_update(p, P, du, u_prev, v_prev, dv, lam, du_ref, du_min, p_cov):
-    """One RLS step (in place) on Δv = p1|Δu|u(k−1) − p2|Δu|v(k−1) + p3Δu; False if skipped."""
+    r"""One RLS step (in place) on Δv = p1|Δu|u(k−1) − p2|Δu|v(k−1) + p3Δu; False if skipped.
+
+    With the regressor φ = (|Δu|u(k−1), −|Δu|v(k−1), Δu)/du_ref:
+
+    .. math::
+
+        k = \frac{Pφ}{λ + φ^T Pφ},\quad p \leftarrow p + k\,(Δv/du_{ref} − φ^T p),\quad
+        P \leftarrow \mathrm{sym}\bigl((P − k\,(Pφ)^T)/λ\bigr)
+
+    and P scaled down to trace 3·p_cov when it grows beyond (wind-up under poor excitation).
+    Written out for the three parameters: numpy's 3-vector algebra (a dozen temporaries and
+    three BLAS calls) cost more than the rest of the compensator's step.
+    """
     if not abs(du) >= du_min or not math.isfinite(dv):
         return False
     a = abs(du) / du_ref
-    phi = np.array([a * u_prev, -a * v_prev, du / du_ref])
-    Pphi = P @ phi
-    den = lam + phi @ Pphi
-    err = dv / du_ref - phi @ p
-    k = Pphi / den
-    p_new = p + k * err
-    if not np.all(np.isfinite(p_new)):
+    f0, f1, f2 = a * u_prev, -a * v_prev, du / du_ref
+    g0 = P[0, 0] * f0 + P[0, 1] * f1 + P[0, 2] * f2      # g = Pφ
+    g1 = P[1, 0] * f0 + P[1, 1] * f1 + P[1, 2] * f2
+    g2 = P[2, 0] * f0 + P[2, 1] * f1 + P[2, 2] * f2
+    den = lam + (f0 * g0 + f1 * g1 + f2 * g2)
+    err = dv / du_ref - (f0 * p[0] + f1 * p[1] + f2 * p[2])
+    k0, k1, k2 = g0 / den, g1 / den, g2 / den
+    p0, p1, p2 = p[0] + k0 * err, p[1] + k1 * err, p[2] + k2 * err
+    if not (math.isfinite(p0) and math.isfinite(p1) and math.isfinite(p2)):
         return False
-    p[:] = p_new
-    Pn = (P - np.outer(k, Pphi)) / lam
-    Pn = 0.5 * (Pn + Pn.T)
-    tr = np.trace(Pn)
-    if tr > 3.0 * p_cov:     # bound P against wind-up under poor excitation
-        Pn *= 3.0 * p_cov / tr
-    P[:, :] = Pn
+    p[0], p[1], p[2] = p0, p1, p2
+    k, g = (k0, k1, k2), (g0, g1, g2)
+    for i in range(3):
+        for j in range(i, 3):
+            P[i, j] = P[j, i] = 0.5 * ((P[i, j] - k[i] * g[j]) / lam + (P[j, i] - k[j] * g[i]) / lam)
+    tr = P[0, 0] + P[1, 1] + P[2, 2]
+    if tr > 3.0 * p_cov:
+        scale = 3.0 * p_cov / tr
+        for i in range(3):
+            for j in range(3):
+                P[i, j] *= scale
     return True
 
 

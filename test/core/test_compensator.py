@@ -176,6 +176,28 @@ def test_slope_estimator_identifies_duhem_parameters():
     assert (a, c, b1) == pytest.approx((1.0, 3.1635, 0.345), rel=1e-3)
 
 
+def test_rls_step_equals_the_textbook_matrix_form():
+    rng = np.random.default_rng(3)
+    est = SlopeEstimator(p_cov=10.0, lam=0.95)
+    p, P = est.p.copy(), est.P.copy()
+    bounded = 0
+    for k in range(600):
+        du, u_prev, v_prev, dv = rng.normal(scale=(1e-3, 1.0, 3.0, 3e-3))
+        if k >= 300:        # excitation of p3 only: P winds up along p1, p2 until the bound
+            u_prev = v_prev = 0.0
+        est.update(du, u_prev, v_prev, dv)
+        phi = np.array([abs(du) * u_prev, -abs(du) * v_prev, du]) / est.du_ref
+        gain = P @ phi / (est.lam + phi @ P @ phi)
+        p = p + gain * (dv / est.du_ref - phi @ p)
+        P = (P - np.outer(gain, phi @ P)) / est.lam
+        P = 0.5 * (P + P.T)
+        bounded += np.trace(P) > 3.0 * est.p_cov
+        P *= min(1.0, 3.0 * est.p_cov / np.trace(P))
+        np.testing.assert_allclose(est.p, p, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(est.P, P, rtol=1e-9, atol=1e-9)
+    assert bounded > 100 and np.trace(est.P) <= 3.0 * est.p_cov * (1 + 1e-12)
+
+
 def test_bad_arguments():
     with pytest.raises(ValueError):
         DRNNCompensator(learning_rule="bogus")
