@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 __all__ = [
     "Limits",
@@ -37,25 +38,57 @@ class Limits:
         return min(self.high, max(self.low, x))
 
 
+# The shell's state vector: command limits, slew limit, the last applied command, output
+# limits; a model's own slots follow. One array, since a numba call costs per array argument.
+_U_LOW, _U_HIGH, _SLEW, _U_APPLIED, _V_LOW, _V_HIGH, _SHELL = range(7)
+
+
+@njit(cache=True)
+def _guard(x, u):
+    """The command the model sees: u clamped to the command limits, then to the slew limit
+    around the last applied command, which it becomes."""
+    u = min(x[_U_HIGH], max(x[_U_LOW], u))
+    last, slew = x[_U_APPLIED], x[_SLEW]
+    u = min(last + slew, max(last - slew, u))
+    x[_U_APPLIED] = u
+    return u
+
+
+def _slot(index: int, doc: str) -> property:
+    def get(self) -> float:
+        return self._x.item(index)
+
+    def set_(self, value: float) -> None:
+        self._x[index] = value
+    return property(get, set_, doc=doc)
+
+
 class HystereticActuator:
-    """Common shell: command limits, a slew limit and output limits around a model's ``_advance``.
+    """Common shell: command limits, a slew limit and output limits around a model.
 
     ``slew_limit`` bounds |u(k) − u(k−1)| as a drive amplifier's slew rate does; it also
     keeps the forward-difference Duhem model (4.2) inside its stability region
     α|Δu| < 2, beyond which the discrete model (not the physics) diverges.
+
+    A model implements ``_advance(u)`` on the guarded command, or overrides :meth:`step`
+    with a numba kernel that calls :func:`_guard` first (:class:`DuhemHysteresis`, on the
+    simulator's hot path). Its own state lives in ``_x`` after the shell's slots.
     """
+
+    _model_slots = 0
 
     def __init__(self, command_limits: Limits | None = None,
                  output_limits: Limits | None = None, slew_limit: float = math.inf) -> None:
         if not slew_limit > 0.0:
             raise ValueError(f"slew_limit must be > 0, got {slew_limit}")
+        self._x = np.zeros(_SHELL + self._model_slots)
         self.command_limits = command_limits or Limits()
         self.output_limits = output_limits or Limits()
         self.slew_limit = float(slew_limit)
-        self.u_applied = 0.0
 
-    # The limits are kept as plain floats too: a Limits.clamp call per sample was a tenth of
-    # the simulator's step.
+    slew_limit = _slot(_SLEW, "largest |u(k) − u(k−1)| (may be changed while running)")
+    u_applied = _slot(_U_APPLIED, "the last command the model saw, after the limits")
+
     @property
     def command_limits(self) -> Limits:
         """Limits on u, applied before the model sees it (may be replaced while running)."""
@@ -63,7 +96,8 @@ class HystereticActuator:
 
     @command_limits.setter
     def command_limits(self, limits: Limits) -> None:
-        self._command_limits, self._u_low, self._u_high = limits, limits.low, limits.high
+        self._command_limits = limits
+        self._x[_U_LOW], self._x[_U_HIGH] = limits.low, limits.high
 
     @property
     def output_limits(self) -> Limits:
@@ -72,25 +106,40 @@ class HystereticActuator:
 
     @output_limits.setter
     def output_limits(self, limits: Limits) -> None:
-        self._output_limits, self._v_low, self._v_high = limits, limits.low, limits.high
+        self._output_limits = limits
+        self._x[_V_LOW], self._x[_V_HIGH] = limits.low, limits.high
 
     def step(self, u: float) -> float:
         """Apply command u(k) (clamped to the limits) and return the actuator output v(k)."""
-        u = min(self._u_high, max(self._u_low, float(u)))
-        last, slew = self.u_applied, self.slew_limit
-        u = min(last + slew, max(last - slew, u))
-        self.u_applied = u
-        return self._advance(u)
+        return self._advance(_guard(self._x, float(u)))
 
     def run(self, u: np.ndarray) -> np.ndarray:
         """Map a whole command sequence, sample by sample, through :meth:`step`."""
         return np.array([self.step(x) for x in np.asarray(u, dtype=float)])
+
+    def _clamp_output(self, v: float) -> float:
+        return min(self._output_limits.high, max(self._output_limits.low, v))
 
     def _advance(self, u: float) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def reset(self) -> None:  # pragma: no cover - abstract
         raise NotImplementedError
+
+
+_ALPHA, _C, _B1, _U_PREV, _V_PREV = range(_SHELL, _SHELL + 5)
+
+
+@njit(cache=True)
+def _duhem_step(x, u):
+    """(4.2) on the guarded command; v(k) clamped to the output limits."""
+    u = _guard(x, u)
+    u_prev, v_prev = x[_U_PREV], x[_V_PREV]
+    du = u - u_prev
+    v = v_prev + x[_ALPHA] * abs(du) * (x[_C] * u_prev - v_prev) + x[_B1] * du
+    v = min(x[_V_HIGH], max(x[_V_LOW], v))
+    x[_U_PREV], x[_V_PREV] = u, v
+    return v
 
 
 class DuhemHysteresis(HystereticActuator):
@@ -116,6 +165,8 @@ class DuhemHysteresis(HystereticActuator):
     command_limits, output_limits : Limits, optional
     """
 
+    _model_slots = 5
+
     def __init__(self, alpha: float = 1.0, c: float = 3.1635, b1: float = 0.345,
                  v0: float = 0.0, u0: float = 0.0,
                  command_limits: Limits | None = None,
@@ -127,9 +178,19 @@ class DuhemHysteresis(HystereticActuator):
         self.v0, self.u0 = float(v0), float(u0)
         self.reset()
 
+    alpha = _slot(_ALPHA, "α of (4.1)")
+    c = _slot(_C, "c of (4.1)")
+    b1 = _slot(_B1, "B1 of (4.1)")
+    u_prev = _slot(_U_PREV, "u(k−1)")
+    v_prev = _slot(_V_PREV, "v(k−1)")
+
     def reset(self) -> None:
         self.u_prev = self.u_applied = self.u0
         self.v_prev = self.output_limits.clamp(self.v0)
+
+    def step(self, u: float) -> float:
+        """Apply command u(k) (clamped to the limits) and return v(k) of (4.2)."""
+        return _duhem_step(self._x, float(u))
 
     def sensitivity(self, du_sign: float) -> float:
         r"""One-sided slope :math:`\partial v(k)/\partial u(k)` of (4.2) for a move of sign ``du_sign``.
@@ -138,14 +199,6 @@ class DuhemHysteresis(HystereticActuator):
         and right after a reversal the slope of the new direction can be negative.
         """
         return self.alpha * math.copysign(1.0, du_sign) * (self.c * self.u_prev - self.v_prev) + self.b1
-
-    def _advance(self, u: float) -> float:
-        u_prev, v_prev = self.u_prev, self.v_prev
-        du = u - u_prev
-        v = v_prev + self.alpha * abs(du) * (self.c * u_prev - v_prev) + self.b1 * du
-        v = min(self._v_high, max(self._v_low, v))
-        self.u_prev, self.v_prev = u, v
-        return v
 
 
 class Backlash(HystereticActuator):
@@ -192,8 +245,7 @@ class Backlash(HystereticActuator):
 
     def _advance(self, u: float) -> float:
         half = 0.5 * self.width
-        v = max(self.slope * (u - half), min(self.slope * (u + half), self.v_prev))
-        v = min(self._v_high, max(self._v_low, v))
+        v = self._clamp_output(max(self.slope * (u - half), min(self.slope * (u + half), self.v_prev)))
         self.v_prev = v
         return v
 
@@ -230,4 +282,4 @@ class PrandtlIshlinskii(HystereticActuator):
 
     def _advance(self, u: float) -> float:
         self.z = np.clip(self.z, u - self.thresholds, u + self.thresholds)
-        return self.output_limits.clamp(self.linear_gain * u + float(self.weights @ self.z))
+        return self._clamp_output(self.linear_gain * u + float(self.weights @ self.z))
