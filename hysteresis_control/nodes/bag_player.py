@@ -24,8 +24,10 @@ subscribers : int
     commands a plant receives, or it misses what was sent before DDS matched it (seconds,
     if a discovery announcement was missed).
 realtime_priority : int
-    SCHED_FIFO priority of the publishing thread only, 1–99 (needs root or CAP_SYS_NICE;
-    refused: a warning, normal scheduling); 0 (default): normal scheduling. Paced at ×1
+    SCHED_FIFO priority of the publishing thread only while it paces a replay, 1–99
+    (default 10; needs root or CAP_SYS_NICE; refused: a warning, normal scheduling); 0:
+    normal scheduling. As fast as possible it stays at normal scheduling, since a FIFO
+    thread that never sleeps would keep a core from everything else. Paced at ×1
     with a recorder subscribed, lateness p99 was 0.16–0.22 ms with priority 10 and
     0.31–0.42 ms without in 4 runs on the 2-core VM (``benchmarks/bench_bag.py``): the
     subscriber's wake-ups no longer delay a due message; what remains is the burst of
@@ -63,6 +65,9 @@ __all__ = ["BagPlayer", "add_play_arguments", "main", "run_play"]
 
 ACK_TIMEOUT_S = 5.0
 """At the end, wait this long for reliable subscribers to acknowledge everything."""
+DEFAULT_PRIORITY = 10
+"""SCHED_FIFO priority of the pacing thread by default: as ros2_control's controller manager
+takes SCHED_FIFO by default where it may, a paced replay does, for its timing."""
 
 
 class BagPlayer(Node):
@@ -94,7 +99,7 @@ class BagPlayer(Node):
         self.subscribers = self.declare_parameter("subscribers", 1).value
         if self.subscribers < 1:
             raise ValueError(f"subscribers = {self.subscribers} must be >= 1")
-        self.priority = self.declare_parameter("realtime_priority", 0).value
+        self.priority = self.declare_parameter("realtime_priority", DEFAULT_PRIORITY).value
         if not 0 <= self.priority <= 99:
             raise ValueError(f"realtime_priority = {self.priority} must be in [0, 99]")
         if not path:
@@ -126,11 +131,14 @@ class BagPlayer(Node):
         """
         self._wait_for_subscribers()
         freeze_startup_heap()   # no full-collection pause (tens of ms) inside the paced loop
-        if self.priority:
+        if self.priority and self.rate:
             try:
                 set_realtime_priority(self.priority, this_thread_only=True)
             except PermissionError as exc:
-                self.get_logger().warning(f"SCHED_FIFO not granted, replay timing will suffer: {exc}")
+                self.get_logger().warning(
+                    f"SCHED_FIFO {self.priority} not granted ({exc}): replaying at normal scheduling, "
+                    f"less punctually (lateness p99 0.3-0.4 ms instead of ~0.2 ms on a 2-core VM); "
+                    f"realtime_priority:=0 asks for normal scheduling")
         publishers = [p.publish for p in self._publishers]
         stats = play(
             self.plan,
@@ -202,9 +210,10 @@ def add_play_arguments(parser: argparse.ArgumentParser) -> None:
                         help="wait up to this long for subscribers before starting (default 2)")
     parser.add_argument("--subscribers", type=int, default=1, metavar="N",
                         help="subscribers each topic waits for (default 1; e.g. 2 for a plant and a recorder)")
-    parser.add_argument("--rt-priority", type=int, default=0, metavar="P",
-                        help="SCHED_FIFO priority of the publishing thread (needs root or CAP_SYS_NICE; "
-                             "default 0: normal scheduling)")
+    parser.add_argument("--rt-priority", type=int, default=DEFAULT_PRIORITY, metavar="P",
+                        help=f"SCHED_FIFO priority of the publishing thread while pacing (default "
+                             f"{DEFAULT_PRIORITY}; needs root or CAP_SYS_NICE, else a warning and normal "
+                             f"scheduling; 0: normal scheduling)")
 
 
 def run_play(args: argparse.Namespace) -> int:

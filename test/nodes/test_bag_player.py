@@ -1,6 +1,8 @@
 """The player as a real process: a subscriber here receives exactly the recorded sequence."""
 
 import json
+import os
+import shutil
 import subprocess
 import sys
 import threading
@@ -79,6 +81,18 @@ def test_replay_reproduces_the_recorded_sequence(bag, rate, priority):
     assert stats["messages"] == 3 * STEPS
     if rate == "1.0":
         assert 0.29 <= stats["wall_s"] < 1.0
+
+
+@pytest.mark.skipif(shutil.which("setpriv") is None or os.geteuid() != 0,
+                    reason="needs root and setpriv to take CAP_SYS_NICE away")
+def test_default_priority_refused_warns_and_replays_at_normal_scheduling(bag):
+    # SCHED_FIFO 10 is the default; without CAP_SYS_NICE (and RLIMIT_RTPRIO 0) it is refused.
+    command = ["setpriv", "--bounding-set=-sys_nice", "--inh-caps=-sys_nice", "--", sys.executable, "-m",
+               "hysteresis_control.nodes.bag_player", "--ros-args", "-p", f"bag:={bag[0]}", "-p", "rate:=1.0"]
+    done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert "SCHED_FIFO 10 not granted" in done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1])["messages"] == 3 * STEPS + 1  # + /run_info
 
 
 def test_out_of_range_priority_exits_2_with_the_reason(bag):
