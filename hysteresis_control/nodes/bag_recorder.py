@@ -23,10 +23,11 @@ metadata_json : string
     stored in the bag's ``custom_data`` and ``/run_info``.
 
 Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on the 2-core machine: taking in
-batches costs 8–10 % of a core (about half of it Fast DDS's receive thread, and 2.4 µs per
+batches costs 7–12 % of a core (about half of it Fast DDS's receive thread, and 2.4 µs per
 message rclpy's take), a callback per message 17 % on rclpy's EventsExecutor (the recorder's
 executor before), and its SingleThreadedExecutor fell behind until keep-last queues
-overflowed.
+overflowed. Beside a three-process real-time loop it costs ~15 %, 11 of them in Fast DDS's
+threads: each message arrives on its own there, a wake-up each.
 
 On SIGINT or SIGTERM the recorder stops, takes what is already queued in its
 subscriptions, then closes the bag (metadata.yaml + MCAP summary). QoS: reliable,
