@@ -40,6 +40,7 @@ from __future__ import annotations
 import importlib
 import json
 import operator
+import os
 import sys
 import time
 from bisect import bisect_right
@@ -61,6 +62,7 @@ from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC, LOOP_STA
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path
 from hysteresis_control.nodes.executor import freeze_startup_heap
+from hysteresis_control.nodes.qos import slow_acknack_environment
 from hysteresis_control.nodes.shutdown import stop_on_signals
 
 __all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
@@ -264,6 +266,7 @@ def main(args: list[str] | None = None) -> int:
     """
     # Not rclpy's handlers: they would shut the context down at once, and messages already
     # queued in the subscriptions could no longer be taken.
+    os.environ.update(slow_acknack_environment())
     with stop_on_signals() as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         node = None

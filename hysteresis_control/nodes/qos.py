@@ -102,20 +102,42 @@ def _profile_file(name: str, text: str) -> str:
     return path
 
 
-def fast_heartbeat_environment() -> dict[str, str]:
-    """Environment variables that give a process's writers a 10 ms heartbeat
-    (:data:`FAST_HEARTBEAT_PROFILE`); set before ``rclpy.init()``.
+# A recorder's readers answer every heartbeat after heartbeatResponseDelay (5 ms by default),
+# so at the loop writers' 10 ms heartbeat a recorder of 10 topics sent ~1000 ACKNACKs a second:
+# its Fast DDS event thread took 2.4-2.7 % of a core beside a real-time loop. Waiting 50 ms
+# answers ~5 heartbeats with one (0.75-0.83 %), and a writer still frees its acknowledged
+# samples in batches of ~50 rather than thousands.
+SLOW_ACKNACK_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_reader profile_name="hysteresis_control_slow_acknack" is_default_profile="true">
+    <times>
+      <heartbeatResponseDelay><sec>0</sec><nanosec>50000000</nanosec></heartbeatResponseDelay>
+    </times>
+  </data_reader>
+</profiles>
+"""
 
-    Returns
-    -------
-    dict of str to str
-        ``FASTRTPS_DEFAULT_PROFILES_FILE``, or nothing if the environment already names a
-        profile file: the user's (or the UDP transport's) profile is kept.
-    """
+
+def _default_profile_environment(name: str, text: str) -> dict[str, str]:
+    """``FASTRTPS_DEFAULT_PROFILES_FILE`` naming the profile ``text``, or nothing if the
+    environment already names a profile file: the user's (or the UDP transport's) is kept."""
     if os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
         return {}
-    return {"FASTRTPS_DEFAULT_PROFILES_FILE":
-            _profile_file("hysteresis_control_fastdds_fast_heartbeat.xml", FAST_HEARTBEAT_PROFILE)}
+    return {"FASTRTPS_DEFAULT_PROFILES_FILE": _profile_file(name, text)}
+
+
+def fast_heartbeat_environment() -> dict[str, str]:
+    """Environment variables that give a process's writers a 10 ms heartbeat
+    (:data:`FAST_HEARTBEAT_PROFILE`); set before ``rclpy.init()``."""
+    return _default_profile_environment("hysteresis_control_fastdds_fast_heartbeat.xml",
+                                        FAST_HEARTBEAT_PROFILE)
+
+
+def slow_acknack_environment() -> dict[str, str]:
+    """Environment variables that make a process's readers answer heartbeats after 50 ms
+    (:data:`SLOW_ACKNACK_PROFILE`), for the recorder; set before ``rclpy.init()``."""
+    return _default_profile_environment("hysteresis_control_fastdds_slow_acknack.xml",
+                                        SLOW_ACKNACK_PROFILE)
 
 
 def transport_environment(kind: TransportKind = "udp") -> dict[str, str]:
