@@ -1,4 +1,5 @@
-"""Bag tooling figures: recorder CPU at 9 topics × 1 kHz, replay timing and throughput, inspect time.
+"""Bag tooling figures: recorder CPU at 9 topics × 1 kHz and beside the real-time loop, replay
+timing and throughput, inspect time.
 
 Run: ``.venv/bin/python benchmarks/bench_bag.py [--seconds 5]``. Everything stays on this
 machine (localhost discovery, pid-derived ROS domain). Prints one JSON object.
@@ -94,6 +95,59 @@ def bench_recorder(out: Path, seconds: float) -> dict:
             "cpu_percent_of_one_core": 100 * cpu / (wall + 0.5)}
 
 
+def _thread_cpu_seconds(pid: int) -> dict[str, float]:
+    """CPU seconds of each thread of a process, by thread name (main thread: "main")."""
+    threads: dict[str, float] = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            stat = (task / "stat").read_text()
+        except FileNotFoundError:
+            continue
+        fields = stat.rsplit(")", 1)[1].split()
+        name = "main" if task.name == str(pid) else stat[stat.index("(") + 1:stat.rindex(")")]
+        threads[name] = threads.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / CLK_TCK
+    return threads
+
+
+def _find_process(*needles: str, timeout: float = 30.0) -> int:
+    """Pid of the process whose command line contains every needle."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for entry in Path("/proc").iterdir():
+            try:
+                cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except (FileNotFoundError, PermissionError, ProcessLookupError, NotADirectoryError):
+                continue
+            if all(n in cmdline for n in needles):
+                return int(entry.name)
+        time.sleep(0.1)
+    raise RuntimeError(f"no process with {needles} within {timeout} s")
+
+
+def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool) -> dict:
+    """Recorder CPU (per thread) while ``bringup --mode realtime`` runs the real 1 kHz loop
+    of the default configuration: the issue's condition, which the synthetic publisher of
+    :func:`bench_recorder` understates (there 9 messages arrive together each ms)."""
+    name = "beside_" + ("composed" if composed else "three_processes")
+    command = [sys.executable, "-m", "hysteresis_control", "bringup", "--mode", "realtime",
+               "--duration", str(seconds), "--bag-dir", str(out), "--run-name", name,
+               *(["--composed"] if composed else [])]
+    bringup = subprocess.Popen(command, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        pid = _find_process("bag_recorder", f"run_name:={name}")
+        time.sleep(5.0)      # discovery and the loop's start-up
+        before, t0 = _thread_cpu_seconds(pid), time.perf_counter()
+        time.sleep(max(seconds - 8.0, 1.0))
+        after, wall = _thread_cpu_seconds(pid), time.perf_counter() - t0
+    finally:
+        bringup.wait(timeout=120 + seconds)
+    percent = {k: 100 * (after[k] - before.get(k, 0.0)) / wall for k in after}
+    return {"loop": "composed" if composed else "three processes",
+            "cpu_percent_of_one_core": sum(percent.values()),
+            "cpu_percent_by_thread": {k: round(v, 2) for k, v in percent.items() if v > 0.05},
+            "recorded": read_bag(out / name).message_count}
+
+
 def bench_replay(bag: Path, out: Path, rate: float, priority: int = 0) -> dict:
     """Player figures (its own lateness stats) with a recorder subscribed as the sink."""
     name = f"sink_{rate:g}_{priority}"
@@ -117,6 +171,8 @@ def bench_replay(bag: Path, out: Path, rate: float, priority: int = 0) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seconds", type=float, default=5.0, help="length of the recorder and replay runs")
+    parser.add_argument("--loop-seconds", type=float, default=30.0,
+                        help="length of the real-time loop runs the recorder is measured beside (0: skip)")
     args = parser.parse_args()
     results: dict = {"load_average_at_start": os.getloadavg()}
     with tempfile.TemporaryDirectory() as tmp:
@@ -131,6 +187,9 @@ def main() -> None:
         inspect_bag(big)
         results["inspect_60s_s"] = time.perf_counter() - start
         results["recorder"] = bench_recorder(out, args.seconds)
+        if args.loop_seconds:
+            results["recorder_beside_loop"] = [bench_recorder_beside_loop(out, args.loop_seconds, composed)
+                                               for composed in (False, True)]
         short_steps = int(args.seconds * 1000)
         short = write_trajectory(out / "sim_short", {k: v[:short_steps] for k, v in trajectory.items()}, 1e-3, {})
         # ×1 at normal scheduling and with the publishing thread at SCHED_FIFO 10, then as fast as possible.
