@@ -117,9 +117,6 @@ class HystereticActuator:
         """Map a whole command sequence, sample by sample, through :meth:`step`."""
         return np.array([self.step(x) for x in np.asarray(u, dtype=float)])
 
-    def _clamp_output(self, v: float) -> float:
-        return min(self._output_limits.high, max(self._output_limits.low, v))
-
     def _advance(self, u: float) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -245,7 +242,7 @@ class Backlash(HystereticActuator):
 
     def _advance(self, u: float) -> float:
         half = 0.5 * self.width
-        v = self._clamp_output(max(self.slope * (u - half), min(self.slope * (u + half), self.v_prev)))
+        v = self.output_limits.clamp(max(self.slope * (u - half), min(self.slope * (u + half), self.v_prev)))
         self.v_prev = v
         return v
 
@@ -282,4 +279,4 @@ class PrandtlIshlinskii(HystereticActuator):
 
     def _advance(self, u: float) -> float:
         self.z = np.clip(self.z, u - self.thresholds, u + self.thresholds)
-        return self._clamp_output(self.linear_gain * u + float(self.weights @ self.z))
+        return self.output_limits.clamp(self.linear_gain * u + float(self.weights @ self.z))
