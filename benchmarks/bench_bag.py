@@ -28,10 +28,15 @@ ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 
+def _stat_cpu_seconds(stat: str) -> float:
+    """User + system CPU seconds from a /proc ``stat`` line (of a process or a thread)."""
+    fields = stat.rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLK_TCK
+
+
 def cpu_seconds(pid: int) -> float:
     """User + system CPU time of a process so far."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / CLK_TCK
+    return _stat_cpu_seconds(Path(f"/proc/{pid}/stat").read_text())
 
 
 def start_recorder(out: Path, name: str) -> subprocess.Popen:
@@ -103,9 +108,8 @@ def _thread_cpu_seconds(pid: int) -> dict[str, float]:
             stat = (task / "stat").read_text()
         except FileNotFoundError:
             continue
-        fields = stat.rsplit(")", 1)[1].split()
         name = "main" if task.name == str(pid) else stat[stat.index("(") + 1:stat.rindex(")")]
-        threads[name] = threads.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / CLK_TCK
+        threads[name] = threads.get(name, 0.0) + _stat_cpu_seconds(stat)
     return threads
 
 

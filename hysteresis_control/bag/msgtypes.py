@@ -26,12 +26,12 @@ LOOP_TOPICS = (
     "sliding_surface",
     "modulation",
 )
+"""Relative names of the Float64 loop topics (the nodes' topic contract)."""
 AFTER_THE_STEP = ("v", "compensation_error")
 """Loop topics whose sample k a lock-step run publishes only once u(k) has moved /clock to
 k + 1 (the plant applies u(k) and then publishes v(k); the compensator's residual needs v(k)):
 a recorded bag stamps them (k + 1)·ts (the run's last one, after which no clock comes, with the
 last clock), the others k·ts, and ``simulate --bag`` does the same."""
-"""Relative names of the Float64 loop topics (the nodes' topic contract)."""
 
 CLOCK_TOPIC = "/clock"
 APPLIED_TOPIC = "u_applied"

@@ -279,6 +279,18 @@ _RUNAWAY_RESIDUAL, _RUNAWAY_WEIGHT, _RUNAWAY_COMMAND = 1, 2, 3
 
 
 @njit(cache=True)
+def _take_w(st, w):
+    """Start step k on the target w(k): the run-away test's range of w, and the mark that a
+    command of ours will produce the next v."""
+    st[_R_W] = w
+    if w < st[_R_W_MIN]:
+        st[_R_W_MIN] = w
+    if w > st[_R_W_MAX]:
+        st[_R_W_MAX] = w
+    st[_R_STEPPED] = 1.0
+
+
+@njit(cache=True)
 def _take_v(st, v, u, has_u):
     """Store the measured v(k) (and the applied u(k) if ``has_u``); True if step(k) made the
     command that produced it, i.e. e(k) = w(k) − v(k) is a learning sample (then in st)."""
@@ -337,11 +349,7 @@ def _normalised_step(W_I, W_o, X, S, Q, p, P, par, st, w):
     last measured move, the branch solver gives δu* for the target w(k) itself, and the
     weights move along ∂O/∂W so that O(k) = u(k−1) + δu* to first order.
     """
-    st[_R_W] = w
-    if w < st[_R_W_MIN]:
-        st[_R_W_MIN] = w
-    if w > st[_R_W_MAX]:
-        st[_R_W_MAX] = w
+    _take_w(st, w)
     u1, u2, v1, v2 = st[_S_U1], st[_S_U2], st[_S_V1], st[_S_V2]
     if st[_S_FRESH] != 0.0:
         rls_update(p, P, u1 - u2, u2, v2, v1 - v2, par[_P_RLS_LAM], par[_P_RLS_DU_REF],
@@ -385,7 +393,6 @@ def _normalised_step(W_I, W_o, X, S, Q, p, P, par, st, w):
     st[_S_U2], st[_S_U1], st[_S_FRESH] = u1, u, 0.0
     st[_S_LATCHED] = 1.0 if latched else 0.0
     st[_S_BRANCH], st[_S_YS], st[_S_ETA] = code, slope, eta
-    st[_R_STEPPED] = 1.0
     return o, u
 
 
@@ -527,8 +534,7 @@ class DRNNCompensator(Compensator):
             return st.item(_S_U1)
         net = self.net
         if self.learning_rule == "thesis":
-            st[_R_W], st[_R_W_MIN], st[_R_W_MAX] = w, min(w, st.item(_R_W_MIN)), max(w, st.item(_R_W_MAX))
-            st[_R_STEPPED] = 1.0
+            _take_w(st, w)
             inp = net.I
             inp[0], inp[1], inp[2] = w, st.item(_S_V1), self.bias
             o = drnn_forward(net.W_I, net.W_o, net.X, net.S, net.Q, inp)

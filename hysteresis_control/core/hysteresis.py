@@ -63,6 +63,17 @@ def _slot(index: int, doc: str) -> property:
     return property(get, set_, doc=doc)
 
 
+def _limits_slots(low: int, attr: str, doc: str) -> property:
+    """A :class:`Limits` kept in ``attr`` and, for the kernels, as the slots ``low``, ``low + 1``."""
+    def get(self) -> Limits:
+        return getattr(self, attr)
+
+    def set_(self, limits: Limits) -> None:
+        setattr(self, attr, limits)
+        self._x[low], self._x[low + 1] = limits.low, limits.high
+    return property(get, set_, doc=doc)
+
+
 class HystereticActuator:
     """Common shell: command limits, a slew limit and output limits around a model.
 
@@ -89,25 +100,9 @@ class HystereticActuator:
     slew_limit = _slot(_SLEW, "largest |u(k) − u(k−1)| (may be changed while running)")
     u_applied = _slot(_U_APPLIED, "the last command the model saw, after the limits")
 
-    @property
-    def command_limits(self) -> Limits:
-        """Limits on u, applied before the model sees it (may be replaced while running)."""
-        return self._command_limits
-
-    @command_limits.setter
-    def command_limits(self, limits: Limits) -> None:
-        self._command_limits = limits
-        self._x[_U_LOW], self._x[_U_HIGH] = limits.low, limits.high
-
-    @property
-    def output_limits(self) -> Limits:
-        """Limits on v (a saturating stage)."""
-        return self._output_limits
-
-    @output_limits.setter
-    def output_limits(self, limits: Limits) -> None:
-        self._output_limits = limits
-        self._x[_V_LOW], self._x[_V_HIGH] = limits.low, limits.high
+    command_limits = _limits_slots(_U_LOW, "_command_limits", "limits on u, applied before the model "
+                                   "sees it (may be replaced while running)")
+    output_limits = _limits_slots(_V_LOW, "_output_limits", "limits on v (a saturating stage)")
 
     def step(self, u: float) -> float:
         """Apply command u(k) (clamped to the limits) and return the actuator output v(k)."""
