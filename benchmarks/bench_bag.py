@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -113,6 +114,20 @@ def _thread_cpu_seconds(pid: int) -> dict[str, float]:
     return threads
 
 
+def _thread_switches(pid: int) -> dict[str, int]:
+    """Voluntary context switches (wake-ups after a wait) of each thread, by thread name."""
+    switches: dict[str, int] = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            status = (task / "status").read_text()
+            name = "main" if task.name == str(pid) else (task / "comm").read_text().strip()
+        except FileNotFoundError:
+            continue
+        count = int(re.search(r"^voluntary_ctxt_switches:\s*(\d+)", status, re.MULTILINE).group(1))
+        switches[name] = switches.get(name, 0) + count
+    return switches
+
+
 def _find_process(*needles: str, timeout: float = 30.0) -> int:
     """Pid of the process whose command line contains every needle."""
     deadline = time.monotonic() + timeout
@@ -128,11 +143,13 @@ def _find_process(*needles: str, timeout: float = 30.0) -> int:
     raise RuntimeError(f"no process with {needles} within {timeout} s")
 
 
-def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool) -> dict:
+def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool, batch: bool = True) -> dict:
     """Recorder CPU (per thread) while ``bringup --mode realtime`` runs the real 1 kHz loop
     of the default configuration: the issue's condition, which the synthetic publisher of
-    :func:`bench_recorder` understates (there 9 messages arrive together each ms)."""
-    name = "beside_" + ("composed" if composed else "three_processes")
+    :func:`bench_recorder` understates (there 9 messages arrive together each ms).
+    ``batch=False`` puts the recorder's threads back to SCHED_OTHER once it runs, as its
+    ``batch_scheduling:=false`` would (bringup passes no recorder parameters)."""
+    name = "beside_" + ("composed" if composed else "three_processes") + ("" if batch else "_normal")
     command = [sys.executable, "-m", "hysteresis_control", "bringup", "--mode", "realtime",
                "--duration", str(seconds), "--bag-dir", str(out), "--run-name", name,
                *(["--composed"] if composed else [])]
@@ -140,13 +157,19 @@ def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool) -> dic
     try:
         pid = _find_process("bag_recorder", f"run_name:={name}")
         time.sleep(5.0)      # discovery and the loop's start-up
-        before, t0 = _thread_cpu_seconds(pid), time.perf_counter()
+        if not batch:
+            for tid in os.listdir(f"/proc/{pid}/task"):
+                os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
+        before, switched, t0 = _thread_cpu_seconds(pid), _thread_switches(pid), time.perf_counter()
         time.sleep(max(seconds - 8.0, 1.0))
         after, wall = _thread_cpu_seconds(pid), time.perf_counter() - t0
+        switches = {k: v - switched.get(k, 0) for k, v in _thread_switches(pid).items()}
     finally:
         bringup.wait(timeout=120 + seconds)
     percent = {k: 100 * (after[k] - before.get(k, 0.0)) / wall for k in after}
     return {"loop": "composed" if composed else "three processes",
+            "recorder_scheduling": "SCHED_BATCH" if batch else "SCHED_OTHER",
+            "voluntary_switches_per_s": {k: round(v / wall) for k, v in switches.items() if v > 0.01 * wall},
             "cpu_percent_of_one_core": sum(percent.values()),
             "cpu_percent_by_thread": {k: round(v, 2) for k, v in percent.items() if v > 0.05},
             "recorded": read_bag(out / name).message_count}
@@ -192,8 +215,9 @@ def main() -> None:
         results["inspect_60s_s"] = time.perf_counter() - start
         results["recorder"] = bench_recorder(out, args.seconds)
         if args.loop_seconds:
-            results["recorder_beside_loop"] = [bench_recorder_beside_loop(out, args.loop_seconds, composed)
-                                               for composed in (False, True)]
+            # Three processes with the recorder as shipped and at normal scheduling, then composed.
+            results["recorder_beside_loop"] = [bench_recorder_beside_loop(out, args.loop_seconds, composed, batch)
+                                               for composed, batch in ((False, True), (False, False), (True, True))]
         short_steps = int(args.seconds * 1000)
         short = write_trajectory(out / "sim_short", {k: v[:short_steps] for k, v in trajectory.items()}, 1e-3, {})
         # ×1 at normal scheduling and with the publishing thread at SCHED_FIFO 10, then as fast as possible.

@@ -47,6 +47,7 @@ import time
 from typing import Any, Callable
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -164,7 +165,7 @@ def _replay(args: list[str] | None, overrides: list[Parameter]) -> int:
             stats = node.run(stop.is_set)
             print(json.dumps(stats.as_dict()))
             return 0
-        except (BagError, ValueError) as exc:
+        except (BagError, ValueError, ParameterException) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         except (KeyboardInterrupt, ExternalShutdownException):   # a second signal

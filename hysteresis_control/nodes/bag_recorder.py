@@ -21,13 +21,24 @@ run_name : string
 metadata_json : string
     JSON object describing the run (mode, config file, every node's parameters, …),
     stored in the bag's ``custom_data`` and ``/run_info``.
+batch_scheduling : bool
+    Run every thread of the recorder, DDS's included, under SCHED_BATCH (default true;
+    no privilege needed): a recorder thread woken by a message does not preempt the loop
+    node running on that CPU, but waits until it blocks and then takes every message that
+    arrived meanwhile, instead of a wake-up each. Beside the three-process real-time loop
+    it cost 11.9–13.1 % of a core against 14.5–15.3 % at normal scheduling (interleaved
+    runs, ``benchmarks/bench_bag.py``; its receive thread woke 5 300 instead of 7 000 times
+    a second), with the loop's stale ticks no worse. SCHED_BATCH keeps a normal share of
+    a busy CPU, so the recorder is not starved. Only the ``bag_recorder`` process is
+    moved; a recorder created inside another process (tests, tools) is not.
 
 Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on the 2-core machine: taking in
 batches costs 7–12 % of a core (about half of it Fast DDS's receive thread, and 2.4 µs per
 message rclpy's take), a callback per message 17 % on rclpy's EventsExecutor (the recorder's
 executor before), and its SingleThreadedExecutor fell behind until keep-last queues
-overflowed. Beside a three-process real-time loop it costs ~15 %, 11 of them in Fast DDS's
-threads: each message arrives on its own there, a wake-up each.
+overflowed. Beside a three-process real-time loop it cost ~15 % at normal scheduling, 11 of
+them in Fast DDS's threads: each message arrives on its own there, a wake-up each;
+``batch_scheduling`` lets arrivals gather while the loop runs.
 
 On SIGINT or SIGTERM the recorder stops, takes what is already queued in its
 subscriptions, then closes the bag (metadata.yaml + MCAP summary). QoS: reliable,
@@ -48,6 +59,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -61,7 +73,7 @@ from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC, LOOP_STATS_TOPIC, LOOP_TOPICS, topic_type
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path
-from hysteresis_control.nodes.executor import freeze_startup_heap
+from hysteresis_control.nodes.executor import freeze_startup_heap, set_batch_scheduling
 from hysteresis_control.nodes.qos import slow_acknack_environment
 from hysteresis_control.nodes.shutdown import stop_on_signals
 
@@ -132,6 +144,7 @@ class BagRecorder(Node):
         output_dir = self.declare_parameter("output_dir", "bags").value
         run_name = self.declare_parameter("run_name", "").value
         metadata = json.loads(self.declare_parameter("metadata_json", "{}").value)
+        self.batch_scheduling = self.declare_parameter("batch_scheduling", True).value
         resolved = [self.resolve_topic_name(topic) for topic in topics]
         metadata.setdefault("recorder", {"topics": resolved, "namespace": self.get_namespace()})
         self.path = default_bag_path(run_name or None, Path(output_dir))
@@ -272,6 +285,8 @@ def main(args: list[str] | None = None) -> int:
         node = None
         try:
             node = BagRecorder()
+            if node.batch_scheduling:
+                set_batch_scheduling()
             executor = SingleThreadedExecutor()   # parameter services only
             executor.add_node(node)
             freeze_startup_heap()
@@ -285,7 +300,7 @@ def main(args: list[str] | None = None) -> int:
                     executor.spin_once(timeout_sec=0)
             node.drain()
             return 0
-        except (BagError, ValueError) as exc:
+        except (BagError, ValueError, ParameterException) as exc:
             print(f"bag_recorder: error: {exc}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:   # a second signal: close what is written

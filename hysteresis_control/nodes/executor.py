@@ -333,9 +333,31 @@ def set_realtime_priority(priority: int, this_thread_only: bool = False) -> None
     """
     if not 1 <= priority <= 99:
         raise ValueError(f"priority={priority!r} is outside [1, 99]")
+    _set_scheduler(os.SCHED_FIFO, priority, this_thread_only)
+
+
+def set_batch_scheduling() -> None:
+    """Move every thread of this process (DDS threads included) to SCHED_BATCH.
+
+    For a process that must keep up with the loop but should never delay it (the bag
+    recorder). A SCHED_BATCH thread that wakes does not preempt the thread running on
+    its CPU; it runs when that thread blocks, and takes whatever arrived meanwhile in one
+    go. Beside the three-process real-time loop, the recorder's Fast DDS receive thread
+    otherwise woke ~7 000 times a second for ~11 000 messages, and on this VM a wake-up
+    costs more than the message (``benchmarks/bench_bag.py``). Unlike SCHED_IDLE, it
+    keeps a normal share of a busy CPU, so a loaded machine cannot starve it into
+    dropping samples. No privilege is needed.
+
+    Call it after the nodes are created so the DDS threads exist; threads started later
+    inherit the policy from their creator.
+    """
+    _set_scheduler(os.SCHED_BATCH, 0, this_thread_only=False)
+
+
+def _set_scheduler(policy: int, priority: int, this_thread_only: bool) -> None:
     param = os.sched_param(priority)
     for tid in [0] if this_thread_only else os.listdir("/proc/self/task"):
-        os.sched_setscheduler(int(tid), os.SCHED_FIFO, param)
+        os.sched_setscheduler(int(tid), policy, param)
 
 
 def make_executor(kind: ExecutorKind = "lean", *, context: Context | None = None) -> Executor:

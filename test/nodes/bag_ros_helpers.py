@@ -26,6 +26,17 @@ def ros_env(tmp_path: Path | None = None) -> dict[str, str]:
     return env
 
 
+def thread_policies(pid: int) -> dict[str, int]:
+    """Scheduling policy of every thread of a process, by thread name and id, read from
+    /proc (field 41 of ``stat``: 0 SCHED_OTHER, 1 SCHED_FIFO, 3 SCHED_BATCH, 5 SCHED_IDLE)."""
+    policies = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        stat = (task / "stat").read_text()
+        name, fields = stat[stat.index("(") + 1:stat.rindex(")")], stat.rsplit(")", 1)[1].split()
+        policies[f"{name}/{task.name}"] = int(fields[38])
+    return policies
+
+
 def domain_id() -> int:
     """A per-process domain (pid-derived) so parallel test runs do not see each other."""
     return 100 + os.getpid() % 100

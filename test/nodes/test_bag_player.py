@@ -103,6 +103,14 @@ def test_out_of_range_priority_exits_2_with_the_reason(bag):
     assert "realtime_priority = 100 must be in [0, 99]" in done.stderr
 
 
+def test_wrongly_typed_parameter_exits_2_naming_it(bag):
+    command = [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
+               "-p", f"bag:={bag[0]}", "-p", "rate:=fast"]
+    done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "error:" in done.stderr and "'rate'" in done.stderr and "Traceback" not in done.stderr
+
+
 def test_unusable_bag_exits_2_with_the_reason(tmp_path):
     command = [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
                "-p", f"bag:={tmp_path / 'missing'}"]

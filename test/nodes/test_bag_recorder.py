@@ -20,7 +20,7 @@ from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.bag_recorder import ClockHistory
 from hysteresis_control.nodes.qos import LOOP_QOS
 
-from bag_ros_helpers import CountingPublisher, ros_env, start_context
+from bag_ros_helpers import CountingPublisher, ros_env, start_context, thread_policies
 
 TOPICS = ["y", "u", "tracking_error"]
 
@@ -32,12 +32,13 @@ def ros_context():
     rclpy.shutdown(context=context)
 
 
-def start_recorder(tmp_path, run_name, env):
+def start_recorder(tmp_path, run_name, env, *ros_args):
     command = [
         sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args",
         "-p", f"output_dir:={tmp_path}", "-p", f"run_name:={run_name}",
         "-p", f"topics:=[{','.join(repr(t) for t in TOPICS)}]",  # quoted: YAML reads a bare y as true
         "-p", "metadata_json:='{\"mode\": \"real-time\"}'",  # quoted: a JSON object is YAML too
+        *ros_args,
     ]
     return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
@@ -86,6 +87,27 @@ def test_clean_stop_keeps_every_message(tmp_path, ros_context, signum):
     with open(next((tmp_path / "run").glob("*.mcap")), "rb") as f:   # written in order of receipt
         in_file = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
     assert in_file == sorted(in_file)
+
+
+@pytest.mark.parametrize("batch", [True, False], ids=["default", "batch_scheduling:=false"])
+def test_every_recorder_thread_is_batch_scheduled_unless_told_not_to(tmp_path, batch):
+    process = start_recorder(tmp_path, "sched", ros_env(), *([] if batch else ["-p", "batch_scheduling:=false"]))
+    for line in process.stdout:   # logged once the node, and so every DDS thread, exists
+        if "recording 3 topics" in line:
+            break
+    time.sleep(0.5)
+    policies = thread_policies(process.pid)
+    rc, output = stop(process, signal.SIGINT)
+    assert rc == 0, output
+    assert any(name.startswith("dds.shm") for name in policies), policies   # Fast DDS's receive thread
+    assert set(policies.values()) == ({3} if batch else {0}), policies      # SCHED_BATCH / SCHED_OTHER
+
+
+def test_wrongly_typed_parameter_exits_2_naming_it(tmp_path):
+    process = start_recorder(tmp_path, "typed", ros_env(), "-p", "batch_scheduling:=3")
+    output, _ = process.communicate(timeout=60)
+    assert process.returncode == 2, output
+    assert "bag_recorder: error:" in output and "'batch_scheduling'" in output and "Traceback" not in output
 
 
 def test_sim_time_stamps_each_message_with_the_last_clock_before_it(tmp_path, ros_context):

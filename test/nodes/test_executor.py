@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import threading
 import time
 
@@ -24,6 +26,8 @@ from std_msgs.msg import Float64  # noqa: E402
 from hysteresis_control.nodes.executor import (  # noqa: E402
     EXECUTOR_KINDS, make_executor, spin_node)
 from hysteresis_control.nodes.qos import LOOP_QOS  # noqa: E402
+
+from bag_ros_helpers import thread_policies  # noqa: E402
 
 ROUND_TRIPS = 300
 
@@ -137,3 +141,32 @@ def test_sim_time_timer_follows_clock(context, kind):
     # timer would be tens of sim-ms apart); 2 ms is the sim-time resolution here.
     periods = [b - a for a, b in zip(fired, fired[1:])]
     assert all(abs(p - 10_000_000) <= 2_000_000 for p in periods), periods
+
+
+BATCH_CHILD = """
+import sys, threading
+from hysteresis_control.nodes.executor import set_batch_scheduling
+release = threading.Event()
+def start():
+    thread = threading.Thread(target=release.wait)
+    thread.start()
+    return thread.native_id
+before = start()
+set_batch_scheduling()
+after = start()
+print(before, after, flush=True)
+sys.stdin.readline()
+release.set()
+"""
+
+
+def test_batch_scheduling_moves_every_thread_and_new_ones_inherit_it():
+    child = subprocess.Popen([sys.executable, "-c", BATCH_CHILD], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        before, after = child.stdout.readline().split()
+        policies = {name.rsplit("/", 1)[1]: policy for name, policy in thread_policies(child.pid).items()}
+    finally:
+        child.communicate("go\n", timeout=10)
+    assert {before, after, str(child.pid)} <= set(policies), policies
+    assert set(policies.values()) == {3}, policies   # SCHED_BATCH, the thread started after it too
