@@ -43,7 +43,6 @@ import time
 from dataclasses import dataclass
 from typing import Callable
 
-from hysteresis_control.nodes.qos import transport_environment
 
 TS = 1e-3  # thesis sample time, s
 WARMUP_STEPS = 200
@@ -254,12 +253,10 @@ class Variant:
     executor: str
     wire: str  # "msg": Float64 objects; "raw": CDR bytes
     sched: str  # "other": SCHED_OTHER; "fifo": every thread SCHED_FIFO
-    transport: str  # "builtin": Fast DDS shared memory + UDP; "udp": UDP loopback only
 
     @property
     def label(self) -> str:
-        return (f"{self.scenario:<12} {self.executor:<8} {self.wire:<4} {self.sched:<5} "
-                f"{self.transport:<7}")
+        return f"{self.scenario:<12} {self.executor:<8} {self.wire:<4} {self.sched:<5}"
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -280,7 +277,6 @@ def run_variant(v: Variant, steps: int, env: dict[str, str], timeout: float) -> 
     groups = [",".join(ROLES)] if v.scenario.endswith("1p") else list(ROLES)
     # Followers first so the plant finds them quickly.
     groups = sorted(groups, key=lambda g: g.startswith("plant"))
-    env = {**env, **transport_environment(v.transport)}
     procs = []
     for roles in groups:
         cmd = [sys.executable, os.path.abspath(__file__), "--child", "--roles", roles,
@@ -376,7 +372,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--wires", default="msg,raw")
     parser.add_argument("--scheds", default="other,fifo",
                         help="scheduling variants: other, fifo (needs CAP_SYS_NICE)")
-    parser.add_argument("--transports", default="builtin,udp")
     parser.add_argument("--scenarios", default=",".join(SCENARIOS))
     parser.add_argument("--repeat", type=int, default=1,
                         help="passes over all variants; the table shows per-variant medians "
@@ -414,12 +409,11 @@ def _run_all(args: argparse.Namespace, env: dict[str, str], runs: dict[str, list
         for executor in args.executors.split(","):
             for wire in args.wires.split(","):
                 for sched in args.scheds.split(","):
-                    for transport in args.transports.split(","):
-                        variant = Variant(scenario, executor, wire, sched, transport)
-                        timeout = 30 + (steps * TS * 2 if realtime else steps * 0.01)
-                        row = run_variant(variant, steps, env, timeout)
-                        print(_format(row), flush=True)
-                        runs.setdefault(variant.label, []).append(row)
+                    variant = Variant(scenario, executor, wire, sched)
+                    timeout = 30 + (steps * TS * 2 if realtime else steps * 0.01)
+                    row = run_variant(variant, steps, env, timeout)
+                    print(_format(row), flush=True)
+                    runs.setdefault(variant.label, []).append(row)
 
 
 def _median_row(label: str, results: list[dict]) -> dict:

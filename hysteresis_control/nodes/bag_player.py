@@ -59,7 +59,7 @@ from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
 from hysteresis_control.nodes.executor import freeze_startup_heap, set_realtime_priority
-from hysteresis_control.nodes.qos import fast_heartbeat_environment
+from hysteresis_control.nodes.qos import REPLAY_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 
 __all__ = ["BagPlayer", "add_play_arguments", "main", "run_play"]
@@ -156,7 +156,7 @@ def _replay(args: list[str] | None, overrides: list[Parameter]) -> int:
     """Shared body of :func:`main` and :func:`run_play`: Ctrl-C or SIGTERM ends the replay
     after the message in flight, and what was published still reaches its subscribers."""
     # Deep histories publish without stalls only with a short heartbeat (nodes.qos).
-    os.environ.update(fast_heartbeat_environment())
+    os.environ.update(heartbeat_environment(REPLAY_HEARTBEAT_MS))
     with stop_on_signals() as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         node = None

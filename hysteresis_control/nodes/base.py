@@ -23,7 +23,7 @@ from std_msgs.msg import Float64
 
 from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
-from hysteresis_control.nodes.qos import fast_heartbeat_environment
+from hysteresis_control.nodes.qos import LOOP_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
                                        load_parameter_file, validate)
@@ -314,7 +314,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
                 # Writers release acknowledged samples in batches once per heartbeat; at Fast
                 # DDS's 3 s a release of ~3000 stalls a tick (nodes.qos). In lock-step the
                 # extra heartbeats cost more than they save (measured, see README).
-                os.environ.update(fast_heartbeat_environment())
+                os.environ.update(heartbeat_environment(LOOP_HEARTBEAT_MS))
             rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
             for factory in factories:
                 try:

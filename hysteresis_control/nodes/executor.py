@@ -11,7 +11,7 @@ reuses one wait set and calls plain callbacks directly.
 
 Nodes spin through :func:`spin_node`::
 
-    rclpy.init(args=argv)            # with qos.transport_environment() in os.environ
+    rclpy.init(args=argv)
     node = ActuatorPlant()
     spin_node(node, "lean", realtime_priority=50 if mode == "realtime" else None)
 

@@ -16,22 +16,19 @@ the pending sample explicitly, see ``LoopNode.on_peer_return``).
 ``LATCHED_QOS`` (run summaries) keeps the last sample for late subscribers;
 ``CLOCK_QOS`` is /clock as rosbag2 and sim-time clients expect it.
 
-Transport: Fast DDS's built-in transports put local traffic on shared memory;
-:func:`transport_environment` can switch a process to UDP over loopback only.
-Measured on the 2-core machine (``benchmarks/bench_transport.py``, medians of 3)
-the two are equally fast for these 12-byte samples (lock-step round trip
-p50 ~325-355 µs either way with LeanExecutor + SCHED_FIFO); UDP's advantage is
-operational: a killed process leaves no ``/dev/shm`` lock files that make later
-runs fall back to UDP anyway. Set it before ``rclpy.init()``, i.e. in the
-environment of a node's process.
+Transport: local traffic goes over Fast DDS's shared memory. Under
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (as tests and benchmarks run) rmw_fastrtps
+gives every participant shared memory + UDP whatever a Fast DDS XML profile says
+(``rmw_fastrtps_shared_cpp`` ``create_participant``): a process with a UDP-only default
+profile still had its ``dds.shm`` receive thread and received over shared memory. So a
+process cannot be kept off ``/dev/shm`` there; see the README (Faults, stale shared
+memory) for cleaning up after killed processes.
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
-from typing import Literal
-
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 LOOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
@@ -40,45 +37,33 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CLOCK_QOS = LOOP_QOS
 
-TransportKind = Literal["builtin", "udp"]
-TRANSPORT_KINDS: tuple[TransportKind, ...] = ("builtin", "udp")
-
-# UDPv4 bound to loopback only: nothing leaves the machine even if the
-# discovery range were widened.
-UDP_LOOPBACK_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>udp_loopback</transport_id>
-      <type>UDPv4</type>
-      <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
-    </transport_descriptor>
-  </transport_descriptors>
-  <participant profile_name="hysteresis_control_udp_loopback" is_default_profile="true">
-    <rtps>
-      <userTransports><transport_id>udp_loopback</transport_id></userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
-    </rtps>
-  </participant>
-</profiles>
-"""
-
-
 # A writer learns what a reliable reader holds from the reader's ACKNACK, which answers the
 # writer's heartbeat (every 3 s by default). Until then every sample sent stays in the
 # writer's history, and an ACKNACK releases them in one batch, under the writer's lock:
 # with a 10 000-deep history a replay's publishes stalled for milliseconds (p99 lateness
 # 7.5-20 ms at ×1 with a recorder subscribed); a 10 ms heartbeat keeps that batch small
-# (p99 0.43-0.83 ms, every sample delivered; benchmarks/bench_bag.py). The loop's writers
-# do the same in real time: with ~10 writers the releases stalled a tick every few hundred
-# ms; with the 10 ms heartbeat, stale ticks fell from a median 0.84 % to 0.36 % and jitter
-# p99 from 158 to 113 µs in 6 interleaved 10-s pairs (better in 5), while lock-step ran a
-# median 2.17× against 2.44× real time, so only real-time nodes use it (nodes.base).
-FAST_HEARTBEAT_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+# (p99 0.43-0.83 ms, every sample delivered; benchmarks/bench_bag.py), and the player keeps
+# it (REPLAY_HEARTBEAT_MS): at 50 ms it replayed as fast as possible at 74 700 messages/s
+# against 97 800. The loop's writers do the same in real time: with ~10 writers the releases
+# stalled a tick every few hundred ms; with a 10 ms heartbeat, stale ticks fell from a
+# median 0.84 % to 0.36 % and jitter p99 from 158 to 113 µs in 6 interleaved 10-s pairs.
+# 50 ms (LOOP_HEARTBEAT_MS) keeps that: in 3 interleaved 20-s pairs stale 0.26/0.64/0.31 %
+# against 0.32/0.36/0.41 %, jitter p99 84/179/100 against 109/102/110 µs, CPU 65-74 %
+# against 72-78 %; every heartbeat is a message that wakes each reader, so a recorder beside
+# the loop woke ~550 times a second less (11.6-13.3 % of a core against 13.1-13.4 %). In
+# lock-step extra heartbeats cost more than they save (median 2.17× against 2.44× real
+# time at 10 ms), so only real-time nodes set one (nodes.base).
+LOOP_HEARTBEAT_MS = 50
+REPLAY_HEARTBEAT_MS = 10
+
+
+def heartbeat_profile(period_ms: int) -> str:
+    """Fast DDS XML profile giving every writer of a process a heartbeat every ``period_ms``."""
+    return f"""<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <data_writer profile_name="hysteresis_control_fast_heartbeat" is_default_profile="true">
+  <data_writer profile_name="hysteresis_control_heartbeat_{period_ms}ms" is_default_profile="true">
     <times>
-      <heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod>
+      <heartbeatPeriod><sec>0</sec><nanosec>{period_ms * 1_000_000}</nanosec></heartbeatPeriod>
     </times>
   </data_writer>
 </profiles>
@@ -120,17 +105,17 @@ SLOW_ACKNACK_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 
 def _default_profile_environment(name: str, text: str) -> dict[str, str]:
     """``FASTRTPS_DEFAULT_PROFILES_FILE`` naming the profile ``text``, or nothing if the
-    environment already names a profile file: the user's (or the UDP transport's) is kept."""
+    environment already names a profile file: the user's is kept."""
     if os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
         return {}
     return {"FASTRTPS_DEFAULT_PROFILES_FILE": _profile_file(name, text)}
 
 
-def fast_heartbeat_environment() -> dict[str, str]:
-    """Environment variables that give a process's writers a 10 ms heartbeat
-    (:data:`FAST_HEARTBEAT_PROFILE`); set before ``rclpy.init()``."""
-    return _default_profile_environment("hysteresis_control_fastdds_fast_heartbeat.xml",
-                                        FAST_HEARTBEAT_PROFILE)
+def heartbeat_environment(period_ms: int) -> dict[str, str]:
+    """Environment variables that give a process's writers a heartbeat every ``period_ms``
+    (:func:`heartbeat_profile`); set before ``rclpy.init()``."""
+    return _default_profile_environment(f"hysteresis_control_fastdds_heartbeat_{period_ms}ms.xml",
+                                        heartbeat_profile(period_ms))
 
 
 def slow_acknack_environment() -> dict[str, str]:
@@ -138,29 +123,3 @@ def slow_acknack_environment() -> dict[str, str]:
     (:data:`SLOW_ACKNACK_PROFILE`), for the recorder; set before ``rclpy.init()``."""
     return _default_profile_environment("hysteresis_control_fastdds_slow_acknack.xml",
                                         SLOW_ACKNACK_PROFILE)
-
-
-def transport_environment(kind: TransportKind = "udp") -> dict[str, str]:
-    """Environment variables that select the DDS transport of a node's process.
-
-    Parameters
-    ----------
-    kind
-        ``"udp"``: UDP over loopback only (:data:`UDP_LOOPBACK_PROFILE`, written
-        once to the temp directory); ``"builtin"``: Fast DDS's defaults
-        (shared memory + UDP), i.e. no variable.
-
-    Returns
-    -------
-    dict of str to str
-        Variables to merge into the environment before ``rclpy.init()``;
-        ``FASTRTPS_DEFAULT_PROFILES_FILE`` for ``"udp"``. Profiles do not
-        need to match across processes: a UDP-only participant and a
-        built-in one talk over UDP.
-    """
-    if kind == "builtin":
-        return {}
-    if kind != "udp":
-        raise ValueError(f"kind={kind!r} is not one of {TRANSPORT_KINDS}")
-    return {"FASTRTPS_DEFAULT_PROFILES_FILE":
-            _profile_file("hysteresis_control_fastdds_udp_loopback.xml", UDP_LOOPBACK_PROFILE)}

@@ -12,18 +12,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
-from hysteresis_control.nodes.qos import transport_environment
 
-def ros_env(tmp_path: Path | None = None) -> dict[str, str]:
-    """Environment for a ROS child process: this machine only, this test's domain.
-
-    With ``tmp_path``, the child also uses UDP on loopback instead of shared memory, so a
-    process the test SIGKILLs leaves no Fast DDS lock files in /dev/shm.
-    """
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id()))
-    if tmp_path is not None:
-        env.update(transport_environment("udp"))
-    return env
+def ros_env() -> dict[str, str]:
+    """Environment for a ROS child process: this machine only, this test's domain."""
+    return dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id()))
 
 
 def thread_policies(pid: int) -> dict[str, int]:

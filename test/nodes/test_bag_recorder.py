@@ -157,7 +157,7 @@ def test_clock_history_stamps_by_publication_time_whatever_the_arrival_order():
 
 
 def test_sigkill_recovers_a_prefix_and_reports_the_loss(tmp_path, ros_context):
-    sent, rc, _ = record(tmp_path, ros_context, signal.SIGKILL, 12000, ros_env(tmp_path))
+    sent, rc, _ = record(tmp_path, ros_context, signal.SIGKILL, 12000, ros_env())
     assert rc == -signal.SIGKILL
     assert not (tmp_path / "run" / "metadata.yaml").exists()
     bag = read_bag(tmp_path / "run")

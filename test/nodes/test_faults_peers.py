@@ -5,22 +5,12 @@ instead of hanging; either way the loop resumes when the node is started again."
 import os
 import signal
 
-import pytest
-
-from hysteresis_control.nodes.qos import transport_environment
 from fault_harness import Probe, wait_until
 from loop_harness import start, stop
 
 PLANT = "/actuator_plant"
 SAFE = 0.7
 ERROR, OK = 2, 0
-
-
-@pytest.fixture(autouse=True)
-def udp_only(tmp_path, monkeypatch):
-    """Children use UDP on loopback: a SIGKILLed process leaves no shared-memory locks behind."""
-    for name, value in transport_environment("udp").items():
-        monkeypatch.setenv(name, value)
 
 
 def _kill(proc):
