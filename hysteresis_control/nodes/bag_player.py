@@ -61,6 +61,7 @@ from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
 from hysteresis_control.nodes.executor import freeze_startup_heap, set_realtime_priority
 from hysteresis_control.nodes.qos import REPLAY_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
+from hysteresis_control.nodes.usage import help_requested, help_text
 
 __all__ = ["BagPlayer", "add_play_arguments", "main", "run_play"]
 
@@ -189,6 +190,9 @@ def main(args: list[str] | None = None) -> int:
     int
         0, or 2 for an unusable bag or parameter.
     """
+    if help_requested(args):
+        print(help_text(__doc__))
+        return 0
     return _replay(args, [])
 
 

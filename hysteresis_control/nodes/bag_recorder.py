@@ -76,6 +76,7 @@ from hysteresis_control.bag.writer import BagWriter, default_bag_path
 from hysteresis_control.nodes.executor import freeze_startup_heap, set_batch_scheduling
 from hysteresis_control.nodes.qos import slow_acknack_environment
 from hysteresis_control.nodes.shutdown import stop_on_signals
+from hysteresis_control.nodes.usage import help_requested, help_text
 
 __all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
 
@@ -277,6 +278,9 @@ def main(args: list[str] | None = None) -> int:
     int
         0 on a clean stop, 2 when the bag cannot be created or a parameter is invalid.
     """
+    if help_requested(args):
+        print(help_text(__doc__))
+        return 0
     # Not rclpy's handlers: they would shut the context down at once, and messages already
     # queued in the subscriptions could no longer be taken.
     os.environ.update(slow_acknack_environment())

@@ -25,6 +25,7 @@ from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint,
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
 from hysteresis_control.nodes.qos import LOOP_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
+from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
                                        load_parameter_file, validate)
 
@@ -295,15 +296,22 @@ def _spin(nodes: Sequence[Node], stop: threading.Event) -> None:
     spin_node(nodes, kind, realtime_priority=priority or None, stop=stop)
 
 
-def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None) -> int:
+def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,
+              doc: str | None = None) -> int:
     """``main()`` body shared by the executables: init, build, spin, clean shutdown.
 
     A parameter problem at start-up is printed once, naming node, parameter, value and
     range, and the process exits with status 2. SIGINT and SIGTERM stop the spin between
     two callbacks; the nodes then close (final reports, checkpoints) and every sample
     they published is acknowledged by its subscribers before the context goes
-    (:mod:`hysteresis_control.nodes.shutdown`).
+    (:mod:`hysteresis_control.nodes.shutdown`). ``--help`` prints ``doc`` (default: the
+    first node's module docstring) and the nodes' parameter tables instead
+    (:mod:`hysteresis_control.nodes.usage`).
     """
+    classes = [getattr(factory, "func", factory) for factory in factories]   # a partial in composed mode
+    if help_requested(args):
+        print(help_text(doc or sys.modules[classes[0].__module__].__doc__ or "", [cls.NAME for cls in classes]))
+        return 0
     nodes: list[Node] = []
     status = 0
     with stop_on_signals() as stop:
@@ -316,14 +324,13 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
                 # extra heartbeats cost more than they save (measured, see README).
                 os.environ.update(heartbeat_environment(LOOP_HEARTBEAT_MS))
             rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-            for factory in factories:
+            for factory, cls in zip(factories, classes):
                 try:
                     nodes.append(factory())
                 except ValueError as exc:  # the core refuses a combination the table allows
                     if isinstance(exc, ParameterError):
                         raise
-                    cls = getattr(factory, "func", factory)   # a functools.partial in composed mode
-                    raise ParameterError(f"{getattr(cls, 'NAME', cls.__name__)}: {exc}") from exc
+                    raise ParameterError(f"{cls.NAME}: {exc}") from exc
             _spin(nodes, stop)
         except ParameterError as exc:
             print(f"error: {exc}", file=sys.stderr)
