@@ -26,9 +26,9 @@ batch_scheduling : bool
     no privilege needed): a recorder thread woken by a message does not preempt the loop
     node running on that CPU, but waits until it blocks and then takes every message that
     arrived meanwhile, instead of a wake-up each. Beside the three-process real-time loop
-    it cost 12.4–13.8 % of a core against 14.4–17.1 % at normal scheduling (3 runs each,
-    interleaved, ``benchmarks/bench_bag.py``; its receive thread woke 4 700 instead of 6 200
-    times a second), with the loop's stale ticks no worse. SCHED_BATCH keeps a normal share of
+    it cost 11.7–14.3 % of a core against 14.4–17.1 % at normal scheduling (5 runs each,
+    interleaved, ``benchmarks/bench_bag.py``; its receive thread woke 4 600–5 800 instead of
+    6 200 times a second), with the loop's stale ticks no worse. SCHED_BATCH keeps a normal share of
     a busy CPU, so the recorder is not starved. Only the ``bag_recorder`` process is
     moved; a recorder created inside another process (tests, tools) is not.
 
