@@ -357,7 +357,10 @@ def set_batch_scheduling() -> None:
 def _set_scheduler(policy: int, priority: int, this_thread_only: bool) -> None:
     param = os.sched_param(priority)
     for tid in [0] if this_thread_only else os.listdir("/proc/self/task"):
-        os.sched_setscheduler(int(tid), policy, param)
+        try:
+            os.sched_setscheduler(int(tid), policy, param)
+        except ProcessLookupError:   # a thread that ended after the listing
+            pass
 
 
 def make_executor(kind: ExecutorKind = "lean", *, context: Context | None = None) -> Executor:
