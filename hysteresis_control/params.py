@@ -32,9 +32,9 @@ class ParameterError(ValueError):
 class ParameterSpec:
     """One node parameter: name, default, meaning, unit, allowed range, live or read-only.
 
-    The type is the type of ``default``: bool, int, float, str, or a tuple of floats
-    (a ROS double array). ``low``/``high`` bound numbers (and every element of an array);
-    ``choices`` restricts strings.
+    The type is the type of ``default``: bool, int, float, str, or a tuple of ``item``
+    (floats: a ROS double array; ``item=str``: a string array). ``low``/``high`` bound
+    numbers (and every element of a double array); ``choices`` restricts strings.
     """
 
     name: str
@@ -45,6 +45,7 @@ class ParameterSpec:
     high: float | None = None
     choices: tuple[str, ...] | None = None
     live: bool = False
+    item: type = float
 
     @property
     def kind(self) -> type:
@@ -54,6 +55,8 @@ class ParameterSpec:
         if self.choices:
             return "one of " + ", ".join(self.choices)
         if self.low is None and self.high is None:
+            if self.kind is tuple and self.item is str:
+                return "any list of strings"
             return "any " + {bool: "boolean", str: "string", tuple: "list of numbers"}.get(self.kind, "number")
         lo = "-inf" if self.low is None else f"{self.low:g}"
         hi = "inf" if self.high is None else f"{self.high:g}"
@@ -78,6 +81,11 @@ class ParameterSpec:
             if self.choices and value not in self.choices:
                 raise fail("is not an allowed choice")
             return value
+        if kind is tuple and self.item is str:
+            if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) \
+                    or not all(isinstance(x, str) for x in value):
+                raise fail("is not a list of strings")
+            return tuple(value)
         if kind is tuple:
             if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
                 raise fail("is not a list of numbers")

@@ -1,38 +1,13 @@
 """``bag_player``: republish a bag's topics (pre-serialized CDR) with ``/clock``.
 
-Parameters
-----------
-bag : string
-    Bag directory or ``.mcap`` file (required).
-rate : double
-    Speed factor (default 1.0); 0 publishes as fast as possible.
-topics : string[]
-    Recorded topics to replay (default: all).
-remap : string[]
-    ``from:=to`` rules applied to the recorded names.
-loop : bool
-    Replay until interrupted.
-start_offset : double
-    Skip the first seconds of the bag.
-clock : bool
-    Publish ``/clock`` with bag time unless the bag's own ``/clock`` is replayed (default true).
-wait_for_subscribers : double
-    Wait up to this many seconds for every topic to have ``subscribers`` subscribers before
-    starting (a volatile topic only delivers to subscribers already matched).
-subscribers : int
-    How many subscribers each topic waits for (default 1): 2 when a recorder records the
-    commands a plant receives, or it misses what was sent before DDS matched it (seconds,
-    if a discovery announcement was missed).
-realtime_priority : int
-    SCHED_FIFO priority of the publishing thread only while it paces a replay, 1–99
-    (default 10; needs root or CAP_SYS_NICE; refused: a warning, normal scheduling); 0:
-    normal scheduling. As fast as possible it stays at normal scheduling, since a FIFO
-    thread that never sleeps would keep a core from everything else. Paced at ×1
-    with a recorder subscribed, lateness p99 was 0.16–0.22 ms with priority 10 and
-    0.31–0.42 ms without in 4 runs on the 2-core VM (``benchmarks/bench_bag.py``): the
-    subscriber's wake-ups no longer delay a due message; what remains is the burst of
-    messages due in the same ms (there 9: the first publish ~33 µs, as it wakes the
-    subscriber's idle DDS thread, each other ~7 µs).
+Parameters: :data:`PLAYER_PARAMETERS` (``--help`` and the README print them). The pacing
+thread runs at SCHED_FIFO ``realtime_priority`` while it paces a replay, never while it
+replays as fast as possible, since a FIFO thread that never sleeps would keep a core from
+everything else. Paced at ×1 with a recorder subscribed, lateness p99 was 0.16–0.22 ms with
+priority 10 and 0.31–0.42 ms without in 4 runs on the 2-core VM
+(``benchmarks/bench_bag.py``): the subscriber's wake-ups no longer delay a due message;
+what remains is the burst of messages due in the same ms (there 9: the first publish
+~33 µs, as it wakes the subscriber's idle DDS thread, each other ~7 µs).
 
 The CLI's ``play`` is :func:`add_play_arguments` / :func:`run_play`.
 """
@@ -58,18 +33,37 @@ from hysteresis_control.bag.playback import PlaybackStats, build_plan, parse_rem
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
+from hysteresis_control.nodes.base import declare_spec
 from hysteresis_control.nodes.executor import freeze_startup_heap, set_realtime_priority
 from hysteresis_control.nodes.qos import REPLAY_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
+from hysteresis_control.params import ParameterSpec
 
-__all__ = ["BagPlayer", "add_play_arguments", "main", "run_play"]
+__all__ = ["BagPlayer", "PLAYER_PARAMETERS", "add_play_arguments", "main", "run_play"]
 
 ACK_TIMEOUT_S = 5.0
 """At the end, wait this long for reliable subscribers to acknowledge everything."""
 DEFAULT_PRIORITY = 10
 """SCHED_FIFO priority of the pacing thread by default: as ros2_control's controller manager
 takes SCHED_FIFO by default where it may, a paced replay does, for its timing."""
+PLAYER_PARAMETERS = (
+    ParameterSpec("bag", "", "bag directory or .mcap file (required)"),
+    ParameterSpec("rate", 1.0, "speed factor; 0 publishes as fast as possible", "", 0.0, 1000.0),
+    ParameterSpec("topics", (), "recorded topics to replay (empty: all)", item=str),
+    ParameterSpec("remap", (), "from:=to rules applied to the recorded names", item=str),
+    ParameterSpec("loop", False, "replay until interrupted"),
+    ParameterSpec("start_offset", 0.0, "skip the first seconds of the bag", "s", 0.0, 1e9),
+    ParameterSpec("clock", True, "publish /clock with bag time unless the bag's own /clock is replayed"),
+    ParameterSpec("wait_for_subscribers", 0.0, "wait up to this long for every topic to have `subscribers` "
+                  "subscribers before starting (a volatile topic only delivers to subscribers already matched)",
+                  "s", 0.0, 3600.0),
+    ParameterSpec("subscribers", 1, "how many subscribers each topic waits for: 2 when a recorder records the "
+                  "commands a plant receives, or it misses what was sent before DDS matched it", "", 1, 1000),
+    ParameterSpec("realtime_priority", DEFAULT_PRIORITY, "SCHED_FIFO priority of the publishing thread while it "
+                  "paces a replay (needs root or CAP_SYS_NICE; refused: a warning, normal scheduling); 0: normal "
+                  "scheduling", "", 0, 99),
+)
 
 
 class BagPlayer(Node):
@@ -88,22 +82,15 @@ class BagPlayer(Node):
         Unknown topic or malformed remap rule.
     """
 
+    NAME = "bag_player"
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("bag_player", **kwargs)
-        path = self.declare_parameter("bag", "").value
-        self.rate = self.declare_parameter("rate", 1.0).value
-        topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY).value or []
-        remap = self.declare_parameter("remap", Parameter.Type.STRING_ARRAY).value or []
-        self.loop = self.declare_parameter("loop", False).value
-        start_offset = self.declare_parameter("start_offset", 0.0).value
-        clock = self.declare_parameter("clock", True).value
-        self.wait_s = self.declare_parameter("wait_for_subscribers", 0.0).value
-        self.subscribers = self.declare_parameter("subscribers", 1).value
-        if self.subscribers < 1:
-            raise ValueError(f"subscribers = {self.subscribers} must be >= 1")
-        self.priority = self.declare_parameter("realtime_priority", DEFAULT_PRIORITY).value
-        if not 0 <= self.priority <= 99:
-            raise ValueError(f"realtime_priority = {self.priority} must be in [0, 99]")
+        super().__init__(self.NAME, **kwargs)
+        values = {spec.name: declare_spec(self, spec) for spec in PLAYER_PARAMETERS}
+        path, self.rate, self.loop = values["bag"], values["rate"], values["loop"]
+        topics, remap, start_offset, clock = values["topics"], values["remap"], values["start_offset"], values["clock"]
+        self.wait_s, self.subscribers = values["wait_for_subscribers"], values["subscribers"]
+        self.priority = values["realtime_priority"]
         if not path:
             raise ValueError("parameter 'bag' is required")
         self.plan = build_plan(read_bag(path, keep_raw=True), topics, parse_remap(remap), start_offset, clock)
@@ -191,7 +178,7 @@ def main(args: list[str] | None = None) -> int:
         0, or 2 for an unusable bag or parameter.
     """
     if help_requested(args):
-        print(help_text(__doc__))
+        print(help_text(__doc__, [BagPlayer.NAME]))
         return 0
     return _replay(args, [])
 

@@ -8,29 +8,16 @@ written in order of receipt. With ``use_sim_time:=true`` a message is stamped wi
 last ``/clock`` published before it, as ``ros2 bag record --use-sim-time`` stamps with the
 clock at receipt.
 
-Parameters
-----------
-topics : string[]
-    Topics to record (relative names resolve in the node's namespace). Default: the
-    loop topics, ``u_applied`` (real time), ``loop_stats`` and ``/clock`` (lock-step). Quote names on the command line
-    (``-p "topics:=['y','u']"``): YAML reads a bare ``y`` as ``true``.
-output_dir : string
-    Parent folder of the bag (default ``bags``).
-run_name : string
-    Bag folder name (default ``run_<date>_<time>``); an existing bag is never overwritten.
-metadata_json : string
-    JSON object describing the run (mode, config file, every node's parameters, …),
-    stored in the bag's ``custom_data`` and ``/run_info``.
-batch_scheduling : bool
-    Run every thread of the recorder, DDS's included, under SCHED_BATCH (default true;
-    no privilege needed): a recorder thread woken by a message does not preempt the loop
-    node running on that CPU, but waits until it blocks and then takes every message that
-    arrived meanwhile, instead of a wake-up each. Beside the three-process real-time loop
-    it cost 11.7–14.3 % of a core against 14.4–17.1 % at normal scheduling (5 runs each,
-    interleaved, ``benchmarks/bench_bag.py``; its receive thread woke 4 600–5 800 instead of
-    6 200 times a second), with the loop's stale ticks no worse. SCHED_BATCH keeps a normal share of
-    a busy CPU, so the recorder is not starved. Only the ``bag_recorder`` process is
-    moved; a recorder created inside another process (tests, tools) is not.
+Parameters: :data:`RECORDER_PARAMETERS` (``--help`` and the README print them). With
+``batch_scheduling`` (the default) every thread, DDS's included, runs under SCHED_BATCH: a
+recorder thread woken by a message does not preempt the loop node running on that CPU,
+but waits until it blocks and then takes every message that arrived meanwhile, instead of
+a wake-up each. Beside the three-process real-time loop it cost 11.7–14.3 % of a core
+against 14.4–17.1 % at normal scheduling (5 runs each, interleaved; its receive thread
+woke 4 600–5 800 instead of 6 200 times a second), with the loop's stale ticks no worse.
+SCHED_BATCH keeps a normal share of a busy CPU, so the recorder is not starved. Only the
+``bag_recorder`` process is moved; a recorder created inside another process (tests,
+tools) is not.
 
 Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on the 2-core machine: taking in
 batches costs 7–12 % of a core (about half of it Fast DDS's receive thread, and 2.4 µs per
@@ -59,8 +46,8 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from rclpy.exceptions import ParameterException
 from rclpy.callback_groups import CallbackGroup
+from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -73,14 +60,32 @@ from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC, LOOP_STATS_TOPIC, LOOP_TOPICS, topic_type
 from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path
+from hysteresis_control.nodes.base import declare_spec
 from hysteresis_control.nodes.executor import freeze_startup_heap, set_batch_scheduling
 from hysteresis_control.nodes.qos import slow_acknack_environment
 from hysteresis_control.nodes.shutdown import stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
+from hysteresis_control.params import ParameterSpec
 
-__all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "main", "message_class", "rclpy_qos"]
+__all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "RECORDER_PARAMETERS", "main", "message_class",
+           "rclpy_qos"]
 
 DEFAULT_TOPICS = (*LOOP_TOPICS, APPLIED_TOPIC, LOOP_STATS_TOPIC, CLOCK_TOPIC)
+RECORDER_PARAMETERS = (
+    ParameterSpec("topics", DEFAULT_TOPICS, "topics to record (relative names resolve in the node's "
+                  "namespace): by default the loop topics, u_applied (real time), loop_stats and /clock "
+                  "(lock-step). Quote names on the command line (-p \"topics:=['y','u']\"): YAML reads a bare "
+                  "y as true", item=str),
+    ParameterSpec("output_dir", "bags", "parent folder of the bag"),
+    ParameterSpec("run_name", "", "bag folder name (empty: run_<date>_<time>); an existing bag is never "
+                  "overwritten"),
+    ParameterSpec("metadata_json", "{}", "JSON object describing the run (mode, config file, every node's "
+                  "parameters, …), stored in the bag's custom_data and /run_info"),
+    ParameterSpec("batch_scheduling", True, "run every thread under SCHED_BATCH: a message that arrives while "
+                  "a loop node runs waits for it to block and is taken with the others, instead of preempting "
+                  "it (beside the three-process loop 11.7-14.3 % of a core against 14.4-17.1 %); no privilege "
+                  "needed"),
+)
 POLL_PERIOD_S = 0.02
 """The recorder takes its subscriptions' messages this often. Each poll costs a wake-up and a
 take on every subscription: at 5 ms the recorder cost 9.0–10.6 % of a core, at 20 ms
@@ -139,13 +144,14 @@ class BagRecorder(Node):
         Passed to :class:`rclpy.node.Node` (e.g. ``parameter_overrides``).
     """
 
+    NAME = "bag_recorder"
+
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("bag_recorder", **kwargs)
-        topics = self.declare_parameter("topics", list(DEFAULT_TOPICS)).value
-        output_dir = self.declare_parameter("output_dir", "bags").value
-        run_name = self.declare_parameter("run_name", "").value
-        metadata = json.loads(self.declare_parameter("metadata_json", "{}").value)
-        self.batch_scheduling = self.declare_parameter("batch_scheduling", True).value
+        super().__init__(self.NAME, **kwargs)
+        values = {spec.name: declare_spec(self, spec) for spec in RECORDER_PARAMETERS}
+        topics, output_dir, run_name = values["topics"], values["output_dir"], values["run_name"]
+        metadata = json.loads(values["metadata_json"])
+        self.batch_scheduling = values["batch_scheduling"]
         resolved = [self.resolve_topic_name(topic) for topic in topics]
         metadata.setdefault("recorder", {"topics": resolved, "namespace": self.get_namespace()})
         self.path = default_bag_path(run_name or None, Path(output_dir))
@@ -279,7 +285,7 @@ def main(args: list[str] | None = None) -> int:
         0 on a clean stop, 2 when the bag cannot be created or a parameter is invalid.
     """
     if help_requested(args):
-        print(help_text(__doc__))
+        print(help_text(__doc__, [BagRecorder.NAME]))
         return 0
     # Not rclpy's handlers: they would shut the context down at once, and messages already
     # queued in the subscriptions could no longer be taken.

@@ -29,7 +29,7 @@ from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
                                        load_parameter_file, validate)
 
-__all__ = ["LoopNode", "run_nodes", "finite", "check_command_line"]
+__all__ = ["LoopNode", "run_nodes", "finite", "check_command_line", "declare_spec"]
 
 
 def finite(x: float, limit: float = 1e12) -> bool:
@@ -53,7 +53,22 @@ def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
 
 
 def _ros_value(spec: ParameterSpec):
+    if spec.kind is tuple and not spec.default:
+        return Parameter.Type.STRING_ARRAY if spec.item is str else Parameter.Type.DOUBLE_ARRAY   # untyped if []
     return list(spec.default) if spec.kind is tuple else spec.default
+
+
+def declare_spec(node: Node, spec: ParameterSpec) -> Any:
+    """Declare ``spec`` on ``node`` with its descriptor (description, range, read-only) and
+    return the start-up value, checked; :class:`ParameterError` names node, parameter and range."""
+    try:
+        value = node.declare_parameter(spec.name, _ros_value(spec), _descriptor(spec)).value
+    except ParameterException as exc:
+        raise ParameterError(f"{node.get_name()}: {exc}; parameter '{spec.name}' allows "
+                             f"{spec.range_text()}") from exc
+    if value is None:   # an array declared without a value
+        value = spec.default
+    return spec.check(tuple(value) if spec.kind is tuple else value, node.get_name())
 
 
 class LoopNode(Node):
@@ -71,15 +86,7 @@ class LoopNode(Node):
         if bus is not None:
             bus.attach(self)
         self.specs = {s.name: s for s in NODE_PARAMETERS[node_name]}
-        self.values: dict[str, Any] = {}
-        for spec in self.specs.values():
-            try:
-                value = self.declare_parameter(spec.name, _ros_value(spec), _descriptor(spec)).value
-            except ParameterException as exc:
-                raise ParameterError(f"{self.get_name()}: {exc}; parameter '{spec.name}' allows "
-                                     f"{spec.range_text()}") from exc
-            self.values[spec.name] = spec.check(tuple(value) if spec.kind is tuple else value,
-                                                self.get_name())
+        self.values: dict[str, Any] = {spec.name: declare_spec(self, spec) for spec in self.specs.values()}
         problem = self.check_parameters(self.values)
         if problem:
             raise ParameterError(f"{self.get_name()}: {problem}")

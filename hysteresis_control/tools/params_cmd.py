@@ -6,15 +6,18 @@ import argparse
 import sys
 from pathlib import Path
 
-from hysteresis_control.params import NODE_PARAMETERS, ParameterError, node_parameters
+from hysteresis_control.params import NODE_NAMES, NODE_PARAMETERS, ParameterError, ParameterSpec, node_parameters
 
-__all__ = ["add_arguments", "run", "markdown_table"]
+__all__ = ["add_arguments", "run", "markdown_table", "parameter_tables", "TABLE_NAMES"]
+
+TABLE_NAMES = (*NODE_NAMES, "bag_recorder", "bag_player")
+"""Every executable's node with a parameter table: the loop nodes and the bag tools."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--check", type=Path, metavar="YAML",
                         help="validate a parameter file against every node's table and exit")
-    parser.add_argument("--node", choices=sorted(NODE_PARAMETERS), help="only this node")
+    parser.add_argument("--node", choices=sorted(TABLE_NAMES), help="only this node")
     parser.add_argument("--readme", type=Path, metavar="FILE",
                         help="rewrite the table between the params:begin/end markers of FILE")
 
@@ -24,14 +27,24 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
+def parameter_tables() -> dict[str, tuple[ParameterSpec, ...]]:
+    """The table of every node in :data:`TABLE_NAMES`; the bag tools keep theirs beside their code."""
+    from hysteresis_control.nodes.bag_player import PLAYER_PARAMETERS   # rclpy: only when asked
+    from hysteresis_control.nodes.bag_recorder import RECORDER_PARAMETERS
+
+    return {**NODE_PARAMETERS, "bag_recorder": RECORDER_PARAMETERS, "bag_player": PLAYER_PARAMETERS}
+
+
 def markdown_table(nodes=None) -> str:
     """One Markdown table per node: name, default, range, unit, live or read-only, meaning."""
+    tables = NODE_PARAMETERS if nodes and set(nodes) <= set(NODE_PARAMETERS) else parameter_tables()
     out = []
-    for node in nodes or NODE_PARAMETERS:
+    for node in nodes or TABLE_NAMES:
         out += [f"#### `{node}`", "", "| parameter | default | range | unit | live | meaning |",
                 "|---|---|---|---|---|---|"]
-        for s in NODE_PARAMETERS[node]:
-            default = ", ".join(f"{x:g}" for x in s.default) if s.kind is tuple else s.default
+        for s in tables[node]:
+            default = ", ".join(s.default if s.item is str else (f"{x:g}" for x in s.default)) \
+                if s.kind is tuple else s.default
             out.append(f"| `{s.name}` | `{default}` | {s.range_text()} | {s.unit} | "
                        f"{'live' if s.live else 'read-only'} | {_cell(s.description)} |")
         out.append("")

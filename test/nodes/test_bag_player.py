@@ -100,7 +100,7 @@ def test_out_of_range_priority_exits_2_with_the_reason(bag):
                "-p", f"bag:={bag[0]}", "-p", "realtime_priority:=100"]
     done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
-    assert "realtime_priority = 100 must be in [0, 99]" in done.stderr
+    assert "'realtime_priority'" in done.stderr and "allows [0, 99]" in done.stderr and "Traceback" not in done.stderr
 
 
 def test_wrongly_typed_parameter_exits_2_naming_it(bag):

@@ -9,8 +9,11 @@ import time
 import numpy as np
 import pytest
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from builtin_interfaces.msg import Time
 from mcap.reader import make_reader
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import DescribeParameters
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
@@ -101,6 +104,26 @@ def test_every_recorder_thread_is_batch_scheduled_unless_told_not_to(tmp_path, b
     assert rc == 0, output
     assert any(name.startswith("dds.shm") for name in policies), policies   # Fast DDS's receive thread
     assert set(policies.values()) == ({3} if batch else {0}), policies      # SCHED_BATCH / SCHED_OTHER
+
+
+def test_parameters_describe_themselves_as_ros2_param_describe_shows_them(tmp_path, ros_context):
+    process = start_recorder(tmp_path, "described", ros_env())
+    node = rclpy.create_node("describer", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        client = node.create_client(DescribeParameters, "/bag_recorder/describe_parameters")
+        assert client.wait_for_service(timeout_sec=30)
+        future = client.call_async(DescribeParameters.Request(names=["batch_scheduling", "topics"]))
+        executor.spin_until_future_complete(future, timeout_sec=10)
+        batch, topics = future.result().descriptors
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rc, output = stop(process, signal.SIGINT)
+    assert rc == 0, output
+    assert "SCHED_BATCH" in batch.description and batch.read_only and batch.type == ParameterType.PARAMETER_BOOL
+    assert "any list of strings" in topics.description and topics.type == ParameterType.PARAMETER_STRING_ARRAY
 
 
 def test_wrongly_typed_parameter_exits_2_naming_it(tmp_path):
