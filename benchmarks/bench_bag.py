@@ -101,31 +101,20 @@ def bench_recorder(out: Path, seconds: float) -> dict:
             "cpu_percent_of_one_core": 100 * cpu / (wall + 0.5)}
 
 
-def _thread_cpu_seconds(pid: int) -> dict[str, float]:
-    """CPU seconds of each thread of a process, by thread name (main thread: "main")."""
-    threads: dict[str, float] = {}
+def _thread_stats(pid: int) -> dict[str, tuple[float, int]]:
+    """(CPU seconds, voluntary context switches, i.e. wake-ups after a wait) of each thread of
+    a process, by thread name (main thread: "main"); threads of one name are summed."""
+    threads: dict[str, tuple[float, int]] = {}
     for task in Path(f"/proc/{pid}/task").iterdir():
         try:
-            stat = (task / "stat").read_text()
+            stat, status = (task / "stat").read_text(), (task / "status").read_text()
         except FileNotFoundError:
             continue
         name = "main" if task.name == str(pid) else stat[stat.index("(") + 1:stat.rindex(")")]
-        threads[name] = threads.get(name, 0.0) + _stat_cpu_seconds(stat)
+        switches = int(re.search(r"^voluntary_ctxt_switches:\s*(\d+)", status, re.MULTILINE).group(1))
+        cpu, woke = threads.get(name, (0.0, 0))
+        threads[name] = (cpu + _stat_cpu_seconds(stat), woke + switches)
     return threads
-
-
-def _thread_switches(pid: int) -> dict[str, int]:
-    """Voluntary context switches (wake-ups after a wait) of each thread, by thread name."""
-    switches: dict[str, int] = {}
-    for task in Path(f"/proc/{pid}/task").iterdir():
-        try:
-            status = (task / "status").read_text()
-            name = "main" if task.name == str(pid) else (task / "comm").read_text().strip()
-        except FileNotFoundError:
-            continue
-        count = int(re.search(r"^voluntary_ctxt_switches:\s*(\d+)", status, re.MULTILINE).group(1))
-        switches[name] = switches.get(name, 0) + count
-    return switches
 
 
 def _find_process(*needles: str, timeout: float = 30.0) -> int:
@@ -160,13 +149,13 @@ def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool, batch:
         if not batch:
             for tid in os.listdir(f"/proc/{pid}/task"):
                 os.sched_setscheduler(int(tid), os.SCHED_OTHER, os.sched_param(0))
-        before, switched, t0 = _thread_cpu_seconds(pid), _thread_switches(pid), time.perf_counter()
+        before, t0 = _thread_stats(pid), time.perf_counter()
         time.sleep(max(seconds - 8.0, 1.0))
-        after, wall = _thread_cpu_seconds(pid), time.perf_counter() - t0
-        switches = {k: v - switched.get(k, 0) for k, v in _thread_switches(pid).items()}
+        after, wall = _thread_stats(pid), time.perf_counter() - t0
     finally:
         bringup.wait(timeout=120 + seconds)
-    percent = {k: 100 * (after[k] - before.get(k, 0.0)) / wall for k in after}
+    percent = {k: 100 * (cpu - before.get(k, (0.0, 0))[0]) / wall for k, (cpu, _) in after.items()}
+    switches = {k: woke - before.get(k, (0.0, 0))[1] for k, (_, woke) in after.items()}
     return {"loop": "composed" if composed else "three processes",
             "recorder_scheduling": "SCHED_BATCH" if batch else "SCHED_OTHER",
             "voluntary_switches_per_s": {k: round(v / wall) for k, v in switches.items() if v > 0.01 * wall},

@@ -23,9 +23,8 @@ Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on the 2-core machine: 
 batches costs 7–12 % of a core (about half of it Fast DDS's receive thread, and 2.4 µs per
 message rclpy's take), a callback per message 17 % on rclpy's EventsExecutor (the recorder's
 executor before), and its SingleThreadedExecutor fell behind until keep-last queues
-overflowed. Beside a three-process real-time loop it cost ~15 % at normal scheduling, 11 of
-them in Fast DDS's threads: each message arrives on its own there, a wake-up each;
-``batch_scheduling`` lets arrivals gather while the loop runs.
+overflowed. Beside the real loop it costs more: there each message arrives on its own, and
+Fast DDS's receive thread wakes for most of them (hence ``batch_scheduling``).
 
 On SIGINT or SIGTERM the recorder stops, takes what is already queued in its
 subscriptions, then closes the bag (metadata.yaml + MCAP summary). QoS: reliable,

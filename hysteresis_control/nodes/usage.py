@@ -36,7 +36,7 @@ def help_text(doc: str, nodes: Sequence[str] = ()) -> str:
     doc
         What the executable does (its module docstring).
     nodes
-        Node names whose tables in :data:`hysteresis_control.params.NODE_PARAMETERS` apply.
+        Node names whose parameter tables apply (:func:`~hysteresis_control.tools.params_cmd.parameter_tables`).
     """
     parts = [f"usage: ros2 run hysteresis_control {Path(sys.argv[0]).stem} {ROS_ARGUMENTS}", "",
              inspect.cleandoc(doc)]

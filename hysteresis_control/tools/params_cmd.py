@@ -37,7 +37,7 @@ def parameter_tables() -> dict[str, tuple[ParameterSpec, ...]]:
 
 def markdown_table(nodes=None) -> str:
     """One Markdown table per node: name, default, range, unit, live or read-only, meaning."""
-    tables = NODE_PARAMETERS if nodes and set(nodes) <= set(NODE_PARAMETERS) else parameter_tables()
+    tables = parameter_tables()
     out = []
     for node in nodes or TABLE_NAMES:
         out += [f"#### `{node}`", "", "| parameter | default | range | unit | live | meaning |",

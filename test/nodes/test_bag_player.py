@@ -95,20 +95,16 @@ def test_default_priority_refused_warns_and_replays_at_normal_scheduling(bag):
     assert json.loads(done.stdout.strip().splitlines()[-1])["messages"] == 3 * STEPS + 1  # + /run_info
 
 
-def test_out_of_range_priority_exits_2_with_the_reason(bag):
+@pytest.mark.parametrize("setting, reason", [
+    ("realtime_priority:=100", ("'realtime_priority'", "allows [0, 99]")),
+    ("rate:=fast", ("error:", "'rate'")),
+], ids=["out of range", "wrongly typed"])
+def test_bad_parameter_exits_2_naming_it(bag, setting, reason):
     command = [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
-               "-p", f"bag:={bag[0]}", "-p", "realtime_priority:=100"]
+               "-p", f"bag:={bag[0]}", "-p", setting]
     done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
-    assert "'realtime_priority'" in done.stderr and "allows [0, 99]" in done.stderr and "Traceback" not in done.stderr
-
-
-def test_wrongly_typed_parameter_exits_2_naming_it(bag):
-    command = [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
-               "-p", f"bag:={bag[0]}", "-p", "rate:=fast"]
-    done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
-    assert done.returncode == 2
-    assert "error:" in done.stderr and "'rate'" in done.stderr and "Traceback" not in done.stderr
+    assert all(text in done.stderr for text in reason) and "Traceback" not in done.stderr, done.stderr
 
 
 def test_unusable_bag_exits_2_with_the_reason(tmp_path):

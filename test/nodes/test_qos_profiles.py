@@ -10,8 +10,9 @@ from hysteresis_control.nodes.qos import (LOOP_HEARTBEAT_MS, REPLAY_HEARTBEAT_MS
 
 from bag_ros_helpers import ros_env
 
-ENVIRONMENTS = [lambda: heartbeat_environment(LOOP_HEARTBEAT_MS), lambda: heartbeat_environment(REPLAY_HEARTBEAT_MS),
-                slow_acknack_environment]
+ENVIRONMENTS = [pytest.param(lambda: heartbeat_environment(LOOP_HEARTBEAT_MS), id="loop heartbeat"),
+                pytest.param(lambda: heartbeat_environment(REPLAY_HEARTBEAT_MS), id="replay heartbeat"),
+                pytest.param(slow_acknack_environment, id="slow acknack")]
 
 # A participant with a reader and a writer, created under the profile the environment names.
 _PARTICIPANT = """
@@ -27,7 +28,7 @@ print("ok")
 """
 
 
-@pytest.mark.parametrize("environment", ENVIRONMENTS, ids=["loop heartbeat", "replay heartbeat", "slow acknack"])
+@pytest.mark.parametrize("environment", ENVIRONMENTS)
 def test_fast_dds_loads_the_profile_without_complaint(environment, monkeypatch):
     monkeypatch.delenv("FASTRTPS_DEFAULT_PROFILES_FILE", raising=False)
     env = ros_env()
@@ -40,7 +41,7 @@ def test_fast_dds_loads_the_profile_without_complaint(environment, monkeypatch):
     assert "XML" not in done.stderr and "rror" not in done.stderr, done.stderr
 
 
-@pytest.mark.parametrize("environment", ENVIRONMENTS, ids=["loop heartbeat", "replay heartbeat", "slow acknack"])
+@pytest.mark.parametrize("environment", ENVIRONMENTS)
 def test_a_profile_file_of_the_user_is_kept(environment, monkeypatch):
     monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", "/etc/user_profile.xml")
     assert environment() == {}
