@@ -17,7 +17,9 @@ __all__ = ["build_actuator", "build_plant", "build_reference", "build_controller
            "build_identifier", "build_loop", "set_live"]
 
 _REFERENCE_FIELDS = {
-    "sine": ("amplitude", "omega"),
+    "sine": ("amplitude", "omega", "offset"),
+    "triangle": ("amplitude", "omega", "offset"),
+    "modulated_sine": ("amplitude", "omega", "modulation_omega", "modulation_depth"),
     "sum_of_sines": ("amplitude", "weights", "omegas"),
     "smoothed_steps": ("levels", "dwell", "rise"),
     "chirp": ("amplitude", "f0", "f1", "duration"),

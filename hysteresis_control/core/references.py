@@ -12,8 +12,8 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["Reference", "Sine", "SumOfSines", "SmoothedSteps", "Chirp", "BandLimitedRandom", "FadeIn",
-           "make_reference", "REFERENCE_KINDS"]
+__all__ = ["Reference", "Sine", "SumOfSines", "SmoothedSteps", "Chirp", "BandLimitedRandom", "Triangle",
+           "AmplitudeModulatedSine", "FadeIn", "make_reference", "REFERENCE_KINDS"]
 
 
 class Reference:
@@ -161,6 +161,55 @@ class BandLimitedRandom(Reference):
 
 
 @dataclass
+class Triangle(Reference):
+    """Triangle wave A·(2/π)·arcsin(sin ω t) + offset: constant speed 2Aω/π, and the velocity
+    reverses within one sample at every corner (a turning point no sine has).
+
+    In phase with :class:`Sine` of the same ω: 0 at t = 0, peaks at ω t = π/2 + 2πj.
+    """
+
+    amplitude: float = 1.0
+    omega: float = 1.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.omega <= 0.0:
+            raise ValueError(f"omega must be > 0 rad/s, got {self.omega}")
+        self.period = 2.0 * math.pi / self.omega
+
+    def value(self, t):
+        wave = np.arcsin(np.sin(self.omega * np.asarray(t, dtype=float)))
+        return self.amplitude * (2.0 / math.pi) * wave + self.offset
+
+
+@dataclass
+class AmplitudeModulatedSine(Reference):
+    """x_d(t) = A·(1 − d·(1 − cos ω_m t)/2)·sin ω t: the envelope falls from A to A(1 − d) and back
+    every 2π/ω_m s, so each cycle's loop lies inside the previous one (minor loops nested in the
+    major loop) on the way down, and wipes them out on the way up.
+
+    ``period`` is the common period of ω and ω_m when their ratio is rational, else None.
+    """
+
+    amplitude: float = 1.0
+    omega: float = 2.0
+    modulation_omega: float = 0.25
+    modulation_depth: float = 0.7
+
+    def __post_init__(self) -> None:
+        if self.omega <= 0.0 or self.modulation_omega <= 0.0:
+            raise ValueError("AmplitudeModulatedSine needs omega > 0 and modulation_omega > 0")
+        if not 0.0 <= self.modulation_depth <= 1.0:
+            raise ValueError(f"modulation_depth must be in [0, 1], got {self.modulation_depth}")
+        self.period = _common_period((self.omega, self.modulation_omega))
+
+    def value(self, t):
+        t = np.asarray(t, dtype=float)
+        envelope = 1.0 - 0.5 * self.modulation_depth * (1.0 - np.cos(self.modulation_omega * t))
+        return self.amplitude * envelope * np.sin(self.omega * t)
+
+
+@dataclass
 class FadeIn(Reference):
     """x_d(t) = φ(t/T)·r(t) with φ the C² quintic smoothstep: a reference that starts at rest.
 
@@ -188,6 +237,8 @@ REFERENCE_KINDS = {
     "smoothed_steps": SmoothedSteps,
     "chirp": Chirp,
     "band_limited_random": BandLimitedRandom,
+    "triangle": Triangle,
+    "modulated_sine": AmplitudeModulatedSine,
 }
 
 
