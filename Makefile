@@ -1,6 +1,6 @@
 # Two commands do all set-up on a fresh machine (see README):
 #   make run    – installs into .venv, then runs the main job on the default configuration
-#   make test   – installs into .venv, then runs the test suite
+#   make test   – installs into .venv, then lints (ruff) and runs the test suite
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test bench reproduce clean
+.PHONY: run test lint bench reproduce clean
 
 $(STAMP): requirements.txt requirements-test.txt setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
@@ -20,7 +20,10 @@ $(STAMP): requirements.txt requirements-test.txt setup.py setup.cfg package.xml
 run: $(STAMP)
 	$(BIN)/hysteresis-control bringup --config config/example_7_1.yaml --duration 20
 
-test: $(STAMP)
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+test: lint
 	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-$$(( $$$$ % 100 + 100 ))} $(BIN)/python -m pytest -q test
 
 bench: $(STAMP)

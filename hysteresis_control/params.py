@@ -279,6 +279,20 @@ _IDENTIFIER = (
       "(Table 4.1: the last period; 6283 = one period of sin t at 1 ms)", "", 1, 10**8),
 )
 
+LIVE_VIEW_PARAMETERS = (
+    P("host", "127.0.0.1", "address the Foxglove WebSocket server binds to: 127.0.0.1 serves this machine "
+      "only; 0.0.0.0 (or one interface's address) lets other machines connect"),
+    P("port", 8765, "TCP port of the Foxglove WebSocket server (Foxglove's default; 0: any free port)", "",
+      0, 65535),
+    P("rate", 100.0, "viewer rate: every topic is forwarded at most this often (its newest sample), so "
+      "a slow link never backs up the 1 kHz loop", "Hz", 0.1, 1000.0),
+    P("topics", ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error",
+                 "sliding_surface", "modulation", "/diagnostics"),
+      "topics to serve (relative names resolve in the node's namespace): the loop topics and the nodes' "
+      "/diagnostics", item=str),
+)
+"""Parameters of the ``live_view`` node (:mod:`hysteresis_control.nodes.live_view`)."""
+
 NODE_PARAMETERS: dict[str, tuple[ParameterSpec, ...]] = {
     "actuator_plant": _COMMON + _ACTUATOR_PLANT,
     "gnnc_controller": _COMMON + _REFERENCE + _CONTROLLER + _CHECKPOINT,

@@ -13,13 +13,14 @@ Arguments: ``config`` (parameter YAML, default the package's example_7_1.yaml), 
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandler
 from launch.conditions import IfCondition
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+from launch import LaunchDescription
 
 
 def generate_launch_description():
@@ -34,20 +35,37 @@ def generate_launch_description():
                     namespace=namespace, parameters=[*common, *extra], output="screen")
 
     plant = loop_node("actuator_plant", [{"duration": LaunchConfiguration("duration")}])
-    return LaunchDescription([
-        DeclareLaunchArgument("config", default_value=os.path.join(share, "config", "example_7_1.yaml")),
-        DeclareLaunchArgument("mode", default_value="lockstep"),
-        DeclareLaunchArgument("duration", default_value="20.0"),
-        DeclareLaunchArgument("record", default_value="true"),
-        DeclareLaunchArgument("bag_dir", default_value="bags"),
-        DeclareLaunchArgument("namespace", default_value=""),
-        Node(package="hysteresis_control", executable="bag_recorder", name="bag_recorder",
-             namespace=namespace, condition=IfCondition(LaunchConfiguration("record")),
-             parameters=[{"output_dir": LaunchConfiguration("bag_dir"), "mode": mode,
-                          "config_file": config}], output="screen"),
-        loop_node("drnn_compensator"),
-        loop_node("gnnc_controller"),
-        plant,
-        # A run with a duration ends when the plant has finished its last step.
-        RegisterEventHandler(OnProcessExit(target_action=plant, on_exit=[EmitEvent(event=Shutdown())])),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument(
+                "config", default_value=os.path.join(share, "config", "example_7_1.yaml")
+            ),
+            DeclareLaunchArgument("mode", default_value="lockstep"),
+            DeclareLaunchArgument("duration", default_value="20.0"),
+            DeclareLaunchArgument("record", default_value="true"),
+            DeclareLaunchArgument("bag_dir", default_value="bags"),
+            DeclareLaunchArgument("namespace", default_value=""),
+            Node(
+                package="hysteresis_control",
+                executable="bag_recorder",
+                name="bag_recorder",
+                namespace=namespace,
+                condition=IfCondition(LaunchConfiguration("record")),
+                parameters=[
+                    {
+                        "output_dir": LaunchConfiguration("bag_dir"),
+                        "mode": mode,
+                        "config_file": config,
+                    }
+                ],
+                output="screen",
+            ),
+            loop_node("drnn_compensator"),
+            loop_node("gnnc_controller"),
+            plant,
+            # A run with a duration ends when the plant has finished its last step.
+            RegisterEventHandler(
+                OnProcessExit(target_action=plant, on_exit=[EmitEvent(event=Shutdown())])
+            ),
+        ]
+    )

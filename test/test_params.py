@@ -4,8 +4,14 @@ import math
 
 import pytest
 
-from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, load_parameter_file,
-                                       node_parameters, spec_for, validate)
+from hysteresis_control.params import (
+    NODE_PARAMETERS,
+    ParameterError,
+    load_parameter_file,
+    node_parameters,
+    spec_for,
+    validate,
+)
 from hysteresis_control.tools.params_cmd import markdown_table
 
 
@@ -39,14 +45,26 @@ def test_nested_keys_flatten_and_node_section_overrides_wildcard(tmp_path):
     assert raw["gnnc_controller"] == {"ts": 0.0005, "gnnc.k_d": 120.0}
 
 
-@pytest.mark.parametrize("text, words", [
-    ("gnnc_controller:\n  ros__parameters:\n    gnnc.k_d: -1.0\n", ["gnnc.k_d", "-1.0", "out of range", "[1e-09"]),
-    ("gnnc_controller:\n  ros__parameters:\n    gnnc.k_dd: 1.0\n", ["gnnc_controller", "unknown", "gnnc.k_dd"]),
-    ("actuator_plant:\n  ros__parameters:\n    actuator.model: spring\n", ["actuator.model", "spring", "duhem"]),
-    ("actuator_plant:\n  ros__parameters:\n    plant.delay: 1.5\n", ["plant.delay", "integer"]),
-    ("/**:\n  ros__parameters:\n    nonsense: 1\n", ["nonsense"]),
-    ("gnnc_controller:\n  k_d: 1\n", ["ros__parameters"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        (
+            "gnnc_controller:\n  ros__parameters:\n    gnnc.k_d: -1.0\n",
+            ["gnnc.k_d", "-1.0", "out of range", "[1e-09"],
+        ),
+        (
+            "gnnc_controller:\n  ros__parameters:\n    gnnc.k_dd: 1.0\n",
+            ["gnnc_controller", "unknown", "gnnc.k_dd"],
+        ),
+        (
+            "actuator_plant:\n  ros__parameters:\n    actuator.model: spring\n",
+            ["actuator.model", "spring", "duhem"],
+        ),
+        ("actuator_plant:\n  ros__parameters:\n    plant.delay: 1.5\n", ["plant.delay", "integer"]),
+        ("/**:\n  ros__parameters:\n    nonsense: 1\n", ["nonsense"]),
+        ("gnnc_controller:\n  k_d: 1\n", ["ros__parameters"]),
+    ],
+)
 def test_bad_files_are_refused_with_the_parameter_the_value_and_the_range(tmp_path, text, words):
     with pytest.raises(ParameterError) as err:
         node_parameters(write(tmp_path, text))
@@ -68,10 +86,14 @@ def test_markdown_table_lists_every_parameter_once():
         assert f"#### `{node}`" in table
         for s in specs:
             assert f"| `{s.name}` |" in table
-    assert spec_for("gnnc_controller", "gnnc.k_d").live and not spec_for("gnnc_controller", "gnnc.order").live
+    assert (
+        spec_for("gnnc_controller", "gnnc.k_d").live
+        and not spec_for("gnnc_controller", "gnnc.order").live
+    )
 
 
 def test_readme_parameter_table_is_the_current_one():
     from pathlib import Path
+
     readme = (Path(__file__).parents[1] / "README.md").read_text()
     assert markdown_table().strip() in readme, "regenerate it: hysteresis-control params"

@@ -14,8 +14,9 @@ import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -81,7 +82,9 @@ def load_checkpoint(path: str | Path, kind: str) -> dict[str, Any]:
     if not isinstance(doc, dict) or doc.get("format") != _FORMAT:
         raise CheckpointError(f"checkpoint {path}: not a hysteresis_control checkpoint")
     if doc.get("kind") != kind:
-        raise CheckpointError(f"checkpoint {path}: holds a '{doc.get('kind')}' state, expected '{kind}'")
+        raise CheckpointError(
+            f"checkpoint {path}: holds a '{doc.get('kind')}' state, expected '{kind}'"
+        )
     text = _canonical(kind, doc.get("state"))
     if doc.get("sha256") != hashlib.sha256(text.encode()).hexdigest():
         raise CheckpointError(f"checkpoint {path}: checksum mismatch (file damaged or edited)")

@@ -29,7 +29,6 @@ Learning-rate rules are small pure functions below, each citing its equation.
 from __future__ import annotations
 
 import math
-from typing import Iterable
 
 import numpy as np
 from numba import njit
@@ -60,7 +59,10 @@ def sigmoid_prime(net):
 
 # ----------------------------------------------------------------------------- learning rates
 def lr_bound_gradient(grad_norm_sq: float, y_s: float = 1.0) -> float:
-    """Supremum of a stable rate: η < 2 / (y_s² ‖∂O/∂W‖²) — (4.13) with y_s = 1, (5.10) otherwise."""
+    """Supremum of a stable rate: η < 2 / (y_s² ‖∂O/∂W‖²).
+
+    (4.13) with y_s = 1, (5.10) otherwise.
+    """
     den = y_s * y_s * grad_norm_sq
     return math.inf if den <= 0.0 else 2.0 / den
 
@@ -72,11 +74,13 @@ def lr_bound_output(n_h: int, y_s: float = 1.0) -> float:
 
 def lr_bound_input(n_l: int, n_h: int, w_o_max: float, i_max: float, y_s: float = 1.0) -> float:
     """η^I < 2 / ((n_l + n_h) W^o_max² I_max² y_s²) — (4.19b) (y_s = 1), (5.17b)."""
-    den = (n_l + n_h) * w_o_max ** 2 * i_max ** 2 * y_s * y_s
+    den = (n_l + n_h) * w_o_max**2 * i_max**2 * y_s * y_s
     return math.inf if den <= 0.0 else 2.0 / den
 
 
-def lr_identifier(n_l: int, n_h: int, theta: float, omega: float = 0.9) -> tuple[float, float, float]:
+def lr_identifier(
+    n_l: int, n_h: int, theta: float, omega: float = 0.9
+) -> tuple[float, float, float]:
     """Fixed identifier rate (4.22–4.24): returns (sup η̄^o, sup η̄^I, η̄).
 
     sup η̄^o = 1/(2 n_h) (4.22), sup η̄^I = n_h² / ((n_l + n_h) Θ⁴) (4.23),
@@ -85,11 +89,13 @@ def lr_identifier(n_l: int, n_h: int, theta: float, omega: float = 0.9) -> tuple
     if not 0.0 < omega < 1.0:
         raise ValueError(f"Omega must be in (0, 1), got {omega}")
     sup_o = 1.0 / (2.0 * n_h)
-    sup_i = n_h ** 2 / ((n_l + n_h) * theta ** 4)
+    sup_i = n_h**2 / ((n_l + n_h) * theta**4)
     return sup_o, sup_i, omega * min(sup_o, sup_i)
 
 
-def lr_compensator_thesis(n_l: int, n_h: int, theta: float, omega: float = 0.9) -> tuple[float, float, float]:
+def lr_compensator_thesis(
+    n_l: int, n_h: int, theta: float, omega: float = 0.9
+) -> tuple[float, float, float]:
     """Compensator rate without identifier (5.31–5.33): returns (sup η̄^o, sup η̄^I, η̄).
 
     With |*W^I| <= 1/Θ (4.39) substituted in (5.31): sup η̄^o = 1/n_h (5.32a),
@@ -98,7 +104,7 @@ def lr_compensator_thesis(n_l: int, n_h: int, theta: float, omega: float = 0.9) 
     if not 0.0 < omega < 1.0:
         raise ValueError(f"Omega must be in (0, 1), got {omega}")
     sup_o = 1.0 / n_h
-    sup_i = 4.0 * n_h ** 2 / ((n_l + n_h) * theta ** 4)
+    sup_i = 4.0 * n_h**2 / ((n_l + n_h) * theta**4)
     return sup_o, sup_i, omega * min(sup_o, sup_i)
 
 
@@ -120,7 +126,6 @@ def normalised_rate(mu: float, grad_norm_sq: float, y_s: float = 1.0, eps: float
     With μ = 1 a single step removes the linearised error (deadbeat); ε guards small gradients.
     """
     return mu / (eps + y_s * y_s * grad_norm_sq)
-
 
 
 # ----------------------------------------------------------------------------- kernels
@@ -195,21 +200,36 @@ class DiagonalRecurrentNet:
         Projection: every weight is clipped to [−limit, limit] after an update (inf = off).
     """
 
-    def __init__(self, n_inputs: int = 3, n_hidden: int = 5, init_weight: float = 1e-5,
-                 input_weights=None, output_weights=None, adapt_input_weights: bool = True,
-                 weight_limit: float = math.inf) -> None:
+    def __init__(
+        self,
+        n_inputs: int = 3,
+        n_hidden: int = 5,
+        init_weight: float = 1e-5,
+        input_weights=None,
+        output_weights=None,
+        adapt_input_weights: bool = True,
+        weight_limit: float = math.inf,
+    ) -> None:
         if n_inputs < 1 or n_hidden < 1:
             raise ValueError("n_inputs and n_hidden must be >= 1")
         self.n_inputs, self.n_hidden = int(n_inputs), int(n_hidden)
         self.adapt_input_weights = bool(adapt_input_weights)
         self.weight_limit = float(weight_limit)
-        wi = np.full((n_inputs, n_hidden), float(init_weight)) if input_weights is None \
+        wi = (
+            np.full((n_inputs, n_hidden), float(init_weight))
+            if input_weights is None
             else np.array(input_weights, dtype=float)
-        wo = np.full(n_hidden, float(init_weight)) if output_weights is None \
+        )
+        wo = (
+            np.full(n_hidden, float(init_weight))
+            if output_weights is None
             else np.array(output_weights, dtype=float)
+        )
         if wi.shape != (n_inputs, n_hidden) or wo.shape != (n_hidden,):
-            raise ValueError(f"weights need shapes {(n_inputs, n_hidden)} and {(n_hidden,)}, "
-                             f"got {wi.shape} and {wo.shape}")
+            raise ValueError(
+                f"weights need shapes {(n_inputs, n_hidden)} and {(n_hidden,)}, "
+                f"got {wi.shape} and {wo.shape}"
+            )
         self._wi0, self._wo0 = wi.copy(), wo.copy()
         self.W_I, self.W_o = wi, wo
         self.reset_state()
@@ -257,8 +277,17 @@ class DiagonalRecurrentNet:
         W^o += η^o y_s e X,   W^I += η^I y_s e W^o(k) Q  (W^o before its own update),
         then the projection onto [−weight_limit, weight_limit].
         """
-        self.max_abs_weight = drnn_update(self.W_I, self.W_o, self.X, self.Q, y_s * error, eta_o,
-                                          eta_i, self.adapt_input_weights, self.weight_limit)
+        self.max_abs_weight = drnn_update(
+            self.W_I,
+            self.W_o,
+            self.X,
+            self.Q,
+            y_s * error,
+            eta_o,
+            eta_i,
+            self.adapt_input_weights,
+            self.weight_limit,
+        )
 
     def weight_norm(self) -> float:
         """max |weight| (the sup-norm the projection bounds)."""
@@ -267,15 +296,22 @@ class DiagonalRecurrentNet:
     # -- persistence
     def state_dict(self) -> dict:
         """Weights and recurrent state as float64 arrays (W_I, W_o, X, S, Q)."""
-        return {"W_I": self.W_I.copy(), "W_o": self.W_o.copy(), "X": self.X.copy(),
-                "S": self.S.copy(), "Q": self.Q.copy()}
+        return {
+            "W_I": self.W_I.copy(),
+            "W_o": self.W_o.copy(),
+            "X": self.X.copy(),
+            "S": self.S.copy(),
+            "Q": self.Q.copy(),
+        }
 
     def load_state_dict(self, state: dict) -> None:
         wi = np.array(state["W_I"], dtype=float)
         wo = np.array(state["W_o"], dtype=float)
         if wi.shape != (self.n_inputs, self.n_hidden) or wo.shape != (self.n_hidden,):
-            raise ValueError(f"state has W_I {wi.shape}, W_o {wo.shape}; this net needs "
-                             f"{(self.n_inputs, self.n_hidden)} and {(self.n_hidden,)}")
+            raise ValueError(
+                f"state has W_I {wi.shape}, W_o {wo.shape}; this net needs "
+                f"{(self.n_inputs, self.n_hidden)} and {(self.n_hidden,)}"
+            )
         if not (np.all(np.isfinite(wi)) and np.all(np.isfinite(wo))):
             raise ValueError("state holds non-finite weights")
         """Restore :meth:`state_dict`; ValueError on wrong shapes or non-finite weights."""
@@ -289,8 +325,9 @@ class DiagonalRecurrentNet:
         self.W_I, self.W_o, self.X, self.S, self.Q = wi, wo, x, s_, q
 
 
-def fixed_input_weights(n_inputs: int, n_hidden: int, theta: float, spread: bool = True,
-                        bias_index: int | None = -1) -> np.ndarray:
+def fixed_input_weights(
+    n_inputs: int, n_hidden: int, theta: float, spread: bool = True, bias_index: int | None = -1
+) -> np.ndarray:
     """Input weights for the fixed-W^I identifier obeying |W^I| <= 1/Θ (4.39–4.40).
 
     ``spread=False`` is the thesis's choice: every signal weight equal to 1/Θ and the bias
@@ -346,14 +383,26 @@ class DRNNIdentifier:
         See :func:`fixed_input_weights` (fixed variant only).
     """
 
-    def __init__(self, variant: str = "fixed", n_hidden: int = 5, theta: float = 4.0,
-                 omega: float = 0.9, bias: float = 1.0, init_weight: float = 1e-5,
-                 learning_rate: str = "thesis", mu: float = 1.0, eps: float = 1e-6,
-                 spread_input_weights: bool = True, weight_limit: float = 1e3) -> None:
+    def __init__(
+        self,
+        variant: str = "fixed",
+        n_hidden: int = 5,
+        theta: float = 4.0,
+        omega: float = 0.9,
+        bias: float = 1.0,
+        init_weight: float = 1e-5,
+        learning_rate: str = "thesis",
+        mu: float = 1.0,
+        eps: float = 1e-6,
+        spread_input_weights: bool = True,
+        weight_limit: float = 1e3,
+    ) -> None:
         if variant not in ("adaptive", "fixed"):
             raise ValueError(f"variant must be 'adaptive' or 'fixed', got {variant!r}")
         if learning_rate not in ("thesis", "normalised"):
-            raise ValueError(f"learning_rate must be 'thesis' or 'normalised', got {learning_rate!r}")
+            raise ValueError(
+                f"learning_rate must be 'thesis' or 'normalised', got {learning_rate!r}"
+            )
         self.variant, self.learning_rate = variant, learning_rate
         self.theta, self.omega, self.bias = float(theta), float(omega), float(bias)
         self.mu, self.eps = float(mu), float(eps)
@@ -361,9 +410,14 @@ class DRNNIdentifier:
         wi = None
         if variant == "fixed":
             wi = fixed_input_weights(n_in, n_hidden, self.theta, spread=spread_input_weights)
-        self.net = DiagonalRecurrentNet(n_in, n_hidden, init_weight, input_weights=wi,
-                                        adapt_input_weights=(variant == "adaptive"),
-                                        weight_limit=weight_limit)
+        self.net = DiagonalRecurrentNet(
+            n_in,
+            n_hidden,
+            init_weight,
+            input_weights=wi,
+            adapt_input_weights=(variant == "adaptive"),
+            weight_limit=weight_limit,
+        )
         if variant == "fixed":
             self.eta = lr_identifier(n_in, n_hidden, self.theta, omega)[0] * omega
         else:
@@ -371,8 +425,14 @@ class DRNNIdentifier:
         self.reset()
 
     @classmethod
-    def for_data(cls, u, v, variant: str = "fixed", learning_rate: str = "normalised",
-                 mu: float = NORMALISED_MU) -> "DRNNIdentifier":
+    def for_data(
+        cls,
+        u,
+        v,
+        variant: str = "fixed",
+        learning_rate: str = "normalised",
+        mu: float = NORMALISED_MU,
+    ) -> DRNNIdentifier:
         """The Table 4.1 identifier for the signals ``u``, ``v`` it will learn.
 
         2×5×1 as in the thesis, Θ = max(1, |u|, |v|) as Theorem 4.1 requires, fixed input
@@ -380,8 +440,14 @@ class DRNNIdentifier:
         the range, measured).
         """
         theta = max(1.0, float(np.max(np.abs(u))), float(np.max(np.abs(v))))
-        return cls(variant=variant, n_hidden=5, theta=theta, learning_rate=learning_rate, mu=mu,
-                   spread_input_weights=False)
+        return cls(
+            variant=variant,
+            n_hidden=5,
+            theta=theta,
+            learning_rate=learning_rate,
+            mu=mu,
+            spread_input_weights=False,
+        )
 
     def reset(self) -> None:
         self.net.reset()

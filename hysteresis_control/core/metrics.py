@@ -12,7 +12,9 @@ import numpy as np
 __all__ = ["window", "max_abs", "rms", "percent_of_range", "tracking_summary"]
 
 
-def window(t: np.ndarray, x: np.ndarray, start: float = -np.inf, stop: float = np.inf) -> np.ndarray:
+def window(
+    t: np.ndarray, x: np.ndarray, start: float = -np.inf, stop: float = np.inf
+) -> np.ndarray:
     """The samples of x with start <= t < stop (t and x of equal length)."""
     t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
     if t.shape != x.shape:
@@ -62,6 +64,9 @@ def tracking_summary(trajectory, settle_time: float, residual_window: float) -> 
     settled = window(t, trajectory["tracking_error"], settle_time)
     tail = window(t, trajectory["compensation_error"], t[-1] - residual_window if t.size else 0.0)
     e_max = max_abs(settled)
-    return {"tracking_max": e_max, "tracking_rms": rms(settled),
-            "tracking_max_percent": percent_of_range(e_max, trajectory["reference"]),
-            "compensation_max": max_abs(tail)}
+    return {
+        "tracking_max": e_max,
+        "tracking_rms": rms(settled),
+        "tracking_max_percent": percent_of_range(e_max, trajectory["reference"]),
+        "compensation_max": max_abs(tail),
+    }

@@ -7,7 +7,7 @@ never needs an algebraic loop.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
@@ -79,7 +79,7 @@ class DiscreteTransferFunction:
 
     @classmethod
     def from_continuous(cls, numerator: Sequence[float], denominator: Sequence[float],
-                        ts: float, y0: float = 0.0) -> "DiscreteTransferFunction":
+                        ts: float, y0: float = 0.0) -> DiscreteTransferFunction:
         """Zero-order-hold discretisation of num(s)/den(s) at sample time ``ts`` (scipy)."""
         from scipy.signal import cont2discrete
 

@@ -21,8 +21,11 @@ __all__ = ["main"]
 
 def main(args: list[str] | None = None) -> int:
     bus = LocalBus()
-    return run_nodes([partial(cls, bus=bus) for cls in (GNNCController, DRNNCompensatorNode, ActuatorPlant)], args,
-                     doc=__doc__)
+    return run_nodes(
+        [partial(cls, bus=bus) for cls in (GNNCController, DRNNCompensatorNode, ActuatorPlant)],
+        args,
+        doc=__doc__,
+    )
 
 
 if __name__ == "__main__":

@@ -75,8 +75,10 @@ class DRNNIdentifierNode(LoopNode):
         worst = max(self.recent_error)
         span = max(self.recent_v) - min(self.recent_v)
         share = f" = {100.0 * worst / span:.4g} % of the range of v" if span > 0 else ""
-        return (f"identified {self.pairs} samples; max |e_m| over the last {len(self.recent_error)}: "
-                f"{worst:.6g}{share}")
+        return (
+            f"identified {self.pairs} samples; max |e_m| over the last {len(self.recent_error)}: "
+            f"{worst:.6g}{share}"
+        )
 
     def close(self) -> None:
         super().close()

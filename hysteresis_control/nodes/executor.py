@@ -45,33 +45,22 @@ EXECUTOR_KINDS: tuple[ExecutorKind, ...] = ("lean", "default", "events")
 SPIN_TIMEOUT = 0.1  # s; only bounds how late a stop request is noticed
 
 
-class LeanExecutor(Executor):
-    """Single-threaded executor that waits on one reused rcl wait set.
+class LeanExecutor(SingleThreadedExecutor):
+    """rclpy's single-threaded executor, checking services and QoS events only now and then.
 
-    Differences from :class:`~rclpy.executors.SingleThreadedExecutor`; they
-    change when a callback runs, never what it receives:
+    Every node carries seven parameter services and every publisher and subscription
+    QoS event handlers; rclpy's executor gathers, enters and adds each of them to the wait
+    set of every wait, which cost more than the loop's own work (measured, see
+    ``benchmarks/bench_transport.py``). Here services and
+    :class:`~rclpy.event_handler.EventHandler` waitables join a wait at most once per
+    ``slow_period``; everything else (subscriptions, timers, clients, guard conditions,
+    other waitables, tasks, callback groups) is rclpy's own
+    :meth:`~rclpy.executors.Executor.wait_for_ready_callbacks`, unchanged. A steady-clock
+    timer on the first node added bounds an idle wait by ``slow_period``, so a
+    ``set_parameters`` request is served within about ``slow_period``.
 
-    * The entity lists and the wait set are rebuilt only when the executor is
-      woken (a node or entity was added or removed, or a task was created),
-      not on every wait.
-    * Every ready entity of one wait is served before the next wait, in the
-      order timers, subscriptions, clients, guard conditions, waitables,
-      services, QoS event handlers; one message is taken per ready
-      subscription and wait.
-    * Services (parameter services included) and QoS event handlers are
-      "slow" entities: they join the wait set at most once per
-      ``slow_period``, and a wait without them never blocks longer than
-      that, so a ``set_parameters`` request is served within ``slow_period``
-      (and an idle executor wakes once per ``slow_period``).
-      Every publisher and subscription of a node carries two QoS event
-      handlers and every node seven services; polling them on every wait
-      cost more than the loop's own work (measured, see
-      ``benchmarks/bench_transport.py``).
-    * Plain (non-``async``) callbacks are called directly; a callback that
-      returns a coroutine, a waitable's ``execute`` and ``create_task`` work
-      run as :class:`~rclpy.task.Task` objects, resumed on every spin.
-    * Callback groups are not consulted: with one thread every callback is
-      already mutually exclusive with every other.
+    Only public rclpy API is used: :meth:`~rclpy.executors.Executor.can_execute` decides
+    which entities a wait gathers, :meth:`spin_once` is the base class's.
 
     Parameters
     ----------
@@ -81,227 +70,60 @@ class LeanExecutor(Executor):
         Seconds, > 0: how often services and QoS event handlers are checked.
     """
 
+    SLOW_ENTITIES = (Service, EventHandler)
+    """Entity types gathered only once per ``slow_period``."""
+
     def __init__(self, *, context: Context | None = None, slow_period: float = 0.01) -> None:
         if not slow_period > 0:
             raise ValueError(f"slow_period={slow_period!r} must be > 0 s")
         super().__init__(context=context)
-        self._slow_period_ns = int(slow_period * 1e9)
+        self._slow_period = slow_period
         self._next_slow_ns = 0
-        self._entities: ExitStack | None = None
-        self._wait_set: Any = None
-        self._sub_handles: list[Any] = []
-        self._timer_handles: list[Any] = []
-        self._client_handles: list[Any] = []
-        self._guard_handles: list[Any] = []
-        self._service_handles: list[Any] = []
-        self._waitables: list[Waitable] = []
-        self._event_handlers: list[EventHandler] = []
-        self._by_pointer: dict[int, Any] = {}
-        self._needs_rebuild = True
-        self._spin_lock = Lock()
+        self._slow_due = True
+        self._slow_gathered = False
+        self._wake: tuple[Node, Timer] | None = None
 
-    def wake(self) -> None:
-        """Rebuild the wait set before the next wait (entities changed)."""
-        self._needs_rebuild = True
-        super().wake()
+    def add_node(self, node: Node) -> bool:
+        """Add ``node``; the first one also carries the executor's ``slow_period`` wake-up timer."""
+        added = super().add_node(node)
+        if added and self._wake is None:
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self._wake = node, node.create_timer(self._slow_period, _no_work, clock=steady)
+        return added
 
-    def create_task(self, callback: Callable[..., Any], *args: Any, **kwargs: Any) -> Task:
-        """Schedule ``callback`` (function or coroutine) to run while spinning."""
-        self._needs_rebuild = True
-        return super().create_task(callback, *args, **kwargs)
+    def remove_node(self, node: Node) -> None:
+        """Remove ``node`` (and the wake-up timer, if it carries it)."""
+        if self._wake is not None and self._wake[0] is node:
+            node.destroy_timer(self._wake[1])
+            self._wake = None
+        super().remove_node(node)
 
-    def shutdown(self, timeout_sec: float | None = None) -> bool:
-        """Stop spinning and release the entity handles held by the wait set.
-
-        Safe to call from another thread while :meth:`spin` runs: the handles
-        (the executor's own guard conditions included) stay held, so their
-        destruction is deferred, until the spinning thread has left the wait.
-        """
-        done = super().shutdown(timeout_sec)
-        with self._spin_lock:
-            self._release()
-        return done
-
-    def spin(self) -> None:
-        """Execute callbacks until the executor or its context is shut down."""
-        while self._context.ok() and not self._is_shutdown:
-            self.spin_once()
+    def can_execute(self, entity: Any) -> bool:
+        """rclpy's answer, but ``False`` for a slow entity between two slow periods."""
+        if isinstance(entity, self.SLOW_ENTITIES):
+            if not self._slow_due:
+                return False
+            self._slow_gathered = True
+        return super().can_execute(entity)
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
-        """Wait once and serve every entity that became ready.
+        """Wait once (slow entities included when their period is due) and run one callback.
 
         Parameters
         ----------
         timeout_sec
             Seconds to wait; ``None`` or negative blocks, 0 polls.
         """
-        with self._spin_lock:
-            self._spin_once_locked(timeout_sec)
+        if not self._slow_due and monotonic_ns() >= self._next_slow_ns:
+            self._slow_due, self._slow_gathered = True, False
+        super().spin_once(timeout_sec)
+        if self._slow_due and self._slow_gathered:
+            self._slow_due = False
+            self._next_slow_ns = monotonic_ns() + int(self._slow_period * 1e9)
 
-    def _spin_once_locked(self, timeout_sec: float | None) -> None:
-        if self._is_shutdown or not self._context.ok():
-            return
-        self._run_tasks()
-        if self._needs_rebuild:
-            self._rebuild()
-        wait_set = self._wait_set
-        wait_set.clear_entities()
-        add = wait_set.add_subscription
-        for handle in self._sub_handles:
-            add(handle)
-        add = wait_set.add_timer
-        for handle in self._timer_handles:
-            add(handle)
-        add = wait_set.add_client
-        for handle in self._client_handles:
-            add(handle)
-        add = wait_set.add_guard_condition
-        for handle in self._guard_handles:
-            add(handle)
-        for waitable in self._waitables:
-            waitable.add_to_wait_set(wait_set)
-        timeout_nsec = -1 if timeout_sec is None or timeout_sec < 0 else int(timeout_sec * 1e9)
-        now = monotonic_ns()
-        slow = now >= self._next_slow_ns
-        if slow:
-            self._next_slow_ns = now + self._slow_period_ns
-            add = wait_set.add_service
-            for handle in self._service_handles:
-                add(handle)
-            for handler in self._event_handlers:
-                handler.add_to_wait_set(wait_set)
-        else:
-            until_slow = self._next_slow_ns - now
-            timeout_nsec = until_slow if timeout_nsec < 0 else min(timeout_nsec, until_slow)
-        wait_set.wait(timeout_nsec)
-        if self._is_shutdown or not self._context.ok():
-            return
-        self._serve(wait_set, slow)
 
-    def _serve(self, wait_set: Any, slow: bool) -> None:
-        by_pointer = self._by_pointer
-        for pointer in wait_set.get_ready_entities("timer"):
-            tmr = by_pointer[pointer]
-            # A timer may shut the context down (a finished run): the rest of this wait's
-            # entities are then invalid (an RCLError in get_subscription_count, seen in CI).
-            if not self._context.ok():
-                return
-            # rcl reports cancelled timers as ready; the default executor checks too.
-            if tmr.handle.is_timer_ready():
-                tmr.handle.call_timer()
-                self._call(tmr.callback)
-        if not self._context.ok():
-            return
-        for pointer in wait_set.get_ready_entities("subscription"):
-            sub = by_pointer[pointer]
-            taken = sub.handle.take_message(sub.msg_type, sub.raw)
-            if taken is not None:
-                if sub._callback_type is Subscription.CallbackType.MessageOnly:
-                    self._call(sub.callback, taken[0])
-                else:
-                    self._call(sub.callback, *taken)
-        for pointer in wait_set.get_ready_entities("client"):
-            self._serve_client(by_pointer[pointer])
-        for pointer in wait_set.get_ready_entities("guard_condition"):
-            gc = by_pointer[pointer]
-            if gc.callback is not None:
-                self._call(gc.callback)
-        for waitable in self._waitables:
-            if waitable.is_ready(wait_set):
-                self._start_task(Task(waitable.execute, (waitable.take_data(),), executor=self))
-        if slow:
-            for pointer in wait_set.get_ready_entities("service"):
-                self._serve_service(by_pointer[pointer])
-            for handler in self._event_handlers:
-                if handler.is_ready(wait_set):
-                    self._start_task(Task(handler.execute, (handler.take_data(),), executor=self))
-
-    def _serve_service(self, srv: Service) -> None:
-        request, header = srv.handle.service_take_request(srv.srv_type.Request)
-        if header is None:
-            return
-        response = srv.callback(request, srv.srv_type.Response())
-        if inspect.iscoroutine(response):
-            raise TypeError(f"LeanExecutor: async service callbacks are not supported ({srv.srv_name})")
-        srv.send_response(response, header)
-
-    def _serve_client(self, cli: Client) -> None:
-        header, response = cli.handle.take_response(cli.srv_type.Response)
-        if header is None:
-            return
-        try:
-            future = cli.get_pending_request(header.request_id.sequence_number)
-        except KeyError:
-            return  # the request was cancelled
-        future._set_executor(self)
-        future.set_result(response)
-
-    def _call(self, callback: Callable[..., Any], *args: Any) -> None:
-        result = callback(*args)
-        if inspect.iscoroutine(result):
-            self._start_task(Task(result, executor=self))
-
-    def _start_task(self, task: Task) -> None:
-        task()
-        if not task.done():
-            with self._tasks_lock:
-                self._tasks.append((task, None, None))
-        elif task.exception() is not None:
-            raise task.exception()
-
-    def _run_tasks(self) -> None:
-        if not self._tasks:
-            return
-        with self._tasks_lock:
-            tasks = [entry[0] for entry in self._tasks]
-        for task in tasks:
-            task()
-        with self._tasks_lock:
-            self._tasks = [entry for entry in self._tasks if not entry[0].done()]
-        for task in tasks:
-            if task.done() and task.exception() is not None:
-                raise task.exception()
-
-    def _rebuild(self) -> None:
-        self._needs_rebuild = False
-        self._release()
-        nodes = self.get_nodes()
-        subscriptions = [s for n in nodes for s in n.subscriptions]
-        timers = [t for n in nodes for t in n.timers]
-        clients = [c for n in nodes for c in n.clients]
-        guards = [g for n in nodes for g in n.guards] + [self._guard, self._sigint_gc]
-        services = [s for n in nodes for s in n.services]
-        waitables = [w for n in nodes for w in n.waitables]
-        self._waitables = [w for w in waitables if not isinstance(w, EventHandler)]
-        self._event_handlers = [w for w in waitables if isinstance(w, EventHandler)]
-        entities = (*subscriptions, *timers, *clients, *guards, *services)
-        # Holding every handle for the life of the wait set lets another thread
-        # destroy an entity safely: rclpy defers the destruction until release,
-        # which happens on the wake() that destroy_*() sends.
-        self._entities = ExitStack()
-        for entity in entities:
-            self._entities.enter_context(entity.handle)
-        counts = NumberOfEntities(
-            len(subscriptions), len(guards), len(timers), len(clients), len(services))
-        for waitable in waitables:
-            self._entities.enter_context(waitable)
-            counts += waitable.get_num_entities()
-        self._entities.enter_context(self._context.handle)
-        self._wait_set = _rclpy.WaitSet(
-            counts.num_subscriptions, counts.num_guard_conditions, counts.num_timers,
-            counts.num_clients, counts.num_services, counts.num_events, self._context.handle)
-        self._sub_handles = [s.handle for s in subscriptions]
-        self._timer_handles = [t.handle for t in timers]
-        self._client_handles = [c.handle for c in clients]
-        self._guard_handles = [g.handle for g in guards]
-        self._service_handles = [s.handle for s in services]
-        self._by_pointer = {e.handle.pointer: e for e in entities}
-
-    def _release(self) -> None:
-        if self._entities is not None:
-            self._entities.close()
-            self._entities = None
-            self._wait_set = None
+def _no_work() -> None:
+    """Callback of the wake-up timer: its firing ends the wait, nothing more."""
 
 
 def set_realtime_priority(priority: int, this_thread_only: bool = False) -> None:

@@ -16,8 +16,9 @@ served in between even though a lock-step loop never stops publishing.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from time import perf_counter
-from typing import Any, Callable
+from typing import Any
 
 from rclpy.node import Node
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import inspect
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from hysteresis_control.tools.params_cmd import markdown_table
 
@@ -36,11 +36,20 @@ def help_text(doc: str, nodes: Sequence[str] = ()) -> str:
     doc
         What the executable does (its module docstring).
     nodes
-        Node names whose parameter tables apply (:func:`~hysteresis_control.tools.params_cmd.parameter_tables`).
+        Node names whose parameter tables apply
+        (:func:`~hysteresis_control.tools.params_cmd.parameter_tables`).
     """
-    parts = [f"usage: ros2 run hysteresis_control {Path(sys.argv[0]).stem} {ROS_ARGUMENTS}", "",
-             inspect.cleandoc(doc)]
+    parts = [
+        f"usage: ros2 run hysteresis_control {Path(sys.argv[0]).stem} {ROS_ARGUMENTS}",
+        "",
+        inspect.cleandoc(doc),
+    ]
     if nodes:
-        parts += ["", "Parameters (set with -p or a --params-file; `hysteresis-control params` prints them too):",
-                  "", markdown_table(nodes)]
+        parts += [
+            "",
+            "Parameters (set with -p or a --params-file;"
+            " `hysteresis-control params` prints them too):",
+            "",
+            markdown_table(nodes),
+        ]
     return "\n".join(parts)

@@ -9,7 +9,8 @@ runs, since a lock-step plant takes commands only from then on)::
 
     hysteresis-control excite bags/excitation --amplitude 2 --periods 3
     ros2 run hysteresis_control bag_recorder --ros-args -p run_name:=identification
-    ros2 run hysteresis_control actuator_plant --ros-args -p duration:=18.85 -p peers.controller:=bag_recorder -p peers.compensator:=bag_recorder
+    ros2 run hysteresis_control actuator_plant --ros-args -p duration:=18.85 \
+        -p peers.controller:=bag_recorder -p peers.compensator:=bag_recorder
     hysteresis-control play bags/excitation --topics u --no-clock --subscribers 2
     hysteresis-control identify bags/identification
 
@@ -30,15 +31,32 @@ __all__ = ["add_arguments", "run", "excitation", "scalable_signals"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("out", type=Path, help="bag directory to create (must not exist)")
-    parser.add_argument("--signal", choices=scalable_signals(), default="sine",
-                        help="command signal (default: sine, A sin(t) as in Table 4.1)")
-    parser.add_argument("--amplitude", type=float, default=2.0, help="amplitude A of the command (default 2)")
+    parser.add_argument(
+        "--signal",
+        choices=scalable_signals(),
+        default="sine",
+        help="command signal (default: sine, A sin(t) as in Table 4.1)",
+    )
+    parser.add_argument(
+        "--amplitude", type=float, default=2.0, help="amplitude A of the command (default 2)"
+    )
     length = parser.add_mutually_exclusive_group()
-    length.add_argument("--periods", type=float, default=None,
-                        help="length in periods of a cyclic signal (default 3, as Table 4.1)")
-    length.add_argument("--duration", type=float, default=None, metavar="SECONDS",
-                        help="length in seconds (needed for an acyclic signal)")
-    parser.add_argument("--ts", type=float, default=1e-3, help="sample time in seconds (default 1 ms)")
+    length.add_argument(
+        "--periods",
+        type=float,
+        default=None,
+        help="length in periods of a cyclic signal (default 3, as Table 4.1)",
+    )
+    length.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="length in seconds (needed for an acyclic signal)",
+    )
+    parser.add_argument(
+        "--ts", type=float, default=1e-3, help="sample time in seconds (default 1 ms)"
+    )
     parser.add_argument("--topic", default="u", help="topic of the command (default u)")
 
 
@@ -46,11 +64,18 @@ def scalable_signals() -> list[str]:
     """The reference kinds that have an amplitude to set."""
     from hysteresis_control.core.references import REFERENCE_KINDS
 
-    return sorted(k for k, cls in REFERENCE_KINDS.items() if "amplitude" in cls.__dataclass_fields__)
+    return sorted(
+        k for k, cls in REFERENCE_KINDS.items() if "amplitude" in cls.__dataclass_fields__
+    )
 
 
-def excitation(signal: str, amplitude: float, ts: float, periods: float | None = None,
-               duration: float | None = None) -> np.ndarray:
+def excitation(
+    signal: str,
+    amplitude: float,
+    ts: float,
+    periods: float | None = None,
+    duration: float | None = None,
+) -> np.ndarray:
     """The command u(k) = r(k·ts), k = 1 … n, of ``signal`` scaled to ``amplitude``.
 
     Starts at k = 1 like Table 4.1's u(k) = A sin(k·ts), so u(0) = 0 is the actuator's rest.
@@ -81,11 +106,19 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         u = excitation(args.signal, args.amplitude, args.ts, args.periods, args.duration)
-        meta = {"experiment": "excitation", "signal": args.signal, "amplitude": args.amplitude, "ts": args.ts}
+        meta = {
+            "experiment": "excitation",
+            "signal": args.signal,
+            "amplitude": args.amplitude,
+            "ts": args.ts,
+        }
         path = write_trajectory(args.out, {args.topic.lstrip("/"): u}, args.ts, meta)
     except (ValueError, BagError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(f"{path}: {len(u)} samples of {args.signal} (A = {args.amplitude:g}) on /{args.topic.lstrip('/')}, "
-          f"{len(u) * args.ts:.3f} s")
+    print(
+        f"{path}: {len(u)} samples of {args.signal} (A = {args.amplitude:g}) "
+        f"on /{args.topic.lstrip('/')}, "
+        f"{len(u) * args.ts:.3f} s"
+    )
     return 0

@@ -31,8 +31,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="compensator checkpoint to write (default: <bag>_drnn.json)")
     parser.add_argument("--variant", choices=("fixed", "adaptive"), default="fixed",
                         help="DRNNI variant of chapter 4 (default: fixed input weights, 4.25–4.40)")
-    parser.add_argument("--passes", type=int, default=2,
-                        help="passes of the compensator over the recorded w (forth, back, forth, ...)")
+    parser.add_argument(
+        "--passes",
+        type=int,
+        default=2,
+        help="passes of the compensator over the recorded w (forth, back, forth, ...)",
+    )
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -42,8 +46,15 @@ def moving_span(u: np.ndarray) -> slice:
     return slice(int(changes[0]), int(changes[-1]) + 2) if len(changes) else slice(0, len(u))
 
 
-def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, variant: str = "fixed",
-             passes: int = 2, period: float | None = None) -> tuple[dict[str, Any], dict]:
+def identify(
+    u: np.ndarray,
+    v: np.ndarray,
+    w: np.ndarray | None,
+    ts: float,
+    variant: str = "fixed",
+    passes: int = 2,
+    period: float | None = None,
+) -> tuple[dict[str, Any], dict]:
     """Identifier metric, fitted Duhem parameters and a trained compensator state from data.
 
     ``period`` is the reference's (the metric's window is its last one); ``None`` takes the
@@ -90,12 +101,16 @@ def identify(u: np.ndarray, v: np.ndarray, w: np.ndarray | None, ts: float, vari
     # The recorded w, repeated back and forth so the command path stays continuous at the joins.
     path = np.concatenate([target if i % 2 == 0 else target[::-1] for i in range(passes)])
     residual = path - compensate(comp, actuator, path)[1]
-    report = {"samples": n, "metric_window_s": [window.start * ts, window.stop * ts], "identifier_variant": variant,
-              "identifier_max_error": ident_error,
-              "identifier_max_error_percent": 100.0 * ident_error / v_range,
-              "table_4_1_target_percent": 0.05,
-              "duhem_fit": {"alpha": alpha, "c": c, "b1": b1},
-              "compensator_residual_percent": 100.0 * float(np.max(np.abs(residual[-tail:]))) / v_range}
+    report = {
+        "samples": n,
+        "metric_window_s": [window.start * ts, window.stop * ts],
+        "identifier_variant": variant,
+        "identifier_max_error": ident_error,
+        "identifier_max_error_percent": 100.0 * ident_error / v_range,
+        "table_4_1_target_percent": 0.05,
+        "duhem_fit": {"alpha": alpha, "c": c, "b1": b1},
+        "compensator_residual_percent": 100.0 * float(np.max(np.abs(residual[-tail:]))) / v_range,
+    }
     return report, comp.state_dict()
 
 
@@ -116,7 +131,10 @@ def run(args: argparse.Namespace) -> int:
     applied, u, v, w = (signal(bag, name) for name in ("u_applied", "u", "v", "w"))
     u = u if applied is None else applied
     if u is None or v is None:
-        print(f"error: {args.bag}: needs both 'u' and 'v' topics to identify the actuator", file=sys.stderr)
+        print(
+            f"error: {args.bag}: needs both 'u' and 'v' topics to identify the actuator",
+            file=sys.stderr,
+        )
         return 2
     ts = sample_time(bag)
     reference = signal(bag, "reference")
@@ -129,7 +147,9 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or Path(str(args.bag).rstrip("/") + "_drnn.json")
     save_checkpoint(out, "drnn", state)
     report["checkpoint"] = str(out)
-    report["warm_start"] = f"ros2 run hysteresis_control drnn_compensator --ros-args -p checkpoint.file:={out}"
+    report["warm_start"] = (
+        f"ros2 run hysteresis_control drnn_compensator --ros-args -p checkpoint.file:={out}"
+    )
     if args.json:
         print(json.dumps(report, indent=2))
     else:

@@ -6,7 +6,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from hysteresis_control.params import NODE_NAMES, NODE_PARAMETERS, ParameterError, ParameterSpec, node_parameters
+from hysteresis_control.params import (
+    NODE_NAMES,
+    NODE_PARAMETERS,
+    ParameterError,
+    ParameterSpec,
+    node_parameters,
+)
 
 __all__ = ["add_arguments", "run", "markdown_table", "parameter_tables", "TABLE_NAMES"]
 
@@ -28,8 +34,11 @@ def _cell(text: str) -> str:
 
 
 def parameter_tables() -> dict[str, tuple[ParameterSpec, ...]]:
-    """The table of every node in :data:`TABLE_NAMES`; the bag tools keep theirs beside their code."""
-    from hysteresis_control.nodes.bag_player import PLAYER_PARAMETERS   # rclpy: only when asked
+    """The table of every node in :data:`TABLE_NAMES`.
+
+    The bag tools keep theirs beside their code.
+    """
+    from hysteresis_control.nodes.bag_player import PLAYER_PARAMETERS  # rclpy: only when asked
     from hysteresis_control.nodes.bag_recorder import RECORDER_PARAMETERS
 
     return {**NODE_PARAMETERS, "bag_recorder": RECORDER_PARAMETERS, "bag_player": PLAYER_PARAMETERS}
@@ -40,13 +49,22 @@ def markdown_table(nodes=None) -> str:
     tables = parameter_tables()
     out = []
     for node in nodes or TABLE_NAMES:
-        out += [f"#### `{node}`", "", "| parameter | default | range | unit | live | meaning |",
-                "|---|---|---|---|---|---|"]
+        out += [
+            f"#### `{node}`",
+            "",
+            "| parameter | default | range | unit | live | meaning |",
+            "|---|---|---|---|---|---|",
+        ]
         for s in tables[node]:
-            default = ", ".join(s.default if s.item is str else (f"{x:g}" for x in s.default)) \
-                if s.kind is tuple else s.default
-            out.append(f"| `{s.name}` | `{default}` | {s.range_text()} | {s.unit} | "
-                       f"{'live' if s.live else 'read-only'} | {_cell(s.description)} |")
+            default = (
+                ", ".join(s.default if s.item is str else (f"{x:g}" for x in s.default))
+                if s.kind is tuple
+                else s.default
+            )
+            out.append(
+                f"| `{s.name}` | `{default}` | {s.range_text()} | {s.unit} | "
+                f"{'live' if s.live else 'read-only'} | {_cell(s.description)} |"
+            )
         out.append("")
     return "\n".join(out)
 
@@ -63,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     if args.readme:
         text = args.readme.read_text()
         begin, end = text.index("<!-- params:begin"), text.index("<!-- params:end -->")
-        head = text[:text.index("\n", begin) + 1]
+        head = text[: text.index("\n", begin) + 1]
         args.readme.write_text(head + markdown_table() + "\n" + text[end:])
         return 0
     print(markdown_table([args.node] if args.node else None))

@@ -22,9 +22,15 @@ __all__ = ["add_arguments", "run", "progress_bar"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", type=Path, default=config_dir() / DEFAULT_CONFIG,
                         help="parameter YAML file, as for the ROS nodes (default: %(default)s)")
-    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds (default: %(default)s)")
-    parser.add_argument("--bag", type=Path, default=None,
-                        help="write the run as a rosbag2/MCAP bag into this new folder")
+    parser.add_argument(
+        "--duration", type=float, default=20.0, help="simulated seconds (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--bag",
+        type=Path,
+        default=None,
+        help="write the run as a rosbag2/MCAP bag into this new folder",
+    )
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -36,8 +42,13 @@ def progress_bar(label: str):
     def show(done: int, total: int) -> None:
         frac = done / total if total else 1.0
         elapsed = time.perf_counter() - start
-        print(f"\r{label} [{'#' * int(30 * frac):<30}] {100 * frac:5.1f} %  {elapsed:5.1f} s",
-              end="\n" if done >= total else "", file=sys.stderr, flush=True)
+        print(
+            f"\r{label} [{'#' * int(30 * frac):<30}] {100 * frac:5.1f} %  {elapsed:5.1f} s",
+            end="\n" if done >= total else "",
+            file=sys.stderr,
+            flush=True,
+        )
+
     return show
 
 
@@ -55,21 +66,36 @@ def run(args: argparse.Namespace) -> int:
         return 2
     start = time.perf_counter()
     try:
-        traj = loop.run(duration=args.duration,
-                        progress=None if args.quiet else progress_bar(args.config.stem))
+        traj = loop.run(
+            duration=args.duration, progress=None if args.quiet else progress_bar(args.config.stem)
+        )
         status = 0
     except DivergenceError as exc:
         print(f"error: {exc}", file=sys.stderr)
         traj, status = exc.trajectory, 1
     wall = time.perf_counter() - start
     period = loop.reference.period or 2.0 * math.pi
-    summary = {"config": str(args.config), "steps": traj.steps, "wall_time_s": wall,
-               "x_real_time": traj.steps * loop.ts / wall if wall > 0 else float("inf"),
-               **tracking_summary(traj, settle_time=period, residual_window=period)}
+    summary = {
+        "config": str(args.config),
+        "steps": traj.steps,
+        "wall_time_s": wall,
+        "x_real_time": traj.steps * loop.ts / wall if wall > 0 else float("inf"),
+        **tracking_summary(traj, settle_time=period, residual_window=period),
+    }
     if args.bag:
         from hysteresis_control.bag.writer import write_trajectory
-        write_trajectory(args.bag, traj, loop.ts, {"mode": "simulate", "config_file": str(args.config),
-                                                    "package_version": __version__, "parameters": params})
+
+        write_trajectory(
+            args.bag,
+            traj,
+            loop.ts,
+            {
+                "mode": "simulate",
+                "config_file": str(args.config),
+                "package_version": __version__,
+                "parameters": params,
+            },
+        )
         summary["bag"] = str(args.bag)
     if args.json:
         print(json.dumps(summary, indent=2))

@@ -11,7 +11,7 @@ TS = 1e-3
 
 def test_unsaturated_integral_of_a_constant_error_is_linear():
     pid = PIDController(k_p=2.0, k_i=5.0, ts=TS)
-    for k in range(100):
+    for _ in range(100):
         w = pid.step(1.0, 0.0)
     # w(k) = k_p e + k_i e k ts (forward Euler, I(0) = 0), at k = 99
     assert w == pytest.approx(2.0 + 5.0 * 99 * TS, rel=1e-12)

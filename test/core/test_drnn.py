@@ -6,9 +6,20 @@ import numpy as np
 import pytest
 
 from hysteresis_control.core.drnn import (
-    DiagonalRecurrentNet, DRNNIdentifier, fixed_input_weights, input_weight_bound,
-    input_weight_bound_exact, lr_bound_gradient, lr_bound_input, lr_bound_output,
-    lr_compensator_thesis, lr_identifier, normalised_rate, sigmoid, sigmoid_prime)
+    DiagonalRecurrentNet,
+    DRNNIdentifier,
+    fixed_input_weights,
+    input_weight_bound,
+    input_weight_bound_exact,
+    lr_bound_gradient,
+    lr_bound_input,
+    lr_bound_output,
+    lr_compensator_thesis,
+    lr_identifier,
+    normalised_rate,
+    sigmoid,
+    sigmoid_prime,
+)
 from hysteresis_control.core.hysteresis import DuhemHysteresis
 
 
@@ -45,32 +56,42 @@ def test_q_recursion_is_exact_gradient_vs_central_differences():
         for j in range(n_h):
             out = []
             for sgn in (+1, -1):
-                w = wi.copy(); w[i, j] += sgn * h
-                out.append(_run(DiagonalRecurrentNet(n_in, n_h, input_weights=w, output_weights=wo), seq)[-1])
+                w = wi.copy()
+                w[i, j] += sgn * h
+                out.append(
+                    _run(DiagonalRecurrentNet(n_in, n_h, input_weights=w, output_weights=wo), seq)[
+                        -1
+                    ]
+                )
             fd = (out[0] - out[1]) / (2 * h)
             assert g_i[i, j] == pytest.approx(fd, rel=1e-6, abs=1e-9), (i, j)
     for j in range(n_h):
         out = []
         for sgn in (+1, -1):
-            w = wo.copy(); w[j] += sgn * h
-            out.append(_run(DiagonalRecurrentNet(n_in, n_h, input_weights=wi, output_weights=w), seq)[-1])
+            w = wo.copy()
+            w[j] += sgn * h
+            out.append(
+                _run(DiagonalRecurrentNet(n_in, n_h, input_weights=wi, output_weights=w), seq)[-1]
+            )
         assert g_o[j] == pytest.approx((out[0] - out[1]) / (2 * h), rel=1e-7, abs=1e-9)
 
 
 def test_learning_rate_formulas_hand_values():
-    assert lr_bound_gradient(4.0) == pytest.approx(0.5)                 # (4.13): 2/4
-    assert lr_bound_gradient(4.0, y_s=2.0) == pytest.approx(0.125)      # (5.10): 2/(4*4)
-    assert lr_bound_output(5) == pytest.approx(0.1)                     # (4.19a): 1/(2*5)
-    assert lr_bound_output(5, y_s=2.0) == pytest.approx(0.025)          # (5.17a)
+    assert lr_bound_gradient(4.0) == pytest.approx(0.5)  # (4.13): 2/4
+    assert lr_bound_gradient(4.0, y_s=2.0) == pytest.approx(0.125)  # (5.10): 2/(4*4)
+    assert lr_bound_output(5) == pytest.approx(0.1)  # (4.19a): 1/(2*5)
+    assert lr_bound_output(5, y_s=2.0) == pytest.approx(0.025)  # (5.17a)
     assert lr_bound_input(3, 5, 0.5, 2.0) == pytest.approx(2 / (8 * 0.25 * 4))  # (4.19b) = 0.25
-    so, si, eta = lr_identifier(3, 5, theta=2.0, omega=0.5)             # (4.22–4.24)
+    so, si, eta = lr_identifier(3, 5, theta=2.0, omega=0.5)  # (4.22–4.24)
     assert so == pytest.approx(0.1) and si == pytest.approx(25 / (8 * 16))
     assert eta == pytest.approx(0.5 * 0.1)
-    so, si, eta = lr_compensator_thesis(3, 7, theta=4.0, omega=0.9)     # (5.31–5.33)
+    so, si, eta = lr_compensator_thesis(3, 7, theta=4.0, omega=0.9)  # (5.31–5.33)
     assert so == pytest.approx(1 / 7) and si == pytest.approx(4 * 49 / (10 * 256))
     assert eta == pytest.approx(0.9 * 4 * 49 / 2560)
-    assert input_weight_bound(4.0) == pytest.approx(0.25) and input_weight_bound(0.3) == 1.0  # (4.39/40)
-    assert input_weight_bound_exact(1.5, 1.0, 0.25) == pytest.approx(2.5 / 1.25)           # (4.38)
+    assert (
+        input_weight_bound(4.0) == pytest.approx(0.25) and input_weight_bound(0.3) == 1.0
+    )  # (4.39/40)
+    assert input_weight_bound_exact(1.5, 1.0, 0.25) == pytest.approx(2.5 / 1.25)  # (4.38)
     assert normalised_rate(1.0, 3.0, 2.0, eps=0.0) == pytest.approx(1 / 12)
     with pytest.raises(ValueError):
         lr_identifier(3, 5, 1.0, omega=1.0)
@@ -83,9 +104,13 @@ def test_fixed_input_weights_respect_bound():
 
 
 def test_fixed_variant_never_moves_input_weights_and_output_update_is_4_30():
-    net = DiagonalRecurrentNet(3, 5, input_weights=fixed_input_weights(3, 5, 2.0), adapt_input_weights=False)
-    wi0 = net.W_I.copy(); wo0 = net.W_o.copy()
-    net.forward([0.3, -0.1, 1.0]); x = net.X.copy()
+    net = DiagonalRecurrentNet(
+        3, 5, input_weights=fixed_input_weights(3, 5, 2.0), adapt_input_weights=False
+    )
+    wi0 = net.W_I.copy()
+    wo0 = net.W_o.copy()
+    net.forward([0.3, -0.1, 1.0])
+    x = net.X.copy()
     net.update(0.2, eta_o=0.1, eta_i=0.5)
     assert np.array_equal(net.W_I, wi0)
     assert np.allclose(net.W_o, wo0 + 0.1 * 0.2 * x)
@@ -101,7 +126,7 @@ def test_identifier_learns_duhem_loop_and_sensitivity():
     for x in u:
         idf.predict(x)
         err.append(idf.learn(h.step(x)))
-    err = np.abs(err[-n // 2:])
+    err = np.abs(err[-n // 2 :])
     assert np.all(np.isfinite(err)) and err.max() < 5e-3
     assert math.isfinite(idf.sensitivity())
 

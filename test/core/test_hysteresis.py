@@ -1,4 +1,4 @@
-"""Actuator models against properties they must have: rate independence, wipe-out, play invariants."""
+"""Actuator models against properties they must have: rate independence, wipe-out, plays."""
 
 import math
 
@@ -59,7 +59,7 @@ def test_command_limits_and_slew_limit_bound_what_the_model_sees():
 def test_limits_replaced_while_running_hold_from_the_next_sample():
     act = DuhemHysteresis()
     act.step(0.5)
-    act.command_limits = Limits(-0.2, 0.2)       # as the node applies a live parameter
+    act.command_limits = Limits(-0.2, 0.2)  # as the node applies a live parameter
     act.output_limits = Limits(-0.1, 0.1)
     assert act.step(0.5) == 0.1 and act.u_prev == 0.2
 
@@ -96,4 +96,6 @@ def test_prandtl_ishlinskii_wipe_out():
 
 def test_prandtl_ishlinskii_is_rate_independent_exactly():
     slow, fast = sine_path(1.0, 2, 800), sine_path(1.0, 2, 400)
-    np.testing.assert_allclose(PrandtlIshlinskii().run(slow)[::2], PrandtlIshlinskii().run(fast), atol=1e-12)
+    np.testing.assert_allclose(
+        PrandtlIshlinskii().run(slow)[::2], PrandtlIshlinskii().run(fast), atol=1e-12
+    )

@@ -27,32 +27,66 @@ def _in_range(node, name, log=False):
     """Floats over the whole allowed range of a parameter (log-spaced for wide positive ranges)."""
     spec = spec_for(node, name)
     if log:
-        return st.floats(math.log10(spec.low), math.log10(spec.high)).map(lambda e: min(10.0 ** e, spec.high))
+        return st.floats(math.log10(spec.low), math.log10(spec.high)).map(
+            lambda e: min(10.0**e, spec.high)
+        )
     return st.floats(spec.low, spec.high, allow_nan=False)
 
 
-LOG = {"gnnc.k_d", "gnnc.phi", "gnnc.psi", "gnnc.lam", "gnnc.c_max", "drnn.mu",
-       "drnn.weight_limit", "drnn.du_max", "drnn.command_limit", "drnn.diverge_residual",
-       "reference.omega"}
+LOG = {
+    "gnnc.k_d",
+    "gnnc.phi",
+    "gnnc.psi",
+    "gnnc.lam",
+    "gnnc.c_max",
+    "drnn.mu",
+    "drnn.weight_limit",
+    "drnn.du_max",
+    "drnn.command_limit",
+    "drnn.diverge_residual",
+    "reference.omega",
+}
 # The table allows θ < 1 and β < 0.225/l that the lattice refuses ((6.29), (6.30)); reported
 # to the lead, drawn from what the core accepts here.
 # Structural sizes are drawn small: the lattice has Π(2(m_i+l)+1) nodes, which the full
 # ranges would make gigabytes; its maths does not depend on the size.
 CONTROLLER = {
-    **{n: _in_range("gnnc_controller", n, n in LOG) for n in
-       ("gnnc.k_d", "gnnc.k_a", "gnnc.k_sl", "gnnc.phi", "gnnc.gamma", "gnnc.psi", "gnnc.lam",
-        "gnnc.c_max", "reference.amplitude", "reference.omega", "reference.fade_in")},
-    "gnnc.beta": st.floats(math.log10(0.25), 3.0).map(lambda e: 10.0 ** e),
-    "gnnc.theta": st.floats(0.0, 3.0).map(lambda e: 10.0 ** e),
+    **{
+        n: _in_range("gnnc_controller", n, n in LOG)
+        for n in (
+            "gnnc.k_d",
+            "gnnc.k_a",
+            "gnnc.k_sl",
+            "gnnc.phi",
+            "gnnc.gamma",
+            "gnnc.psi",
+            "gnnc.lam",
+            "gnnc.c_max",
+            "reference.amplitude",
+            "reference.omega",
+            "reference.fade_in",
+        )
+    },
+    "gnnc.beta": st.floats(math.log10(0.25), 3.0).map(lambda e: 10.0**e),
+    "gnnc.theta": st.floats(0.0, 3.0).map(lambda e: 10.0**e),
     # Runs are 0.4 s long: a longer fade-in would hardly move the reference.
     "reference.fade_in": st.floats(0.0, 1.0),
     "gnnc.truncation": st.integers(1, 5),
     "gnnc.region_nodes": st.tuples(st.integers(1, 8).map(float)),
 }
 COMPENSATOR = {
-    **{n: _in_range("drnn_compensator", n, n in LOG) for n in
-       ("drnn.mu", "drnn.init_weight", "drnn.safety", "drnn.weight_limit", "drnn.du_max",
-        "drnn.command_limit", "drnn.diverge_residual")},
+    **{
+        n: _in_range("drnn_compensator", n, n in LOG)
+        for n in (
+            "drnn.mu",
+            "drnn.init_weight",
+            "drnn.safety",
+            "drnn.weight_limit",
+            "drnn.du_max",
+            "drnn.command_limit",
+            "drnn.diverge_residual",
+        )
+    },
     "drnn.learning_rule": st.sampled_from(("normalised", "thesis")),
     "drnn.anticipate": st.booleans(),
     "drnn.n_hidden": st.integers(1, 20),
@@ -67,8 +101,9 @@ def _assert_finite(values, what):
     assert np.all(np.isfinite(values)), f"{what}: {values[~np.isfinite(values)][:5]}"
 
 
-@settings(max_examples=25, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(controller=st.fixed_dictionaries(CONTROLLER), compensator=st.fixed_dictionaries(COMPENSATOR))
 def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator):
     # The table lets |init_weight| exceed weight_limit, and the network starts outside its
@@ -85,8 +120,17 @@ def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator):
         # example 7.1 has a pole at 1.0026: open loop, bounded v can still drive y far).
         assert math.isfinite(exc.value), str(exc)
         trajectory = exc.trajectory
-    for name in ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error",
-                 "sliding_surface", "modulation"):
+    for name in (
+        "reference",
+        "y",
+        "w",
+        "u",
+        "v",
+        "tracking_error",
+        "compensation_error",
+        "sliding_surface",
+        "modulation",
+    ):
         _assert_finite(trajectory[name], name)
     p_c, p_d = params["gnnc_controller"], params["drnn_compensator"]
     assert np.all(np.abs(trajectory["u"]) <= p_d["drnn.command_limit"])

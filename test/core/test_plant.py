@@ -25,7 +25,9 @@ def test_delays_and_fir_plants_equal_lfilter(num, den, delay):
     plant = DiscreteTransferFunction(num, den, delay)
     v = np.cos(np.arange(200) * 0.05)
     y_next = np.array([plant.step(x) for x in v])
-    np.testing.assert_allclose(y_next[:-1], lfilter(np.r_[np.zeros(delay), num], den, v)[1:], atol=1e-12)
+    np.testing.assert_allclose(
+        y_next[:-1], lfilter(np.r_[np.zeros(delay), num], den, v)[1:], atol=1e-12
+    )
 
 
 def test_second_order_plant_has_the_unstable_pole_of_its_denominator():

@@ -15,7 +15,9 @@ from std_msgs.msg import Float64
 
 def ros_env() -> dict[str, str]:
     """Environment for a ROS child process: this machine only, this test's domain."""
-    return dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id()))
+    return dict(
+        os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id())
+    )
 
 
 def thread_policies(pid: int) -> dict[str, int]:
@@ -24,7 +26,7 @@ def thread_policies(pid: int) -> dict[str, int]:
     policies = {}
     for task in Path(f"/proc/{pid}/task").iterdir():
         stat = (task / "stat").read_text()
-        name, fields = stat[stat.index("(") + 1:stat.rindex(")")], stat.rsplit(")", 1)[1].split()
+        name, fields = stat[stat.index("(") + 1 : stat.rindex(")")], stat.rsplit(")", 1)[1].split()
         policies[f"{name}/{task.name}"] = int(fields[38])
     return policies
 
@@ -67,7 +69,7 @@ class CountingPublisher:
     def publish(self, steps: int, period: float = 0.0) -> None:
         """Publish ``steps`` samples on every topic."""
         msg = Float64()
-        for k in range(steps):
+        for _ in range(steps):
             for i, (topic, publisher) in enumerate(self.publishers.items()):
                 msg.data = len(self.sent[topic]) + 0.25 * i
                 publisher.publish(msg)

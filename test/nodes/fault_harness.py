@@ -4,7 +4,7 @@ topics and follows what each loop node reports on ``/diagnostics``."""
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64
@@ -26,7 +26,7 @@ class Probe(Collector):
         self._publishers = {}
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
 
-    def __enter__(self) -> "Probe":
+    def __enter__(self) -> Probe:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -52,7 +52,9 @@ class Probe(Collector):
         pub = self._publishers.get(topic)
         if pub is None:
             pub = self._publishers[topic] = self.node.create_publisher(Float64, topic, LOOP_QOS)
-            assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout), f"nobody subscribes {topic}"
+            assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout), (
+                f"nobody subscribes {topic}"
+            )
             time.sleep(0.5)
         for x in values:
             pub.publish(Float64(data=float(x)))

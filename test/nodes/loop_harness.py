@@ -56,8 +56,9 @@ class Collector:
         self.node = Node("test_collector", namespace=namespace or None)
         self.samples: dict[str, list[float]] = {n: [] for n in names}
         for name in names:
-            self.node.create_subscription(Float64, name, lambda m, n=name: self.samples[n].append(m.data),
-                                          LOOP_QOS)
+            self.node.create_subscription(
+                Float64, name, lambda m, n=name: self.samples[n].append(m.data), LOOP_QOS
+            )
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self._stop = False

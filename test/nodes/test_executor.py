@@ -14,20 +14,18 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
 
 import rclpy  # noqa: E402
+from builtin_interfaces.msg import Time  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from builtin_interfaces.msg import Time  # noqa: E402
-from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64  # noqa: E402
 
-from hysteresis_control.nodes.executor import (  # noqa: E402
-    EXECUTOR_KINDS, make_executor, spin_node)
-from hysteresis_control.nodes.qos import LOOP_QOS  # noqa: E402
-
 from bag_ros_helpers import thread_policies  # noqa: E402
+from hysteresis_control.nodes.executor import EXECUTOR_KINDS, make_executor, spin_node  # noqa: E402
+from hysteresis_control.nodes.qos import LOOP_QOS  # noqa: E402
 
 ROUND_TRIPS = 300
 
@@ -165,8 +163,9 @@ def test_batch_scheduling_moves_every_thread_and_new_ones_inherit_it():
                              stdout=subprocess.PIPE, text=True)
     try:
         before, after = child.stdout.readline().split()
-        policies = {name.rsplit("/", 1)[1]: policy for name, policy in thread_policies(child.pid).items()}
+        policies = {name.rsplit("/", 1)[1]: policy
+                    for name, policy in thread_policies(child.pid).items()}
     finally:
         child.communicate("go\n", timeout=10)
     assert {before, after, str(child.pid)} <= set(policies), policies
-    assert set(policies.values()) == {3}, policies   # SCHED_BATCH, the thread started after it too
+    assert set(policies.values()) == {3}, policies  # SCHED_BATCH, the thread started after it too

@@ -19,8 +19,18 @@ def run_composed(tmp_path, *extra, duration=0.8):
     checkpoint.file: {tmp_path / 'drnn.json'}
     checkpoint.period: 0.2
 """)
-    proc = start("composed_loop", "--params-file", str(CONFIG / "example_7_1.yaml"), "--params-file", str(files),
-                 "-p", f"duration:={duration}", "-p", "start_delay:=0.0", *extra)
+    proc = start(
+        "composed_loop",
+        "--params-file",
+        str(CONFIG / "example_7_1.yaml"),
+        "--params-file",
+        str(files),
+        "-p",
+        f"duration:={duration}",
+        "-p",
+        "start_delay:=0.0",
+        *extra,
+    )
     try:
         out, _ = proc.communicate(timeout=120)
     except subprocess.TimeoutExpired:

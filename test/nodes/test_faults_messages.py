@@ -24,16 +24,31 @@ def test_bad_samples_are_held_counted_and_reported():
     # Backlash of width 0 and slope 1, no slew limit: v = clamp(u), so v shows exactly what the
     # actuator applied.
     probe = Probe(["plant/y", "plant/v", "plant/u_applied", "ctrl/w", "comp/u"])
-    plant = start("actuator_plant", "-p", "mode:=realtime", "-p", "actuator.model:=backlash",
-                  "-p", "actuator.backlash_width:=0.0", "-p", f"actuator.command_max:={COMMAND_MAX}",
-                 "-p", "actuator.slew_limit:=1000.0",
-                  "-p", "command_timeout:=60.0", "-p", "start_delay:=0.0", *AS_PEER, namespace="/plant")
+    plant = start(
+        "actuator_plant",
+        "-p",
+        "mode:=realtime",
+        "-p",
+        "actuator.model:=backlash",
+        "-p",
+        "actuator.backlash_width:=0.0",
+        "-p",
+        f"actuator.command_max:={COMMAND_MAX}",
+        "-p",
+        "actuator.slew_limit:=1000.0",
+        "-p",
+        "command_timeout:=60.0",
+        "-p",
+        "start_delay:=0.0",
+        *AS_PEER,
+        namespace="/plant",
+    )
     controller = start("gnnc_controller", *AS_PEER, namespace="/ctrl")
     compensator = start("drnn_compensator", *AS_PEER, namespace="/comp")
     procs = (plant, controller, compensator)
     with probe:
         try:
-            # The plant: once it ticks, a valid command, the bad ones, then one far beyond its limit.
+            # The plant: once it ticks, a valid command, the bad ones, then one beyond its limit.
             probe.publish("plant/u", [], timeout=60)
             assert wait_until(lambda: probe.samples["plant/v"], 30), "the plant did not start"
             probe.publish("plant/u", [1.0])
@@ -46,18 +61,31 @@ def test_bad_samples_are_held_counted_and_reported():
             # The compensator turns w(k) into u(k) once it has learned v(k−1); bad samples on
             # both inputs, each v sent only after the u it answers (DDS does not order topics).
             probe.publish("comp/w", [0.1], timeout=60)
-            for k, (v, w) in enumerate(zip([0.05, math.nan, -math.inf, 0.1], [math.nan, math.inf, 1e300, 0.2])):
-                assert wait_until(lambda: len(probe.samples["comp/u"]) == k + 1, 30), probe.samples["comp/u"]
+            for k, (v, w) in enumerate(
+                zip([0.05, math.nan, -math.inf, 0.1], [math.nan, math.inf, 1e300, 0.2])
+            ):
+                n_u = k + 1
+                assert wait_until(lambda n_u=n_u: len(probe.samples["comp/u"]) == n_u, 30), (
+                    probe.samples["comp/u"])
                 probe.publish("comp/v", [v])
                 probe.publish("comp/w", [w])
-            assert wait_until(lambda: len(probe.samples["ctrl/w"]) == 8 and len(probe.samples["comp/u"]) == 5,
-                              60), (probe.samples["ctrl/w"], probe.samples["comp/u"])
-            expected = {"/plant/actuator_plant": {"rejected_command": 4},
-                        "/ctrl/gnnc_controller": {"rejected_y": 4},
-                        "/comp/drnn_compensator": {"rejected_w": 3, "rejected_v": 2}}
-            reported = wait_until(lambda: all(
-                {k: probe.counters(n).get(k) for k in c} == c for n, c in expected.items()), 5)
-            v, w, u, applied = (list(probe.samples[t]) for t in ("plant/v", "ctrl/w", "comp/u", "plant/u_applied"))
+            assert wait_until(
+                lambda: len(probe.samples["ctrl/w"]) == 8 and len(probe.samples["comp/u"]) == 5, 60
+            ), (probe.samples["ctrl/w"], probe.samples["comp/u"])
+            expected = {
+                "/plant/actuator_plant": {"rejected_command": 4},
+                "/ctrl/gnnc_controller": {"rejected_y": 4},
+                "/comp/drnn_compensator": {"rejected_w": 3, "rejected_v": 2},
+            }
+            reported = wait_until(
+                lambda: all(
+                    {k: probe.counters(n).get(k) for k in c} == c for n, c in expected.items()
+                ),
+                5,
+            )
+            v, w, u, applied = (
+                list(probe.samples[t]) for t in ("plant/v", "ctrl/w", "comp/u", "plant/u_applied")
+            )
         finally:
             outputs = dict(zip(("plant", "controller", "compensator"), stop(*procs)))
     assert reported, {n: probe.counters(n) for n in expected}
@@ -65,11 +93,16 @@ def test_bad_samples_are_held_counted_and_reported():
     assert set(v) <= {0.0, 1.0, COMMAND_MAX}, sorted(set(v))
     assert v[-1] == COMMAND_MAX and v.index(COMMAND_MAX) > v.index(1.0)
     # ...and says so on u_applied, tick by tick.
-    assert set(applied) <= {0.0, 1.0, COMMAND_MAX} and applied[-1] == COMMAND_MAX, sorted(set(applied))
+    assert set(applied) <= {0.0, 1.0, COMMAND_MAX} and applied[-1] == COMMAND_MAX, sorted(
+        set(applied)
+    )
     # The controller's w during the four bad samples is the w of the last good one.
     assert all(math.isfinite(x) for x in w) and w[3:7] == [w[2]] * 4 and w[7] != w[2]
     # The compensator's u is finite whatever came in.
     assert all(math.isfinite(x) for x in u), u
-    for name, kind in (("plant", "rejected_command"), ("controller", "rejected_y"),
-                       ("compensator", "rejected_w")):
+    for name, kind in (
+        ("plant", "rejected_command"),
+        ("controller", "rejected_y"),
+        ("compensator", "rejected_w"),
+    ):
         assert kind in outputs[name], outputs[name]

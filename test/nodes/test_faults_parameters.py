@@ -22,9 +22,14 @@ NODE = "actuator_plant"
 STARTUP_FAULTS = {
     "wrong_type": ("ts: fast", "parameter 'ts' = 'fast' is not a number; allowed: [1e-05, 0.1]"),
     "unknown_key": ("actuator.comand_max: 5.0", "unknown parameter(s) 'actuator.comand_max'"),
-    "missing_value": ("safe_command:", "parameter 'safe_command' = None is not a number; allowed: [-1e+06, 1e+06]"),
-    "out_of_range": ("command_timeout: 1000.0",
-                     "parameter 'command_timeout' = 1000.0 is out of range; allowed: [0.001, 60]"),
+    "missing_value": (
+        "safe_command:",
+        "parameter 'safe_command' = None is not a number; allowed: [-1e+06, 1e+06]",
+    ),
+    "out_of_range": (
+        "command_timeout: 1000.0",
+        "parameter 'command_timeout' = 1000.0 is out of range; allowed: [0.001, 60]",
+    ),
 }
 
 
@@ -43,14 +48,22 @@ def test_bad_parameters_at_startup_exit_2_naming_node_parameter_value_range(tmp_
         assert status == 2 and f"error: {NODE}: {message}" in output, (case, status, output)
     # -p values are declared through rclpy, whose range check words it differently.
     status, output = results["out_of_range_command_line"]
-    assert status == 2 and output.startswith(f"error: {NODE}: ") and all(
-        s in output for s in ("command_timeout", "1000.0", "[0.001, 60]")), output
+    assert (
+        status == 2
+        and output.startswith(f"error: {NODE}: ")
+        and all(s in output for s in ("command_timeout", "1000.0", "[0.001, 60]"))
+    ), output
     assert not any("Traceback" in out for _, out in results.values()), results
 
 
 def _run(ros_args):
-    return subprocess.Popen([sys.executable, "-m", f"hysteresis_control.nodes.{NODE}", "--ros-args", *ros_args],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", f"hysteresis_control.nodes.{NODE}", "--ros-args", *ros_args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +76,7 @@ def live_plant():
         assert client.wait_for_services(timeout_sec=30.0)
         yield client
     finally:
-        output, = stop(plant)
+        (output,) = stop(plant)
         probe.close()
         assert "Traceback" not in output, output
 
@@ -78,12 +91,18 @@ def _values(client, *names):
 
 
 def _atomic(client, **values):
-    return _call(client.set_parameters_atomically([Parameter(k.replace("__", "."), value=v) for k, v in values.items()])).result
+    return _call(
+        client.set_parameters_atomically(
+            [Parameter(k.replace("__", "."), value=v) for k, v in values.items()]
+        )
+    ).result
 
 
 def test_live_changes_are_all_or_nothing(live_plant):
     client = live_plant
-    before = _values(client, "safe_command", "command_timeout", "actuator.command_min", "actuator.command_max")
+    before = _values(
+        client, "safe_command", "command_timeout", "actuator.command_min", "actuator.command_max"
+    )
     assert before == [0.0, 0.1, -10.0, 10.0]
 
     refused = {
@@ -95,12 +114,23 @@ def test_live_changes_are_all_or_nothing(live_plant):
     assert not any(r.successful for r in refused.values()), refused
     reason = refused["out of range"].reason
     assert all(s in reason for s in (NODE, "command_timeout", "1000.0", "[0.001, 60]")), reason
-    assert "safe_command" in refused["wrong type"].reason and "'high'" in refused["wrong type"].reason
-    assert "command_min = 5.0 must not exceed actuator.command_max = 4.0" in refused["min above max"].reason
+    assert (
+        "safe_command" in refused["wrong type"].reason and "'high'" in refused["wrong type"].reason
+    )
+    assert (
+        "command_min = 5.0 must not exceed actuator.command_max = 4.0"
+        in refused["min above max"].reason
+    )
     assert "read-only" in refused["read-only"].reason
     # Nothing of a refused set was applied, not even its valid part.
-    assert _values(client, "safe_command", "command_timeout", "actuator.command_min",
-                   "actuator.command_max", "ts") == before + [0.001]
+    assert _values(
+        client,
+        "safe_command",
+        "command_timeout",
+        "actuator.command_min",
+        "actuator.command_max",
+        "ts",
+    ) == before + [0.001]
 
     assert _atomic(client, safe_command=1.5, command_timeout=0.2).successful
     assert _values(client, "safe_command", "command_timeout") == [1.5, 0.2]
@@ -108,8 +138,11 @@ def test_live_changes_are_all_or_nothing(live_plant):
 
 def test_non_atomic_set_parameters_applies_each_parameter_on_its_own(live_plant):
     client = live_plant
-    timeout_before, = _values(client, "command_timeout")
-    results = _call(client.set_parameters([Parameter("safe_command", value=2.5),
-                                           Parameter("command_timeout", value=1000.0)])).results
+    (timeout_before,) = _values(client, "command_timeout")
+    results = _call(
+        client.set_parameters(
+            [Parameter("safe_command", value=2.5), Parameter("command_timeout", value=1000.0)]
+        )
+    ).results
     assert [r.successful for r in results] == [True, False]
     assert _values(client, "safe_command", "command_timeout") == [2.5, timeout_before]

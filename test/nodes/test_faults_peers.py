@@ -24,17 +24,34 @@ def _reported(probe, level, text):
 
 def test_realtime_plant_applies_safe_command_while_the_compensator_is_dead():
     # v = clamp(u) (backlash of width 0), so v shows the command the actuator applied.
-    plant_args = ("-p", "mode:=realtime", "-p", "actuator.model:=backlash", "-p", "actuator.backlash_width:=0.0",
-                  "-p", "command_timeout:=0.2", "-p", f"safe_command:={SAFE}", "-p", "start_delay:=0.0")
+    plant_args = (
+        "-p",
+        "mode:=realtime",
+        "-p",
+        "actuator.model:=backlash",
+        "-p",
+        "actuator.backlash_width:=0.0",
+        "-p",
+        "command_timeout:=0.2",
+        "-p",
+        f"safe_command:={SAFE}",
+        "-p",
+        "start_delay:=0.0",
+    )
     loop_args = ("-p", "mode:=realtime", "-p", "compensator.kind:=none")
     probe = Probe(["v"])
-    procs = {"compensator": start("drnn_compensator", *loop_args), "controller": start("gnnc_controller", *loop_args),
-             "plant": start("actuator_plant", *plant_args)}
+    procs = {
+        "compensator": start("drnn_compensator", *loop_args),
+        "controller": start("gnnc_controller", *loop_args),
+        "plant": start("actuator_plant", *plant_args),
+    }
     with probe:
         try:
             assert wait_until(lambda: len(probe.samples["v"]) > 500, 60), "the loop did not start"
             _kill(procs["compensator"])
-            assert wait_until(lambda: _reported(probe, ERROR, f"applying safe_command = {SAFE}"), 10), probe.reports
+            assert wait_until(
+                lambda: _reported(probe, ERROR, f"applying safe_command = {SAFE}"), 10
+            ), probe.reports
             # The probe may lag the 1 kHz stream: skip what was sent before the timeout.
             assert wait_until(lambda: probe.samples["v"][-1] == SAFE, 10)
             n_dead = len(probe.samples["v"])
@@ -56,29 +73,46 @@ def test_realtime_plant_applies_safe_command_while_the_compensator_is_dead():
             outputs = stop(*procs.values())
     assert set(held) == {SAFE}, set(held)
     # A loaded CI machine may starve the loop past the timeout now and then, but no longer for good.
-    assert resumed.count(SAFE) < 0.2 * len(resumed), ("the plant stayed on safe_command", counters, outputs[-1][-3000:])
+    assert resumed.count(SAFE) < 0.2 * len(resumed), (
+        "the plant stayed on safe_command",
+        counters,
+        outputs[-1][-3000:],
+    )
     assert counters.get("command_timeout", 0) >= 1, counters
     assert "applying safe_command" in outputs[-1], outputs[-1]
 
 
 def test_lockstep_plant_reports_a_dead_controller_and_resumes_when_it_returns():
     probe = Probe(["y"])
-    procs = {"compensator": start("drnn_compensator"), "controller": start("gnnc_controller"),
-             "plant": start("actuator_plant", "-p", "lockstep_timeout:=0.3", "-p", "start_delay:=0.0")}
+    procs = {
+        "compensator": start("drnn_compensator"),
+        "controller": start("gnnc_controller"),
+        "plant": start("actuator_plant", "-p", "lockstep_timeout:=0.3", "-p", "start_delay:=0.0"),
+    }
     with probe:
         try:
             assert wait_until(lambda: len(probe.samples["y"]) > 300, 60), "the loop did not start"
             _kill(procs["controller"])
             k_kill = len(probe.samples["y"])
             # Not the stall at step 0 while the peers compile their kernels: one after the kill.
-            assert wait_until(lambda: any(lv == ERROR and msg.startswith("loop stalled at step") and
-                                          int(msg.split()[4].rstrip(":")) >= k_kill - 1
-                                          for lv, msg, _ in probe.reports.get(PLANT, [])), 10), probe.reports
+            assert wait_until(
+                lambda: any(
+                    lv == ERROR
+                    and msg.startswith("loop stalled at step")
+                    and int(msg.split()[4].rstrip(":")) >= k_kill - 1
+                    for lv, msg, _ in probe.reports.get(PLANT, [])
+                ),
+                10,
+            ), probe.reports
             stalled = len(probe.samples["y"])
             procs["controller"] = start("gnnc_controller")
-            assert wait_until(lambda: len(probe.samples["y"]) > stalled + 300, 60), "the loop did not resume"
+            assert wait_until(lambda: len(probe.samples["y"]) > stalled + 300, 60), (
+                "the loop did not resume"
+            )
             assert wait_until(lambda: _reported(probe, OK, "commands resumed"), 5), probe.reports
-            assert wait_until(lambda: probe.counters(PLANT).get("peer_returned", 0) >= 1, 5), probe.reports
+            assert wait_until(lambda: probe.counters(PLANT).get("peer_returned", 0) >= 1, 5), (
+                probe.reports
+            )
         finally:
             outputs = stop(*procs.values())
     assert "loop stalled" in outputs[-1] and "Traceback" not in outputs[-1], outputs[-1]

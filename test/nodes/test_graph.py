@@ -3,7 +3,6 @@
 import time
 
 import numpy as np
-import rclpy
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
@@ -11,17 +10,30 @@ from hysteresis_control import build
 from hysteresis_control.params import node_parameters
 from loop_harness import CONFIG, collector, start, stop
 
-TOPICS = ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error", "sliding_surface",
-          "modulation")
+TOPICS = (
+    "reference",
+    "y",
+    "w",
+    "u",
+    "v",
+    "tracking_error",
+    "compensation_error",
+    "sliding_surface",
+    "modulation",
+)
 
 
 def test_namespaced_and_remapped_loop_runs():
     steps, path = 400, str(CONFIG / "example_7_1.yaml")
     args = ("--params-file", path, "-r", "y:=position", "-p", "observers:=1")
-    with collector(tuple("position" if t == "y" else t for t in TOPICS), namespace="/stage1") as got:
-        procs = [start("drnn_compensator", *args, namespace="/stage1"),
-                 start("gnnc_controller", *args, namespace="/stage1"),
-                 start("actuator_plant", *args, "-p", f"duration:={steps * 1e-3}", namespace="/stage1")]
+    with collector(
+        tuple("position" if t == "y" else t for t in TOPICS), namespace="/stage1"
+    ) as got:
+        procs = [
+            start("drnn_compensator", *args, namespace="/stage1"),
+            start("gnnc_controller", *args, namespace="/stage1"),
+            start("actuator_plant", *args, "-p", f"duration:={steps * 1e-3}", namespace="/stage1"),
+        ]
         try:
             done = got.wait_for("v", steps, timeout=90)
         finally:
@@ -36,13 +48,18 @@ def test_live_gain_change_takes_effect_on_the_next_step():
     steps, path = 3000, CONFIG / "example_7_1.yaml"
     args = ("--params-file", str(path), "-p", "observers:=1")
     with collector(TOPICS) as got:
-        procs = [start("drnn_compensator", *args), start("gnnc_controller", *args),
-                 start("actuator_plant", *args, "-p", f"duration:={steps * 1e-3}")]
+        procs = [
+            start("drnn_compensator", *args),
+            start("gnnc_controller", *args),
+            start("actuator_plant", *args, "-p", f"duration:={steps * 1e-3}"),
+        ]
         try:
             assert got.wait_for("w", 300, timeout=90), "loop did not start"
             client = got.node.create_client(SetParameters, "/gnnc_controller/set_parameters")
             assert client.wait_for_service(timeout_sec=10)
-            request = SetParameters.Request(parameters=[Parameter("gnnc.k_d", value=150.0).to_parameter_msg()])
+            request = SetParameters.Request(
+                parameters=[Parameter("gnnc.k_d", value=150.0).to_parameter_msg()]
+            )
             future = client.call_async(request)
             deadline = time.monotonic() + 10
             while not future.done() and time.monotonic() < deadline:

@@ -18,7 +18,6 @@ from hysteresis_control.bag.writer import write_trajectory
 from hysteresis_control.cli import main as cli
 from hysteresis_control.core.hysteresis import DuhemHysteresis
 from hysteresis_control.tools.excite import excitation
-
 from loop_harness import start, stop
 
 TS = 1e-3
@@ -36,18 +35,52 @@ def _read_until(proc: subprocess.Popen, text: str, timeout: float) -> str:
 
 def test_identify_on_a_recorded_excitation_reaches_table_4_1(tmp_path, capsys):
     u = excitation("sine", amplitude=2.0, ts=TS, periods=3)   # 18 850 samples of 2 sin(k·ts)
-    excite_bag = write_trajectory(tmp_path / "excitation", {"u": u}, TS, {"experiment": "excitation"})
-    recorder = start("bag_recorder", "-p", f"output_dir:={tmp_path}", "-p", "run_name:=identification")
+    excite_bag = write_trajectory(
+        tmp_path / "excitation", {"u": u}, TS, {"experiment": "excitation"}
+    )
+    recorder = start(
+        "bag_recorder", "-p", f"output_dir:={tmp_path}", "-p", "run_name:=identification"
+    )
     # The recorder stands in for the loop peers; the plant ends itself after the last command.
-    plant = start("actuator_plant", "-p", "mode:=lockstep", "-p", "start_delay:=0.0",
-                  "-p", f"duration:={len(u) * TS}", "-p", "lockstep_timeout:=60.0",
-                  "-p", "peers.controller:=bag_recorder", "-p", "peers.compensator:=bag_recorder")
+    plant = start(
+        "actuator_plant",
+        "-p",
+        "mode:=lockstep",
+        "-p",
+        "start_delay:=0.0",
+        "-p",
+        f"duration:={len(u) * TS}",
+        "-p",
+        "lockstep_timeout:=60.0",
+        "-p",
+        "peers.controller:=bag_recorder",
+        "-p",
+        "peers.compensator:=bag_recorder",
+    )
     try:
         # Commands reach a lock-step plant's step only once it is running.
         started = _read_until(plant, "loop starting", 60)
-        play = subprocess.run([sys.executable, "-m", "hysteresis_control.cli", "play", str(excite_bag),
-                               "--topics", "u", "--no-clock", "--rate", "2", "--wait", "30", "--subscribers", "2"],
-                              capture_output=True, text=True, timeout=120)
+        play = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "hysteresis_control.cli",
+                "play",
+                str(excite_bag),
+                "--topics",
+                "u",
+                "--no-clock",
+                "--rate",
+                "2",
+                "--wait",
+                "30",
+                "--subscribers",
+                "2",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert play.returncode == 0, play.stderr
         try:
             finished = plant.wait(timeout=60) == 0
@@ -63,9 +96,24 @@ def test_identify_on_a_recorded_excitation_reaches_table_4_1(tmp_path, capsys):
     np.testing.assert_array_equal(signal(bag, "u"), u)
     np.testing.assert_array_equal(signal(bag, "v"), DuhemHysteresis(1.0, 3.1635, 0.345).run(u))
     capsys.readouterr()
-    assert cli(["identify", str(tmp_path / "identification"), "--json", "--out", str(tmp_path / "w.json")]) == 0
+    assert (
+        cli(
+            [
+                "identify",
+                str(tmp_path / "identification"),
+                "--json",
+                "--out",
+                str(tmp_path / "w.json"),
+            ]
+        )
+        == 0
+    )
     report = json.loads(capsys.readouterr().out)
     assert report["samples"] == len(u)
-    assert report["metric_window_s"] == pytest.approx([len(u) * TS - 2 * np.pi, len(u) * TS], abs=2e-3)
-    assert report["identifier_max_error_percent"] <= report["table_4_1_target_percent"] == 0.05, report
+    assert report["metric_window_s"] == pytest.approx(
+        [len(u) * TS - 2 * np.pi, len(u) * TS], abs=2e-3
+    )
+    assert report["identifier_max_error_percent"] <= report["table_4_1_target_percent"] == 0.05, (
+        report
+    )
     assert (tmp_path / "w.json").exists()

@@ -22,31 +22,41 @@ def test_ping_pong_in_order_with_timers_served_and_dds_only_for_listeners():
         bus = LocalBus(budget_s=1e-3)
         a, b = Node("bus_a", context=context), Node("bus_b", context=context)
         bus.attach(a)
-        to_b = LoopPublisher(a.create_publisher(Float64, "ping", LOOP_QOS), bus, a.resolve_topic_name("ping"))
-        to_a = LoopPublisher(b.create_publisher(Float64, "pong", LOOP_QOS), bus, b.resolve_topic_name("pong"))
+        to_b = LoopPublisher(
+            a.create_publisher(Float64, "ping", LOOP_QOS), bus, a.resolve_topic_name("ping")
+        )
+        to_a = LoopPublisher(
+            b.create_publisher(Float64, "pong", LOOP_QOS), bus, b.resolve_topic_name("pong")
+        )
         got_b, got_a, ticks = [], [], []
         # An endless exchange, as in a lock-step loop: every sample answers the previous one.
-        bus.subscribe(b.resolve_topic_name("ping"), "bus_b",
-                      lambda d: (got_b.append(topics.decode(d)), to_a.publish(topics.encode(got_b[-1] + 1))))
-        bus.subscribe(a.resolve_topic_name("pong"), "bus_a",
-                      lambda d: (got_a.append(topics.decode(d)), to_b.publish(topics.encode(got_a[-1] + 1))))
+        bus.subscribe(
+            b.resolve_topic_name("ping"),
+            "bus_b",
+            lambda d: (got_b.append(topics.decode(d)), to_a.publish(topics.encode(got_b[-1] + 1))),
+        )
+        bus.subscribe(
+            a.resolve_topic_name("pong"),
+            "bus_a",
+            lambda d: (got_a.append(topics.decode(d)), to_b.publish(topics.encode(got_a[-1] + 1))),
+        )
         a.create_timer(0.01, lambda: ticks.append(time.monotonic()))
         heard: list[float] = []
         listener = b.create_subscription(Float64, "ping", lambda m: heard.append(m.data), LOOP_QOS)
         executor = make_executor("lean", context=context)
         executor.add_node(a)
         executor.add_node(b)
-        assert to_b.get_subscription_count() == 2      # bus_b's bus subscription + the DDS listener
-        assert to_a.get_subscription_count() == 1      # bus_a only
+        assert to_b.get_subscription_count() == 2  # bus_b's bus subscription + the DDS listener
+        assert to_a.get_subscription_count() == 1  # bus_a only
         to_b.publish(topics.encode(0.0))
         deadline = time.monotonic() + 0.5
         while time.monotonic() < deadline:
             executor.spin_once(0.01)
-        assert len(got_b) > 1000                        # thousands of hops in half a second
+        assert len(got_b) > 1000  # thousands of hops in half a second
         assert got_b == [2.0 * i for i in range(len(got_b))]
         assert got_a == [2.0 * i + 1 for i in range(len(got_a))]
-        assert len(ticks) >= 20                         # the 10 ms timer was served throughout
-        assert heard and heard == got_b[:len(heard)]    # DDS carried ping to the outside listener
+        assert len(ticks) >= 20  # the 10 ms timer was served throughout
+        assert heard and heard == got_b[: len(heard)]  # DDS carried ping to the outside listener
         executor.shutdown()
         b.destroy_subscription(listener)
         for node in (a, b):

@@ -13,17 +13,25 @@ TOPICS = ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error
 STEPS = 600
 
 
-@pytest.mark.parametrize("config,composed", [("example_7_1.yaml", False), ("example_7_3.yaml", False),
-                                             ("example_7_1.yaml", True)])
+@pytest.mark.parametrize(
+    "config,composed",
+    [("example_7_1.yaml", False), ("example_7_3.yaml", False), ("example_7_1.yaml", True)],
+)
 def test_lockstep_nodes_match_simulator_bit_for_bit(config, composed):
     path = CONFIG / config
     expected = build.build_loop(node_parameters(path)).run(steps=STEPS)
     args = ("--params-file", str(path), "-p", "observers:=1")
     duration = ("-p", f"duration:={STEPS * 1e-3}")
     with collector(TOPICS) as got:
-        procs = ([start("composed_loop", *args, *duration)] if composed else
-                 [start("drnn_compensator", *args), start("gnnc_controller", *args),
-                  start("actuator_plant", *args, *duration)])
+        procs = (
+            [start("composed_loop", *args, *duration)]
+            if composed
+            else [
+                start("drnn_compensator", *args),
+                start("gnnc_controller", *args),
+                start("actuator_plant", *args, *duration),
+            ]
+        )
         try:
             done = got.wait_for("compensation_error", STEPS, timeout=90)
         finally:

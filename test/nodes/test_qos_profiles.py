@@ -5,14 +5,19 @@ import sys
 
 import pytest
 
-from hysteresis_control.nodes.qos import (LOOP_HEARTBEAT_MS, REPLAY_HEARTBEAT_MS, heartbeat_environment,
-                                          slow_acknack_environment)
-
 from bag_ros_helpers import ros_env
+from hysteresis_control.nodes.qos import (
+    LOOP_HEARTBEAT_MS,
+    REPLAY_HEARTBEAT_MS,
+    heartbeat_environment,
+    slow_acknack_environment,
+)
 
-ENVIRONMENTS = [pytest.param(lambda: heartbeat_environment(LOOP_HEARTBEAT_MS), id="loop heartbeat"),
-                pytest.param(lambda: heartbeat_environment(REPLAY_HEARTBEAT_MS), id="replay heartbeat"),
-                pytest.param(slow_acknack_environment, id="slow acknack")]
+ENVIRONMENTS = [
+    pytest.param(lambda: heartbeat_environment(LOOP_HEARTBEAT_MS), id="loop heartbeat"),
+    pytest.param(lambda: heartbeat_environment(REPLAY_HEARTBEAT_MS), id="replay heartbeat"),
+    pytest.param(slow_acknack_environment, id="slow acknack"),
+]
 
 # A participant with a reader and a writer, created under the profile the environment names.
 _PARTICIPANT = """
@@ -34,8 +39,9 @@ def test_fast_dds_loads_the_profile_without_complaint(environment, monkeypatch):
     env = ros_env()
     env.pop("FASTRTPS_DEFAULT_PROFILES_FILE", None)
     env.update(environment())
-    done = subprocess.run([sys.executable, "-c", _PARTICIPANT], env=env, capture_output=True, text=True,
-                          timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-c", _PARTICIPANT], env=env, capture_output=True, text=True, timeout=60
+    )
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr
     # Fast DDS reports a profile it cannot parse on stderr and goes on with its defaults.
     assert "XML" not in done.stderr and "rror" not in done.stderr, done.stderr

@@ -12,9 +12,9 @@ import threading
 import pytest
 from std_msgs.msg import String
 
+from fault_harness import wait_until
 from hysteresis_control.nodes.qos import LATCHED_QOS
 from hysteresis_control.nodes.shutdown import stop_on_signals
-from fault_harness import wait_until
 from loop_harness import CONFIG, Collector, start, stop
 
 
@@ -36,15 +36,29 @@ def test_sigint_mid_run_ends_cleanly_with_the_final_report_delivered():
     ns = "/shutdown_test"
     collector = Collector(["y"], namespace=ns)
     reports = []
-    collector.node.create_subscription(String, "loop_stats", lambda m: reports.append(json.loads(m.data)),
-                                       LATCHED_QOS)
-    common = ("--params-file", str(CONFIG / "example_7_1.yaml"), "-p", "duration:=0.0", "-p", "start_delay:=0.5")
-    procs = [start(name, *common, namespace=ns) for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")]
+    collector.node.create_subscription(
+        String, "loop_stats", lambda m: reports.append(json.loads(m.data)), LATCHED_QOS
+    )
+    common = (
+        "--params-file",
+        str(CONFIG / "example_7_1.yaml"),
+        "-p",
+        "duration:=0.0",
+        "-p",
+        "start_delay:=0.5",
+    )
+    procs = [
+        start(name, *common, namespace=ns)
+        for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")
+    ]
     try:
         assert collector.wait_for("y", 500, timeout=60), [p.poll() for p in procs]
-        outputs = stop(procs[2], *procs[:2])   # the plant first: time stops at a step boundary
+        outputs = stop(procs[2], *procs[:2])  # the plant first: time stops at a step boundary
         assert [p.returncode for p in procs] == [0, 0, 0], outputs
-        assert wait_until(lambda: reports and reports[-1]["final"], 5.0), (reports[-1:], outputs[0][-2000:])
+        assert wait_until(lambda: reports and reports[-1]["final"], 5.0), (
+            reports[-1:],
+            outputs[0][-2000:],
+        )
         assert reports[-1]["steps"] >= 500 and "loop stopped" in outputs[0], outputs[0][-2000:]
     finally:
         stop(*procs)

@@ -38,8 +38,10 @@ def test_every_loop_node_timer_is_steady():
 def test_real_time_plant_ticks_while_ros_time_stands_still():
     context = start_context()
     try:
-        plant = ActuatorPlant(context=context,
-                              parameter_overrides=[*FROZEN_ROS_TIME, Parameter("start_delay", value=0.0)])
+        plant = ActuatorPlant(
+            context=context,
+            parameter_overrides=[*FROZEN_ROS_TIME, Parameter("start_delay", value=0.0)],
+        )
         executor = make_executor("events", context=context)
         executor.add_node(plant)
         plant._ready()  # as if its peers had joined: start, then the 1 kHz tick timer
@@ -47,7 +49,7 @@ def test_real_time_plant_ticks_while_ros_time_stands_still():
         while time.monotonic() < deadline:
             executor.spin_once(0.05)
         assert plant.get_clock().now().nanoseconds == 0  # ROS time did not move...
-        assert plant.k > 200, plant.k                    # ...the loop did
+        assert plant.k > 200, plant.k  # ...the loop did
         executor.shutdown()
         plant.destroy_node()
     finally:

@@ -5,8 +5,13 @@ import json
 import pytest
 
 from hysteresis_control import build, params
-from hysteresis_control.tools.reproduce.chapter7 import (ACYCLIC, EXAMPLES, overrides, plot_chapter7,
-                                                         run_case)
+from hysteresis_control.tools.reproduce.chapter7 import (
+    ACYCLIC,
+    EXAMPLES,
+    overrides,
+    plot_chapter7,
+    run_case,
+)
 
 
 def test_run_case_is_the_config_file_that_simulate_runs():

@@ -99,16 +99,31 @@ def run_residual_table(amplitudes=(1, 2, 3, 4), signals=("sine", "sum_of_sines")
             "thesis_claim": THESIS_CLAIM,
             "metric": "max |w - v| over the last reference period, % of the range of v",
             "rows": rows,
-            "passes": {m: all(r["meets_target"] for r in rows if r["method"] == m) for m in methods}}
+            "passes": {m: all(r["meets_target"] for r in rows if r["method"] == m)
+                       for m in methods}}
 
 
-def run_divergence_check(amplitudes=(5, 6, 7, 8), signals=("sine", "sum_of_sines"),
-                         methods=("thesis", "normalised"), periods: float = 1.0) -> dict:
+def run_divergence_check(
+    amplitudes=(5, 6, 7, 8),
+    signals=("sine", "sum_of_sines"),
+    methods=("thesis", "normalised"),
+    periods: float = 1.0,
+) -> dict:
     """No NaN and bounded weights for A up to 8."""
-    rows = [run_compensation(float(a), s, m, periods=periods) for s in signals for a in amplitudes
-            for m in methods]
-    ok = {m: all(r["finite"] and r["max_weight_norm"] is not None and r["max_weight_norm"] < 100.0
-                 for r in rows if r["method"] == m) for m in methods}
+    rows = [
+        run_compensation(float(a), s, m, periods=periods)
+        for s in signals
+        for a in amplitudes
+        for m in methods
+    ]
+    ok = {
+        m: all(
+            r["finite"] and r["max_weight_norm"] is not None and r["max_weight_norm"] < 100.0
+            for r in rows
+            if r["method"] == m
+        )
+        for m in methods
+    }
     return {"check": "divergence", "rows": rows, "bounded_and_finite": ok}
 
 
@@ -117,11 +132,15 @@ def plot_chapter5(results: dict | None, outdir, amplitudes=None) -> list[Path]:
     error w − v, (d) hysteresis v–u and its inverse u–w, (e) compensation effect v vs w.
     ``results`` from ``run_residual_table(record=True)``, or None to run it."""
     from .figures import pyplot
+
     plt = pyplot()
 
     if results is None or not any("traces" in r for r in results["rows"]):
-        results = run_residual_table(record=True, methods=("thesis", "normalised"),
-                                     periods=results["periods"] if results else 2.0)
+        results = run_residual_table(
+            record=True,
+            methods=("thesis", "normalised"),
+            periods=results["periods"] if results else 2.0,
+        )
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -133,19 +152,31 @@ def plot_chapter5(results: dict | None, outdir, amplitudes=None) -> list[Path]:
         tr = {k: np.asarray(x) for k, x in r["traces"].items()}
         fig, ax = plt.subplots(2, 3, figsize=(13, 6.5))
         ax = ax.ravel()
-        ax[0].plot(tr["t"], tr["w"], label="w"); ax[0].plot(tr["t"], tr["v"], "--", label="v")
-        ax[0].set_title("(a) input & output"); ax[0].legend(fontsize=7)
-        ax[1].plot(tr["t"], tr["u"]); ax[1].set_title("(b) control input u")
-        ax[2].plot(tr["t"], tr["w"] - tr["v"], lw=0.8); ax[2].set_title("(c) learning error w − v")
+        ax[0].plot(tr["t"], tr["w"], label="w")
+        ax[0].plot(tr["t"], tr["v"], "--", label="v")
+        ax[0].set_title("(a) input & output")
+        ax[0].legend(fontsize=7)
+        ax[1].plot(tr["t"], tr["u"])
+        ax[1].set_title("(b) control input u")
+        ax[2].plot(tr["t"], tr["w"] - tr["v"], lw=0.8)
+        ax[2].set_title("(c) learning error w − v")
         ax[3].plot(tr["u"], tr["v"], label="hysteresis v(u)")
         ax[3].plot(tr["w"], tr["u"], label="inverse u(w)")
-        ax[3].set_title("(d) hysteresis & its inverse"); ax[3].legend(fontsize=7)
-        ax[4].plot(tr["w"], tr["v"]); ax[4].set_xlabel("w"); ax[4].set_ylabel("v")
+        ax[3].set_title("(d) hysteresis & its inverse")
+        ax[3].legend(fontsize=7)
+        ax[4].plot(tr["w"], tr["v"])
+        ax[4].set_xlabel("w")
+        ax[4].set_ylabel("v")
         ax[4].set_title("(e) compensation effect")
         ax[5].axis("off")
-        ax[5].text(0.0, 0.5, f"residual {r['residual_percent']:.4f} % of range\n"
-                   f"target {TARGET_PERCENT} %\nmax weight {r['max_weight_norm']}",
-                   fontsize=10, va="center")
+        ax[5].text(
+            0.0,
+            0.5,
+            f"residual {r['residual_percent']:.4f} % of range\n"
+            f"target {TARGET_PERCENT} %\nmax weight {r['max_weight_norm']}",
+            fontsize=10,
+            va="center",
+        )
         for a in (ax[0], ax[1], ax[2]):
             a.set_xlabel("t [s]")
         fig.suptitle(f"Chapter 5 — {r['method']} ({r['signal']}, A = {r['amplitude']:g})")

@@ -9,22 +9,32 @@ acyclic reference (band-limited random) is run with the tuned file and the DRNN.
 result is a JSON-able dict with the thesis's claimed bound (0.005) and the issue's target
 (0.001) beside every measured figure; :func:`plot_chapter7` draws the figures.
 
-The reference is faded in (``reference.fade_in``, :class:`~hysteresis_control.core.references.FadeIn`)
-inside the first period, which the tracking figures exclude.
+The reference is faded in (``reference.fade_in``,
+:class:`~hysteresis_control.core.references.FadeIn`) inside the first period, which the
+tracking figures exclude.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from ... import build, params
 from ...core.metrics import tracking_summary
 from ...core.simulator import DivergenceError
 
-__all__ = ["EXAMPLES", "THESIS_BOUND", "TARGET_BOUND", "CONTROLLERS", "COMPENSATORS", "overrides",
-           "run_case", "run_chapter7", "plot_chapter7"]
+__all__ = [
+    "EXAMPLES",
+    "THESIS_BOUND",
+    "TARGET_BOUND",
+    "CONTROLLERS",
+    "COMPENSATORS",
+    "overrides",
+    "run_case",
+    "run_chapter7",
+    "plot_chapter7",
+]
 
 #: The thesis's accuracy goal for all four examples, and the issue's target.
 THESIS_BOUND = 0.005
@@ -32,21 +42,43 @@ TARGET_BOUND = 0.001
 
 _CONFIG = Path(__file__).resolve().parents[3] / "config"
 #: Example -> its parameter file (the tuned settings).
-EXAMPLES = {ex: _CONFIG / f"example_{ex.replace('.', '_')}.yaml" for ex in ("7.1", "7.2", "7.3", "7.4")}
+EXAMPLES = {
+    ex: _CONFIG / f"example_{ex.replace('.', '_')}.yaml" for ex in ("7.1", "7.2", "7.3", "7.4")
+}
 
 # The thesis's values of what the tuned files change (chapter 7; λ, γ, ĥ bounds are unstated
 # there, so our defaults stand in for them).
 _THESIS_2 = {"gnnc.k_a": 50.0, "gnnc.lam": 10.0, "gnnc.gamma": 1.0, "gnnc.h_max": 100.0}
-_THESIS_3 = {"gnnc.k_d": 220.0, "gnnc.region_nodes": (11.0,), "gnnc.gamma": 1.0, "gnnc.h_max": 100.0}
-_PID_2 = {"controller.kind": "pid", "pid.k_p": 2500.0, "pid.k_i": 25000.0, "pid.k_d": 78.0,
-          "pid.derivative_filter": 1e-3}
-_PID_3 = {"controller.kind": "pid", "pid.k_p": 4.9, "pid.k_i": 1.2, "pid.k_d": 4.7,
-          "pid.derivative_filter": 1e-3}
-_VARIANTS = {"7.1": (_THESIS_2, _PID_2), "7.2": (_THESIS_2, _PID_2),
-             "7.3": (_THESIS_3, _PID_3), "7.4": (_THESIS_3, _PID_3)}
+_THESIS_3 = {
+    "gnnc.k_d": 220.0,
+    "gnnc.region_nodes": (11.0,),
+    "gnnc.gamma": 1.0,
+    "gnnc.h_max": 100.0,
+}
+_PID_2 = {
+    "controller.kind": "pid",
+    "pid.k_p": 2500.0,
+    "pid.k_i": 25000.0,
+    "pid.k_d": 78.0,
+    "pid.derivative_filter": 1e-3,
+}
+_PID_3 = {
+    "controller.kind": "pid",
+    "pid.k_p": 4.9,
+    "pid.k_i": 1.2,
+    "pid.k_d": 4.7,
+    "pid.derivative_filter": 1e-3,
+}
+_VARIANTS = {
+    "7.1": (_THESIS_2, _PID_2),
+    "7.2": (_THESIS_2, _PID_2),
+    "7.3": (_THESIS_3, _PID_3),
+    "7.4": (_THESIS_3, _PID_3),
+}
 CONTROLLERS = ("gnnc_thesis", "gnnc_tuned", "pid")
 COMPENSATORS = ("drnn", "duhem_inverse", "none")
-#: The acyclic case: no period, so the network cannot learn the hysteresis as a function of the state.
+#: The acyclic case: no period, so the network cannot learn the hysteresis as a function of
+#: the state.
 ACYCLIC = {"reference.kind": "band_limited_random", "reference.bandwidth": 1.0}
 
 
@@ -72,8 +104,14 @@ def _parameters(example: str, changes: dict) -> dict:
     return p
 
 
-def run_case(example: str, controller: str = "gnnc_tuned", compensator: str = "drnn",
-             reference: dict | None = None, periods: float = 3.0, keep_trajectory: bool = False) -> dict:
+def run_case(
+    example: str,
+    controller: str = "gnnc_tuned",
+    compensator: str = "drnn",
+    reference: dict | None = None,
+    periods: float = 3.0,
+    keep_trajectory: bool = False,
+) -> dict:
     """One closed-loop run of example 7.x's config file with a variant's overrides.
 
     ``reference`` overrides the reference parameters (e.g. :data:`ACYCLIC`). Returns the
@@ -90,11 +128,18 @@ def run_case(example: str, controller: str = "gnnc_tuned", compensator: str = "d
         traj = loop.run(duration=periods * period)
     except DivergenceError as err:
         traj, diverged_at = err.trajectory, err.step * loop.ts
-    out = {"example": example, "controller": controller, "compensator": compensator,
-           "reference": p["gnnc_controller"]["reference.kind"], "settle_time": period,
-           **tracking_summary(traj, settle_time=period, residual_window=period),
-           "fallbacks": getattr(loop.compensator, "fallbacks", 0),
-           "diverged_at": diverged_at, "thesis_bound": THESIS_BOUND, "target_bound": TARGET_BOUND}
+    out = {
+        "example": example,
+        "controller": controller,
+        "compensator": compensator,
+        "reference": p["gnnc_controller"]["reference.kind"],
+        "settle_time": period,
+        **tracking_summary(traj, settle_time=period, residual_window=period),
+        "fallbacks": getattr(loop.compensator, "fallbacks", 0),
+        "diverged_at": diverged_at,
+        "thesis_bound": THESIS_BOUND,
+        "target_bound": TARGET_BOUND,
+    }
     if diverged_at is not None:
         out["tracking_max"] = out["tracking_rms"] = math.inf
     out["meets_target"] = bool(out["tracking_max"] <= TARGET_BOUND)
@@ -103,9 +148,14 @@ def run_case(example: str, controller: str = "gnnc_tuned", compensator: str = "d
     return out
 
 
-def run_chapter7(examples: Sequence[str] = tuple(EXAMPLES), periods: float = 3.0,
-                 compensators: Sequence[str] = COMPENSATORS, controllers: Sequence[str] = CONTROLLERS,
-                 acyclic: bool = True, keep_trajectories: bool = False) -> dict:
+def run_chapter7(
+    examples: Sequence[str] = tuple(EXAMPLES),
+    periods: float = 3.0,
+    compensators: Sequence[str] = COMPENSATORS,
+    controllers: Sequence[str] = CONTROLLERS,
+    acyclic: bool = True,
+    keep_trajectories: bool = False,
+) -> dict:
     """All runs of chapter 7 as a JSON-able dict (trajectories only if asked for).
 
     ``runs`` lists one summary per (example, controller, compensator); ``acyclic`` adds
@@ -117,24 +167,50 @@ def run_chapter7(examples: Sequence[str] = tuple(EXAMPLES), periods: float = 3.0
     for ex in examples:
         for ctrl in controllers:
             for comp in compensators:
-                runs.append(run_case(ex, ctrl, comp, periods=periods, keep_trajectory=keep_trajectories))
+                runs.append(
+                    run_case(ex, ctrl, comp, periods=periods, keep_trajectory=keep_trajectories)
+                )
         if acyclic:
-            runs.append(run_case(ex, "gnnc_tuned", "drnn", reference=ACYCLIC, periods=periods,
-                                 keep_trajectory=keep_trajectories))
+            runs.append(
+                run_case(
+                    ex,
+                    "gnnc_tuned",
+                    "drnn",
+                    reference=ACYCLIC,
+                    periods=periods,
+                    keep_trajectory=keep_trajectories,
+                )
+            )
     ratios = {}
     for r in runs:
         if r["compensator"] == "drnn" and r["reference"] != ACYCLIC["reference.kind"]:
-            base = [b for b in runs if b["example"] == r["example"] and b["controller"] == r["controller"]
-                    and b["compensator"] == "none" and b["reference"] == r["reference"]]
+            base = [
+                b
+                for b in runs
+                if b["example"] == r["example"]
+                and b["controller"] == r["controller"]
+                and b["compensator"] == "none"
+                and b["reference"] == r["reference"]
+            ]
             if base:
-                ratios[f'{r["example"]}/{r["controller"]}'] = base[0]["tracking_max"] / r["tracking_max"]
-    return {"thesis_bound": THESIS_BOUND, "target_bound": TARGET_BOUND, "runs": runs,
-            "ratios_none_over_drnn": ratios}
+                ratios[f"{r['example']}/{r['controller']}"] = (
+                    base[0]["tracking_max"] / r["tracking_max"]
+                )
+    return {
+        "thesis_bound": THESIS_BOUND,
+        "target_bound": TARGET_BOUND,
+        "runs": runs,
+        "ratios_none_over_drnn": ratios,
+    }
 
 
 def plot_chapter7(runs: Sequence[dict], outdir: str | Path) -> list[Path]:
-    """Figs 7.1–7.4 style PNGs (Agg) for runs made with ``keep_trajectory``: (a) x_d & y, (b) y − x_d."""
+    """Figs 7.1–7.4 style PNGs (Agg) for runs made with ``keep_trajectory``.
+
+    Panels: (a) x_d & y, (b) y − x_d.
+    """
     from .figures import pyplot
+
     plt = pyplot()
 
     outdir = Path(outdir)
@@ -156,9 +232,11 @@ def plot_chapter7(runs: Sequence[dict], outdir: str | Path) -> list[Path]:
         ax_b.set_ylim(-4 * THESIS_BOUND, 4 * THESIS_BOUND)
         ax_b.set_ylabel("(b) tracking error $x - x_d$")
         ax_b.set_xlabel("t [s]")
-        fig.suptitle(f'Example {r["example"]}: {r["controller"]} + {r["compensator"]} '
-                     f'({r["reference"]}), max after 1st period {r["tracking_max"]:.2e}')
-        name = f'fig7_{r["example"]}_{r["controller"]}_{r["compensator"]}_{r["reference"]}.png'
+        fig.suptitle(
+            f"Example {r['example']}: {r['controller']} + {r['compensator']} "
+            f"({r['reference']}), max after 1st period {r['tracking_max']:.2e}"
+        )
+        name = f"fig7_{r['example']}_{r['controller']}_{r['compensator']}_{r['reference']}.png"
         path = outdir / name.replace(".", "_", 1)
         fig.savefig(path, dpi=100)
         plt.close(fig)

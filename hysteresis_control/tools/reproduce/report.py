@@ -12,8 +12,9 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 __all__ = ["add_arguments", "run", "markdown_table"]
 
@@ -25,13 +26,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (default: reports/reproduce_<date>_<time>)")
     parser.add_argument("--chapters", default=",".join(CHAPTERS),
                         help="comma-separated subset of 4,5,7 (default: all)")
-    parser.add_argument("--quick", action="store_true",
-                        help="fewer periods per run (a minute instead of several; figures less converged)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="fewer periods per run (a minute instead of several; figures less converged)",
+    )
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="tables only")
 
 
 def markdown_table(rows: Iterable[dict], columns: list[tuple[str, str]]) -> str:
-    """A Markdown table of ``rows`` with (key, header) ``columns``; floats in 4 significant digits."""
+    """A Markdown table of ``rows`` with (key, header) ``columns``; floats to 4 digits."""
+
     def cell(v: Any) -> str:
         if isinstance(v, bool):
             return "yes" if v else "**no**"
@@ -48,11 +53,23 @@ def _chapter4(quick: bool, plots: bool, out: Path) -> tuple[dict, str]:
     from hysteresis_control.tools.reproduce import chapter4
 
     result = chapter4.run_table_4_1(periods=2.0 if quick else 3.0)
-    md = ["## Table 4.1 — DRNN identification (max |v − y_m| over the last period, % of the range of v)",
-          f"Target ≤ {result['target_percent']} %; thesis 0.11–0.65 %.", "",
-          markdown_table(result["rows"], [("amplitude", "A"), ("variant", "variant"), ("config", "learning rate"),
-                                          ("max_error_percent", "ours %"), ("thesis_percent", "thesis %"),
-                                          ("meets_target", "≤ target")])]
+    md = [
+        "## Table 4.1 — DRNN identification "
+        "(max |v − y_m| over the last period, % of the range of v)",
+        f"Target ≤ {result['target_percent']} %; thesis 0.11–0.65 %.",
+        "",
+        markdown_table(
+            result["rows"],
+            [
+                ("amplitude", "A"),
+                ("variant", "variant"),
+                ("config", "learning rate"),
+                ("max_error_percent", "ours %"),
+                ("thesis_percent", "thesis %"),
+                ("meets_target", "≤ target"),
+            ],
+        ),
+    ]
     if plots:
         result["figures"] = [str(p) for p in chapter4.plot_chapter4(None, out)]
     return result, "\n".join(md)
@@ -63,14 +80,35 @@ def _chapter5(quick: bool, plots: bool, out: Path) -> tuple[dict, str]:
 
     table = chapter5.run_residual_table(periods=1.0 if quick else 2.0)
     diverge = chapter5.run_divergence_check()
-    cols = [("signal", "signal"), ("amplitude", "A"), ("method", "compensator"),
-            ("residual_percent", "max |w − v| %"), ("finite", "finite"), ("meets_target", "≤ target")]
-    md = ["## Chapter 5 — inverse compensation residual (max |w − v| over the last period, % of the range of v)",
-          f"Target ≤ {table['target_percent']} %; the thesis says only 'small and bounded'. `thesis` is the "
-          "learning rate (5.33)/(5.34), `normalised` ours, `inverse` the exact model inverse, `none` u = w.", "",
-          markdown_table(table["rows"], cols), "", "### Divergence check, A = 5–8", "",
-          markdown_table(diverge["rows"], cols[:3] + [("residual_percent", "max |w − v| %"),
-                                                       ("max_weight_norm", "max ‖W‖"), ("finite", "finite")])]
+    cols = [
+        ("signal", "signal"),
+        ("amplitude", "A"),
+        ("method", "compensator"),
+        ("residual_percent", "max |w − v| %"),
+        ("finite", "finite"),
+        ("meets_target", "≤ target"),
+    ]
+    md = [
+        "## Chapter 5 — inverse compensation residual "
+        "(max |w − v| over the last period, % of the range of v)",
+        f"Target ≤ {table['target_percent']} %; the thesis says only 'small and bounded'. "
+        "`thesis` is the learning rate (5.33)/(5.34), `normalised` ours, `inverse` the exact "
+        "model inverse, `none` u = w.",
+        "",
+        markdown_table(table["rows"], cols),
+        "",
+        "### Divergence check, A = 5–8",
+        "",
+        markdown_table(
+            diverge["rows"],
+            cols[:3]
+            + [
+                ("residual_percent", "max |w − v| %"),
+                ("max_weight_norm", "max ‖W‖"),
+                ("finite", "finite"),
+            ],
+        ),
+    ]
     result = {"residuals": table, "divergence": diverge}
     if plots:
         result["figures"] = [str(p) for p in chapter5.plot_chapter5(None, out)]
@@ -86,9 +124,12 @@ def _chapter7(quick: bool, plots: bool, out: Path) -> tuple[dict, str]:
         result["figures"] = [str(p) for p in chapter7.plot_chapter7(runs, out)]
     for r in runs:
         r.pop("trajectory", None)
-    md = ["## Chapter 7 — tracking (max |x − x_d| after the first reference period)",
-          "Target ≤ 0.001 and ≥ 10× below the no-compensator loop; thesis claims ≤ 0.005.", "",
-          markdown_table(runs, [(k, k) for k in _columns(runs)])]
+    md = [
+        "## Chapter 7 — tracking (max |x − x_d| after the first reference period)",
+        "Target ≤ 0.001 and ≥ 10× below the no-compensator loop; thesis claims ≤ 0.005.",
+        "",
+        markdown_table(runs, [(k, k) for k in _columns(runs)]),
+    ]
     return result, "\n".join(md)
 
 
@@ -103,7 +144,9 @@ def run(args: argparse.Namespace) -> int:
     chapters = [c.strip() for c in args.chapters.split(",") if c.strip()]
     unknown = sorted(set(chapters) - set(CHAPTERS))
     if unknown:
-        print(f"error: unknown chapter(s) {', '.join(unknown)}; choose from 4, 5, 7", file=sys.stderr)
+        print(
+            f"error: unknown chapter(s) {', '.join(unknown)}; choose from 4, 5, 7", file=sys.stderr
+        )
         return 2
     out = args.out or Path("reports") / time.strftime("reproduce_%Y%m%d_%H%M%S")
     out.mkdir(parents=True, exist_ok=True)
