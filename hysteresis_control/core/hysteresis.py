@@ -9,6 +9,7 @@ whatever its caller sends) and optional output limits clamp v (a saturating stag
 from __future__ import annotations
 
 import math
+import enum
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,7 @@ from numba import njit
 
 __all__ = [
     "Limits",
+    "Saturation",
     "HystereticActuator",
     "DuhemHysteresis",
     "Backlash",
@@ -38,20 +40,50 @@ class Limits:
         return min(self.high, max(self.low, x))
 
 
+class Saturation(enum.IntFlag):
+    """Which limits of the actuator's guard were active at the last step (none: 0)."""
+
+    COMMAND = 1
+    """u(k) was beyond the command limits."""
+    SLEW = 2
+    """|u(k) − u(k−1)| was beyond the slew limit."""
+    OUTPUT = 4
+    """v(k) sat on an output limit."""
+
+
 # The shell's state vector: command limits, slew limit, the last applied command, output
-# limits; a model's own slots follow. One array, since a numba call costs per array argument.
-_U_LOW, _U_HIGH, _SLEW, _U_APPLIED, _V_LOW, _V_HIGH, _SHELL = range(7)
+# limits, the saturation report; a model's own slots follow. One array, since a numba call
+# costs per array argument.
+_U_LOW, _U_HIGH, _SLEW, _U_APPLIED, _V_LOW, _V_HIGH, _SATURATION, _SHELL = range(8)
+_AT_COMMAND, _AT_SLEW, _AT_OUTPUT = (float(f) for f in Saturation)
 
 
 @njit(cache=True)
 def _guard(x, u):
     """The command the model sees: u clamped to the command limits, then to the slew limit
-    around the last applied command, which it becomes."""
-    u = min(x[_U_HIGH], max(x[_U_LOW], u))
+    around the last applied command, which it becomes. Records which limit acted, and on
+    which side, in the saturation slot (see :attr:`HystereticActuator.saturation`)."""
+    limited = min(x[_U_HIGH], max(x[_U_LOW], u))
+    flags = _AT_COMMAND if limited != u else 0.0
+    side = u - limited
     last, slew = x[_U_APPLIED], x[_SLEW]
-    u = min(last + slew, max(last - slew, u))
-    x[_U_APPLIED] = u
-    return u
+    applied = min(last + slew, max(last - slew, limited))
+    if applied != limited:
+        flags += _AT_SLEW
+        side = side if side != 0.0 else limited - applied
+    x[_U_APPLIED] = applied
+    x[_SATURATION] = math.copysign(flags, side)
+    return applied
+
+
+@njit(cache=True)
+def _note_output(x, v):
+    """v(k), already clamped by the model; adds OUTPUT to the report when it sits on a limit."""
+    if v >= x[_V_HIGH] or v <= x[_V_LOW]:
+        flags = abs(x[_SATURATION]) + _AT_OUTPUT
+        side = x[_SATURATION] if x[_SATURATION] != 0.0 else v - 0.5 * (x[_V_LOW] + x[_V_HIGH])
+        x[_SATURATION] = math.copysign(flags, side)
+    return v
 
 
 def _slot(index: int, doc: str) -> property:
@@ -82,8 +114,13 @@ class HystereticActuator:
     α|Δu| < 2, beyond which the discrete model (not the physics) diverges.
 
     A model implements ``_advance(u)`` on the guarded command, or overrides :meth:`step`
-    with a numba kernel that calls :func:`_guard` first (:class:`DuhemHysteresis`, on the
-    simulator's hot path). Its own state lives in ``_x`` after the shell's slots.
+    with a numba kernel that calls :func:`_guard` first and :func:`_note_output` last
+    (:class:`DuhemHysteresis`, on the simulator's hot path). Its own state lives in ``_x``
+    after the shell's slots.
+
+    After every step the guard reports which of its limits acted: :attr:`saturated` (the
+    :class:`Saturation` flags) and :attr:`saturation` (the same as one signed number, for a
+    hot loop or a Float64 topic).
     """
 
     _model_slots = 0
@@ -104,9 +141,18 @@ class HystereticActuator:
                                    "sees it (may be replaced while running)")
     output_limits = _limits_slots(_V_LOW, "_output_limits", "limits on v (a saturating stage)")
 
+    saturation = _slot(_SATURATION, "the limits active at the last step as one number: 0 none "
+                       "(and after reset()), else ± the sum of the :class:`Saturation` flags, + when "
+                       "the upper limit (or the rising side of the slew limit) acted, − the lower one")
+
+    @property
+    def saturated(self) -> Saturation:
+        """The limits of the guard that acted at the last step (falsy when none did)."""
+        return Saturation(int(abs(self.saturation)))
+
     def step(self, u: float) -> float:
         """Apply command u(k) (clamped to the limits) and return the actuator output v(k)."""
-        return self._advance(_guard(self._x, float(u)))
+        return _note_output(self._x, self._advance(_guard(self._x, float(u))))
 
     def run(self, u: np.ndarray) -> np.ndarray:
         """Map a whole command sequence, sample by sample, through :meth:`step`."""
@@ -129,7 +175,7 @@ def _duhem_step(x, u):
     u_prev, v_prev = x[_U_PREV], x[_V_PREV]
     du = u - u_prev
     v = v_prev + x[_ALPHA] * abs(du) * (x[_C] * u_prev - v_prev) + x[_B1] * du
-    v = min(x[_V_HIGH], max(x[_V_LOW], v))
+    v = _note_output(x, min(x[_V_HIGH], max(x[_V_LOW], v)))
     x[_U_PREV], x[_V_PREV] = u, v
     return v
 
@@ -178,6 +224,7 @@ class DuhemHysteresis(HystereticActuator):
 
     def reset(self) -> None:
         self.u_prev = self.u_applied = self.u0
+        self.saturation = 0.0
         self.v_prev = self.output_limits.clamp(self.v0)
 
     def step(self, u: float) -> float:
@@ -231,7 +278,7 @@ class Backlash(HystereticActuator):
         self.reset()
 
     def reset(self) -> None:
-        self.u_applied = self.u0
+        self.u_applied, self.saturation = self.u0, 0.0
         offset = self._CONTACT_OFFSET[self.initial_contact] * self.width
         self.v_prev = self.output_limits.clamp(self.slope * (self.u0 + offset))
 
@@ -269,7 +316,7 @@ class PrandtlIshlinskii(HystereticActuator):
         self.reset()
 
     def reset(self) -> None:
-        self.u_applied = 0.0
+        self.u_applied, self.saturation = 0.0, 0.0
         self.z = np.zeros_like(self.thresholds)
 
     def _advance(self, u: float) -> float:
