@@ -1,5 +1,10 @@
 r"""Reference compensators: the exact Duhem model inverse and the open loop.
 
+The other baselines have modules of their own: the exact inverses of Prandtl–Ishlinskii
+(:mod:`.inverse_pi`) and backlash (:mod:`.inverse_backlash`), the gain-matched pass-through
+(:mod:`.gain_matched`), and the inverse and mean slope of a given actuator
+(:mod:`.actuator_baselines`).
+
 ``DuhemInverse`` knows α, c, B1 of :class:`~hysteresis_control.core.hysteresis.DuhemHysteresis`
 and tracks the model state from the measured v. It is the upper bound for any learned inverse.
 
@@ -60,7 +65,8 @@ class PassThrough(Compensator):
             self.w = self.u = w
         return self.u
 
-    def learn(self, v: float, u: float | None = None) -> None:
+    def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:
+        """Record the residual w − v (nothing adapts: ``adapt`` is accepted for the interface)."""
         v = float(v)
         if math.isfinite(v):
             self.residual = self.w - v
@@ -146,7 +152,9 @@ class DuhemInverse(Compensator):
         self._v_model = self.v_prev + self.alpha * abs(du) * z + self.b1 * du
         return self.u
 
-    def learn(self, v: float, u: float | None = None) -> None:
+    def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:
+        """Track the model state from the measured v and the applied u (nothing adapts:
+        ``adapt`` is accepted for the interface)."""
         v = float(v)
         if not math.isfinite(v):
             v = self._v_model if hasattr(self, "_v_model") else self.v_prev
