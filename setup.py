@@ -1,12 +1,22 @@
 """ament_python package: ``colcon build`` installs executables to lib/hysteresis_control
-(setup.cfg) so ``ros2 run hysteresis_control <node>`` finds them; ``pip install -e .``
-puts the same entry points on a virtualenv's PATH."""
+(setup.cfg) so ``ros2 run hysteresis_control <node>`` finds them; ``pip install .`` (or
+``-e .``) puts the same entry points on a virtualenv's PATH and installs the runtime
+dependencies of requirements.txt (package.xml declares the same ones for rosdep;
+test/test_packaging.py checks that the two agree)."""
 
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
 
 PACKAGE = "hysteresis_control"
+
+
+def requirements(path: str = "requirements.txt") -> list[str]:
+    """The requirement lines of a pip requirements file (no comments, options or includes)."""
+    lines = (line.split("#", 1)[0].strip() for line in (Path(__file__).parent / path).open())
+    return [line for line in lines if line and not line.startswith("-")]
+
 
 NODES = {
     "actuator_plant": "hysteresis_control.nodes.actuator_plant:main",
@@ -28,13 +38,13 @@ setup(
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
     ],
-    install_requires=["setuptools"],
+    install_requires=requirements(),
+    python_requires=">=3.10",
     zip_safe=True,
     maintainer="hysteresis_control maintainers",
     description="DRNN hysteresis compensation and GNNC control as ROS 2 nodes",
     license="Apache-2.0",
-    tests_require=["pytest"],
-    entry_points={
+        entry_points={
         "console_scripts": [f"{name} = {target}" for name, target in NODES.items()]
         + ["hysteresis-control = hysteresis_control.cli:main"],
     },
