@@ -10,6 +10,7 @@ the encapsulation header, where offset 0 is already 8-aligned. A Clock is the he
 from __future__ import annotations
 
 import struct
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -67,25 +68,24 @@ def clock_ns(data: bytes) -> int:
     return sec * 1_000_000_000 + nanosec
 
 
-def _gather(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, size: int) -> np.ndarray:
-    """Rows of ``size`` bytes at ``offsets``, after checking size and CDR header."""
-    if np.any(sizes != size):
-        raise ValueError(f"expected {size}-byte messages, found sizes {sorted(set(sizes.tolist()))[:5]}")
-    rows = buf[offsets[:, None] + np.arange(size)]
+def _rows(messages: Sequence[bytes], size: int) -> np.ndarray:
+    """The messages as rows of ``size`` bytes, after checking their size and CDR header."""
+    sizes = set(map(len, messages))
+    if sizes - {size}:
+        raise ValueError(f"expected {size}-byte messages, found sizes {sorted(sizes)[:5]}")
+    rows = np.frombuffer(b"".join(messages), dtype=np.uint8).reshape(len(messages), size)
     if np.any(rows[:, :HEADER_SIZE].copy().view("<u4")[:, 0] != _HEADER_WORD):
         raise ValueError("message without a little-endian CDR encapsulation header")
     return rows
 
 
-def decode_float64(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray) -> np.ndarray:
-    """Decode many Float64 messages lying in one byte buffer.
+def decode_float64(messages: Sequence[bytes]) -> np.ndarray:
+    """Decode many serialized ``std_msgs/msg/Float64`` messages at once.
 
     Parameters
     ----------
-    buf : numpy.ndarray
-        uint8 buffer (e.g. a decompressed MCAP chunk).
-    offsets, sizes : numpy.ndarray
-        Start and length of each serialized message in ``buf``.
+    messages : sequence of bytes
+        CDR messages, as an MCAP reader yields their data.
 
     Returns
     -------
@@ -97,19 +97,16 @@ def decode_float64(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray) -> n
     ValueError
         A message is not a 12-byte little-endian CDR Float64.
     """
-    rows = _gather(buf, offsets, sizes, FLOAT64_SIZE)
-    return rows[:, HEADER_SIZE:].copy().view("<f8")[:, 0]
+    return _rows(messages, FLOAT64_SIZE)[:, HEADER_SIZE:].copy().view("<f8")[:, 0]
 
 
-def decode_clock(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray) -> np.ndarray:
-    """Decode many Clock messages lying in one byte buffer.
+def decode_clock(messages: Sequence[bytes]) -> np.ndarray:
+    """Decode many serialized ``rosgraph_msgs/msg/Clock`` messages at once.
 
     Parameters
     ----------
-    buf : numpy.ndarray
-        uint8 buffer.
-    offsets, sizes : numpy.ndarray
-        Start and length of each serialized message in ``buf``.
+    messages : sequence of bytes
+        CDR messages.
 
     Returns
     -------
@@ -121,7 +118,7 @@ def decode_clock(buf: np.ndarray, offsets: np.ndarray, sizes: np.ndarray) -> np.
     ValueError
         A message is not a 12-byte little-endian CDR Clock.
     """
-    rows = _gather(buf, offsets, sizes, CLOCK_SIZE)
+    rows = _rows(messages, CLOCK_SIZE)
     sec = rows[:, HEADER_SIZE : HEADER_SIZE + 4].copy().view("<i4")[:, 0].astype(np.int64)
     nanosec = rows[:, HEADER_SIZE + 4 :].copy().view("<u4")[:, 0].astype(np.int64)
     return sec * 1_000_000_000 + nanosec

@@ -1,30 +1,27 @@
-"""Read a rosbag2 MCAP bag (intact or truncated) into per-topic numpy arrays.
+"""Read a rosbag2 MCAP bag (intact or cut short) into per-topic numpy arrays.
 
-One code path serves intact bags and bags of a killed recorder: the file is walked
-record by record from the start with framing checks, records are parsed with the plain
-``mcap`` library's record classes, and every chunk that is complete on disk is used. A
-file that ends before its footer is reported as damaged, with what was lost, instead of
-failing. Float64 and Clock payloads are decoded in bulk with numpy
-(:mod:`~hysteresis_control.bag.cdr`); other types keep their CDR bytes.
+One code path serves intact bags and bags of a killed recorder: mcap's
+:class:`~mcap.stream_reader.StreamReader` reads the file from the start, every record it
+yields is used, and where it stops before the footer (it raises on a cut-off record) the
+bag is reported as damaged, with what was lost, instead of failing. Float64 and Clock
+payloads are decoded in bulk with numpy (:mod:`~hysteresis_control.bag.cdr`); other types
+keep their CDR bytes.
 """
 
 from __future__ import annotations
 
 import json
 import struct
-from collections import defaultdict
 from dataclasses import dataclass, field
-from io import BytesIO
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 import zstandard
-from lz4.frame import decompress as lz4_decompress
-from mcap.data_stream import ReadDataStream
-from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, Metadata, Schema
+from mcap.exceptions import InvalidMagic, McapError
+from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 
 from .cdr import decode_clock, decode_float64
 from .errors import BagError
@@ -32,16 +29,10 @@ from .msgtypes import CLOCK, FLOAT64, RUN_INFO_TOPIC, STRING, TYPESTORE
 from .runinfo import from_custom_data
 
 MAGIC = b"\x89MCAP0\r\n"
-_RECORD_HEAD = struct.Struct("<BQ")
-# Message record body: channel_id u16, sequence u32, log_time u64, publish_time u64, data.
-_MESSAGE_DATA = 2 + 4 + 8 + 8
-_LOG_TIME = _RECORD_HEAD.size + 2 + 4
+"""The 8 bytes an MCAP file starts and ends with."""
 _BULK = {FLOAT64: decode_float64, CLOCK: decode_clock}
-_DECOMPRESS = {
-    "": lambda data, size: data,
-    "zstd": lambda data, size: zstandard.ZstdDecompressor().decompress(data, max_output_size=size),
-    "lz4": lambda data, size: lz4_decompress(data),
-}
+CUT_OFF = (McapError, ValueError, EOFError, struct.error, zstandard.ZstdError, RuntimeError)
+"""What mcap's readers raise on a file that ends inside a record (or holds a damaged one)."""
 
 
 @dataclass(frozen=True)
@@ -132,15 +123,14 @@ class BagContents:
 
 @dataclass
 class _Channel:
-    """A channel and the per-chunk pieces of its messages, before concatenation."""
+    """A channel and its messages in file order, before decoding."""
 
     topic: str
     msgtype: str
     offered_qos: str
-    times: list[np.ndarray] = field(default_factory=list)
-    sequence: list[np.ndarray] = field(default_factory=list)
-    values: list[np.ndarray] = field(default_factory=list)
-    raw: list[bytes] = field(default_factory=list)
+    times: list[int] = field(default_factory=list)
+    sequence: list[int] = field(default_factory=list)
+    data: list[bytes] = field(default_factory=list)
 
 
 @dataclass
@@ -152,12 +142,6 @@ class _FileScan:
     problems: list[str] = field(default_factory=list)
     lost_bytes: int = 0
     rosbag2_metadata: dict[str, Any] | None = None
-    next_sequence: int = 0
-
-
-def _parse(record_type: type, body: memoryview) -> Any:
-    """Parse one record body with the mcap library."""
-    return record_type.read(ReadDataStream(BytesIO(body)))
 
 
 def _declare(scan: _FileScan, record: Schema | Channel) -> None:
@@ -166,91 +150,48 @@ def _declare(scan: _FileScan, record: Schema | Channel) -> None:
         scan.schemas[record.id] = record.name
     elif record.id not in scan.channels:
         scan.channels[record.id] = _Channel(
-            record.topic, scan.schemas.get(record.schema_id, ""), record.metadata.get("offered_qos_profiles", "")
-        )
+            record.topic, scan.schemas.get(record.schema_id, ""),
+            record.metadata.get("offered_qos_profiles", ""))
 
 
-def _scan_chunk(scan: _FileScan, chunk: Chunk, keep_raw: bool) -> None:
-    """Decode one complete chunk's schemas, channels and messages."""
-    data = _DECOMPRESS[chunk.compression](chunk.data, chunk.uncompressed_size)
-    starts: list[int] = []
-    pos, end = 0, len(data)
-    while pos < end:
-        opcode, length = _RECORD_HEAD.unpack_from(data, pos)
-        if opcode == Opcode.MESSAGE:
-            starts.append(pos)
-        elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
-            body = memoryview(data)[pos + _RECORD_HEAD.size : pos + _RECORD_HEAD.size + length]
-            _declare(scan, _parse(Schema if opcode == Opcode.SCHEMA else Channel, body))
-        pos += _RECORD_HEAD.size + length
-    if pos != end:
-        raise ValueError("records overrun the chunk")
-    buf = np.frombuffer(data, dtype=np.uint8)
-    offsets = np.asarray(starts, dtype=np.int64)
-    lengths = _gather_u64(buf, offsets + 1)
-    channel_ids = buf[offsets[:, None] + [9, 10]].copy().view("<u2")[:, 0]
-    times = _gather_u64(buf, offsets + _LOG_TIME).astype(np.int64)
-    data_offsets = offsets + _RECORD_HEAD.size + _MESSAGE_DATA
-    sizes = lengths.astype(np.int64) - _MESSAGE_DATA
-    sequence = scan.next_sequence + np.arange(len(offsets), dtype=np.int64)
-    scan.next_sequence += len(offsets)
-    for cid in np.unique(channel_ids).tolist():
-        channel = scan.channels.get(cid)
-        if channel is None:
-            raise ValueError(f"messages on undeclared channel {cid}")
-        mask = channel_ids == cid
-        channel.times.append(times[mask])
-        channel.sequence.append(sequence[mask])
-        decode = _BULK.get(channel.msgtype)
-        if decode is not None:
-            channel.values.append(decode(buf, data_offsets[mask], sizes[mask]))
-        if decode is None or keep_raw:
-            channel.raw.extend(data[o : o + s] for o, s in zip(data_offsets[mask].tolist(), sizes[mask].tolist()))
+def _scan_file(path: Path, first_sequence: int) -> _FileScan:
+    """Read one MCAP file with mcap's stream reader; a cut-off tail is reported, not raised.
 
-
-def _gather_u64(buf: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Little-endian uint64 at each offset of a byte buffer."""
-    return buf[offsets[:, None] + np.arange(8)].copy().view("<u8")[:, 0]
-
-
-def _scan_file(path: Path, keep_raw: bool) -> _FileScan:
-    """Walk one MCAP file; complete records are used, a truncated tail is reported."""
-    data = path.read_bytes()
-    if not data.startswith(MAGIC):
-        raise BagError(path, "not an MCAP file (no MCAP magic at the start)")
+    ``first_sequence`` numbers the file's first message (files of one bag count on).
+    """
     scan = _FileScan()
-    pos, size = len(MAGIC), len(data)
-    last_good = pos
-    footer = False
-    while pos + _RECORD_HEAD.size <= size and not footer:
-        opcode, length = _RECORD_HEAD.unpack_from(data, pos)
-        end = pos + _RECORD_HEAD.size + length
-        if end > size:
-            break
-        body = memoryview(data)[pos + _RECORD_HEAD.size : end]
+    footer, good, sequence = False, 0, first_sequence
+    with path.open("rb") as file:
+        if file.read(len(MAGIC)) != MAGIC:
+            raise BagError(path, "not an MCAP file (no MCAP magic at the start)")
+        file.seek(0)
         try:
-            if opcode == Opcode.CHUNK:
-                _scan_chunk(scan, _parse(Chunk, body), keep_raw)
-            elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
-                _declare(scan, _parse(Schema if opcode == Opcode.SCHEMA else Channel, body))
-            elif opcode == Opcode.METADATA:
-                record = _parse(Metadata, body)
-                if record.name == "rosbag2" and "serialized_metadata" in record.metadata:
+            for record in StreamReader(file).records:
+                if type(record) is Message:
+                    channel = scan.channels[record.channel_id]
+                    channel.times.append(record.log_time)
+                    channel.sequence.append(sequence)
+                    channel.data.append(record.data)
+                    sequence += 1
+                    continue
+                good = file.tell()
+                if isinstance(record, (Schema, Channel)):
+                    _declare(scan, record)
+                elif isinstance(record, Metadata) and record.name == "rosbag2":
                     scan.rosbag2_metadata = yaml.safe_load(record.metadata["serialized_metadata"])
-            footer = opcode == Opcode.FOOTER
-        except (ValueError, KeyError, IndexError, struct.error, zstandard.ZstdError) as exc:
-            scan.problems.append(f"record at byte {pos} (opcode 0x{opcode:02x}) is damaged and was skipped: {exc}")
-            scan.lost_bytes += end - pos
-        pos = last_good = end
-    if not footer:
-        scan.problems.append(
-            f"{path.name} ends without MCAP summary/footer after byte {last_good} of {size} "
-            f"(writer did not close it); {size - last_good} trailing bytes of an unfinished chunk are lost, "
-            "and so is whatever the writer still held in memory for its next chunk"
-        )
-        scan.lost_bytes += size - last_good
-    elif data[pos : pos + len(MAGIC)] != MAGIC:
-        scan.problems.append(f"{path.name}: footer is not followed by the closing MCAP magic")
+                footer = footer or isinstance(record, Footer)
+        except InvalidMagic:   # the closing one: the opening one was checked above
+            scan.problems.append(f"{path.name}: footer is not followed by the closing MCAP magic")
+        except KeyError as exc:
+            raise BagError(path, f"message on undeclared channel {exc}") from None
+        except CUT_OFF as exc:
+            size = path.stat().st_size
+            scan.problems.append(
+                f"{path.name} ends without MCAP summary/footer after byte {good} of {size} "
+                f"(the writer did not close it; {type(exc).__name__}); {size - good} trailing "
+                "bytes of an unfinished chunk are lost, and so is whatever the writer still held "
+                "in memory for its next chunk")
+            scan.lost_bytes = size - good
     return scan
 
 
@@ -290,24 +231,25 @@ def _count_problems(info: dict[str, Any], topics: dict[str, TopicData]) -> list[
         name, expected = entry["topic_metadata"]["name"], entry["message_count"]
         found = topics[name].count if name in topics else 0
         if found != expected:
-            problems.append(f"metadata.yaml lists {expected} messages on {name}, the file holds {found}")
+            problems.append(f"metadata.yaml lists {expected} messages on {name}, "
+                            f"the file holds {found}")
     return problems
 
 
-def _topic(channel: _Channel) -> TopicData:
-    """Concatenate a channel's per-chunk pieces."""
-    def cat(parts: list[np.ndarray], dtype: type) -> np.ndarray:
-        return np.concatenate(parts) if parts else np.empty(0, dtype)
-
-    bulk = channel.msgtype in _BULK
+def _topic(channel: _Channel, keep_raw: bool) -> TopicData:
+    """Decode a channel's messages: in bulk for Float64 and Clock, else kept as CDR."""
+    decode = _BULK.get(channel.msgtype)
+    values = decode(channel.data) if decode is not None and channel.data else None
+    if decode is not None and values is None:
+        values = np.empty(0, np.float64 if channel.msgtype == FLOAT64 else np.int64)
     return TopicData(
         name=channel.topic,
         msgtype=channel.msgtype,
         offered_qos=channel.offered_qos,
-        log_time_ns=cat(channel.times, np.int64),
-        sequence=cat(channel.sequence, np.int64),
-        values=cat(channel.values, np.float64 if channel.msgtype == FLOAT64 else np.int64) if bulk else None,
-        raw=channel.raw if channel.raw or not bulk else None,
+        log_time_ns=np.asarray(channel.times, dtype=np.int64),
+        sequence=np.asarray(channel.sequence, dtype=np.int64),
+        values=values,
+        raw=channel.data if decode is None or keep_raw else None,
     )
 
 
@@ -344,19 +286,20 @@ def read_bag(path: str | Path, *, keep_raw: bool = False) -> BagContents:
         Not a bag, unsupported storage, or no readable message at all.
     """
     bag, files, info, problems = _bag_files(Path(path))
-    channels: dict[str, list[_Channel]] = defaultdict(list)
-    lost = 0
+    channels: dict[str, _Channel] = {}
+    lost = sequence = 0
     for file in files:
-        scan = _scan_file(file, keep_raw)
+        scan = _scan_file(file, sequence)
         problems += scan.problems
         lost += scan.lost_bytes
         info = info or scan.rosbag2_metadata
         for channel in scan.channels.values():
-            channels[channel.topic].append(channel)
-    merged = {name: _merge(parts) for name, parts in channels.items()}
-    topics = {name: _topic(channel) for name, channel in merged.items()}
+            _merge_into(channels, channel)
+            sequence += len(channel.times)
+    topics = {name: _topic(channel, keep_raw) for name, channel in channels.items()}
     if not topics:
-        raise BagError(bag, "no complete chunk: nothing could be recovered" if problems else "bag has no topics")
+        raise BagError(bag, "no complete chunk: nothing could be recovered" if problems
+                       else "bag has no topics")
     if info is not None:
         problems += _count_problems(info, topics)
     damage = None
@@ -366,12 +309,10 @@ def read_bag(path: str | Path, *, keep_raw: bool = False) -> BagContents:
     return BagContents(bag, files, topics, _run_info(info, topics), damage)
 
 
-def _merge(parts: list[_Channel]) -> _Channel:
-    """One channel from the same topic's channels in successive files of a split bag."""
-    first = parts[0]
-    for other in parts[1:]:
-        first.times += other.times
-        first.sequence += other.sequence
-        first.values += other.values
-        first.raw += other.raw
-    return first
+def _merge_into(channels: dict[str, _Channel], channel: _Channel) -> None:
+    """Add a file's channel to the bag's: successive files of one topic follow each other."""
+    known = channels.setdefault(channel.topic, channel)
+    if known is not channel:
+        known.times += channel.times
+        known.sequence += channel.sequence
+        known.data += channel.data

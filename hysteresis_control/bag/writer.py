@@ -1,169 +1,72 @@
-"""Write rosbag2 (metadata.yaml v9 + MCAP, zstd chunks) bags: recorded runs and simulations.
+"""Write rosbag2 bags (metadata.yaml v9 + one zstd-chunked MCAP file) through mcap's public writer.
 
-rosbags compresses MCAP chunks with zstd when asked for ``CompressionMode.STORAGE``
-(what rosbag2 calls a storage-level preset); ``metadata.yaml`` then reports no
-file/message compression, as rosbag2 does for compressed MCAP. rosbags closes a chunk
-once it holds 1 MiB of uncompressed records (~22 k Float64 messages, ~2.5 s of a 9-topic
-1 kHz run); we flush the file after every chunk so that a killed recorder leaves every
-closed chunk on disk.
+The MCAP file is what rosbag2's MCAP storage writes: profile ``ros2``, one ``ros2msg``
+schema per type, ``cdr`` channels whose metadata carry the offered QoS profiles and the
+type hash, a ``rosbag2`` metadata record repeating ``metadata.yaml``, and the summary
+(chunk indexes, statistics). Chunks close at :data:`CHUNK_SIZE` bytes, or earlier on
+:meth:`BagWriter.flush`, which a recorder calls on time so that a killed recorder leaves
+every message older than its bound on disk (see :mod:`hysteresis_control.bag.repair`).
 """
 
 from __future__ import annotations
 
 import json
 import re
-import struct
-import sys
-from array import array
-from collections import defaultdict
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from datetime import datetime
-from io import BytesIO
 from pathlib import Path
 from types import TracebackType
 from typing import Any
 
 import numpy as np
-from rosbags.interfaces import Connection, Qos
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+from rosbags.interfaces import Qos
+
+from hysteresis_control import __version__
 
 from .cdr import encode_clock, encode_float64
 from .errors import BagError
-from .msgtypes import AFTER_THE_STEP, CLOCK, CLOCK_TOPIC, FLOAT64, RUN_INFO_TOPIC, STRING, TYPESTORE, message_type
+from .metadata import TopicCount, bag_metadata, metadata_yaml, qos_profile, qos_yaml
+from .msgtypes import (
+    AFTER_THE_STEP,
+    CLOCK,
+    CLOCK_TOPIC,
+    FLOAT64,
+    RUN_INFO_TOPIC,
+    STRING,
+    TYPESTORE,
+    message_type,
+)
 from .qos import LATCHED_QOS, LOOP_QOS
 from .runinfo import build_run_info, to_custom_data
 
 DEFAULT_ROOT = Path("bags")
+CHUNK_SIZE = 1024 * 1024
+"""Uncompressed bytes after which a chunk closes (rosbag2's default, ~24 k Float64 messages)."""
 
 
-_MESSAGE_RECORD = struct.Struct("<BQHIQQ")
-"""MCAP Message record header: opcode 0x05, record length, channel id, sequence, log and
-publish time (the layout rosbags' ``McapWriter.write`` produces field by field)."""
-_MESSAGE_FIELDS = _MESSAGE_RECORD.size - 9   # the record length counts all but opcode and length
+@dataclass(frozen=True)
+class BagTopic:
+    """A topic registered in a bag being written.
 
-
-def _pending_chunk() -> PendingChunk:
-    """An empty chunk whose message index per channel is a flat uint64 array (log time, offset, …)."""
-    return PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(lambda: array("Q")))
-
-
-class _FlushingMcapWriter(McapWriter):
-    """rosbags' MCAP storage with a lean message path, flushing each finished chunk to the OS.
-
-    The file is byte for byte what rosbags writes (a test compares them); only the Python
-    work differs. rosbags builds each Message record in a fresh BytesIO with five small
-    writes and keeps the message index as a list of tuples that it writes entry by entry
-    when the chunk closes. Here the record header is one ``struct.pack`` and the index a
-    flat uint64 array written at once: 1.1 µs instead of 3.5 µs per message, 5 ms instead
-    of 17 ms per 1 MiB chunk (12 Float64 topics, measured on the 2-core machine of the
-    README). In a recorder the 17 ms, every ~2.5 s, showed as gaps of 25–58 ms in the log
-    times of every topic.
+    Attributes
+    ----------
+    channel_id : int
+        MCAP channel id.
+    name : str
+        Fully qualified topic name.
+    msgtype : str
+        ROS type name.
+    qos_profiles : list of dict
+        Offered QoS profiles recorded with it (as in ``metadata.yaml``).
     """
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self.chunk = _pending_chunk()
-
-    def write_many(self, records: Iterable[tuple[int, Connection, bytes | memoryview]]) -> None:
-        """Append (log time, connection, CDR) records in order; one loop with local names,
-        since a recorder calls it for every batch of 9 000 messages/s."""
-        chunk = self.chunk
-        bio, msgs, stats = chunk.bio, chunk.msgs, self.channel_stats
-        put, tell, pack = bio.write, bio.tell, _MESSAGE_RECORD.pack
-        first, last = chunk.message_start_time, chunk.message_end_time
-        for timestamp, connection, data in records:
-            cid = connection.id
-            if timestamp < first:
-                first = timestamp
-            if timestamp > last:
-                last = timestamp
-            stats[cid] += 1
-            index = msgs[cid]
-            index.append(timestamp)
-            index.append(tell())
-            put(pack(0x05, _MESSAGE_FIELDS + len(data), cid, 0, timestamp, timestamp))
-            put(data)
-            if tell() > 2**20:
-                self._end_chunk_times(first, last)
-                self.close_chunk()
-                chunk = self.chunk
-                bio, msgs = chunk.bio, chunk.msgs
-                put, tell = bio.write, bio.tell
-                first, last = chunk.message_start_time, chunk.message_end_time
-        self._end_chunk_times(first, last)
-
-    def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
-        self.write_many(((timestamp, connection, data),))
-
-    def _end_chunk_times(self, first: int, last: int) -> None:
-        chunk = self.chunk
-        chunk.message_start_time, chunk.message_end_time = first, last
-        if first < self.message_start_time:
-            self.message_start_time = first
-        if last > self.message_end_time:
-            self.message_end_time = last
-
-    def close_chunk(self) -> None:
-        """Write the pending chunk, its message indexes and its chunk index (the records of
-        rosbags' ``close_chunk``, same bytes); flush the file so a killed recorder leaves it."""
-        chunk, out, compression = self.chunk, self.bio, self.compression.encode()
-        raw = chunk.bio.getvalue()
-        compressed = self.compressor(raw)
-        name = struct.pack("<I", len(compression)) + compression
-        body = (struct.pack("<QQQI", chunk.message_start_time, chunk.message_end_time, len(raw), 0)
-                + name + struct.pack("<Q", len(compressed)))
-        chunk_start = out.tell()
-        out.write(struct.pack("<BQ", 0x06, len(body) + len(compressed)))
-        out.write(body)
-        out.write(compressed)
-        chunk_end = out.tell()
-        offsets = []
-        for cid, index in chunk.msgs.items():
-            offsets.append((cid, out.tell()))
-            if sys.byteorder == "big":   # MCAP is little-endian
-                index.byteswap()
-            entries = index.tobytes()
-            out.write(struct.pack("<BQHI", 0x07, 6 + len(entries), cid, len(entries)))
-            out.write(entries)
-        index = BytesIO()
-        index.write(struct.pack("<QQQQI", chunk.message_start_time, chunk.message_end_time,
-                                chunk_start, chunk_end - chunk_start, 10 * len(offsets)))
-        for cid, offset in offsets:
-            index.write(struct.pack("<HQ", cid, offset))
-        index.write(struct.pack("<Q", out.tell() - chunk_end) + name
-                    + struct.pack("<QQ", len(compressed), len(raw)))
-        self.chunks.append(index)
-        self.chunk = _pending_chunk()
-        out.flush()
-
-
-class _Rosbag2Writer(Writer):
-    """rosbags ``Writer`` whose MCAP storage is :class:`_FlushingMcapWriter`.
-
-    ``write_many`` skips rosbags' per-message ``connection in self.connections``, a dataclass
-    comparison against every registered topic (connections only come from
-    :meth:`BagWriter.add_topic`), and leaves the per-topic counts and the time span to the
-    storage, which keeps them anyway. Chunk compression (``CompressionMode.STORAGE``) is the only
-    mode used, so no per-message compression either.
-    """
-
-    STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _FlushingMcapWriter}
-
-    def write_many(self, records: Iterable[tuple[int, Connection, bytes | memoryview]]) -> None:
-        self.storage.write_many(records)
-
-    def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
-        self.storage.write_many(((timestamp, connection, data),))
-
-    def close(self) -> None:
-        # The storage counted every message and its time span; rosbags' metadata.yaml reads
-        # these, which its own write() keeps per message.
-        storage = self.storage
-        self.counts = {cid: storage.channel_stats.get(cid, 0) for cid in self.counts}
-        if any(self.counts.values()):
-            self.min_timestamp, self.max_timestamp = storage.message_start_time, storage.message_end_time
-        super().close()
+    channel_id: int
+    name: str
+    msgtype: str
+    qos_profiles: list[dict[str, Any]]
 
 
 def default_bag_path(run_name: str | None = None, root: Path = DEFAULT_ROOT) -> Path:
@@ -198,6 +101,8 @@ class BagWriter:
         Run description (see :func:`~hysteresis_control.bag.runinfo.build_run_info`).
     ts : float, optional
         Sample time in seconds, stored with the description.
+    start_ns : int
+        Stamp of the ``/run_info`` message (the start of the run).
 
     Raises
     ------
@@ -210,16 +115,24 @@ class BagWriter:
         self.path = Path(path)
         self.start_ns = int(start_ns)
         if self.path.exists():
-            raise BagError(self.path, "exists already; bags are never overwritten, choose a new run name")
+            raise BagError(self.path, "exists already; bags are never overwritten, "
+                                      "choose a new run name")
         self.run_info = build_run_info(metadata, ts)
-        self._writer = _Rosbag2Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        for key, value in to_custom_data(self.run_info).items():
-            self._writer.set_custom_data(key, value)
+        self.file_name = f"{self.path.name}_0.mcap"
+        self.topics: list[BagTopic] = []
+        self.counts: dict[int, int] = {}
+        self.first_ns: int | None = None
+        self.last_ns: int | None = None
+        self._schemas: dict[str, int] = {}
+        self._file: Any = None
+        self._mcap: McapWriter | None = None
 
     def __enter__(self) -> BagWriter:
         """Create the bag directory and write ``/run_info`` first."""
-        self._writer.open()
+        self.path.mkdir(parents=True)
+        self._file = open(self.path / self.file_name, "wb")  # noqa: SIM115 - closed in close()
+        self._mcap = McapWriter(self._file, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
+        self._mcap.start(profile="ros2", library=f"hysteresis_control-{__version__}")
         info = self.add_topic(RUN_INFO_TOPIC, STRING, LATCHED_QOS)
         text = TYPESTORE.types[STRING](data=json.dumps(self.run_info, sort_keys=True))
         self.write(info, self.start_ns, TYPESTORE.serialize_cdr(text, STRING).tobytes())
@@ -234,7 +147,8 @@ class BagWriter:
         """Close the bag (metadata.yaml, MCAP summary), also after an exception."""
         self.close()
 
-    def add_topic(self, topic: str, msgtype: str = FLOAT64, qos: Qos = LOOP_QOS) -> Connection:
+    def add_topic(self, topic: str, msgtype: str = FLOAT64,
+                  qos: Qos | list[dict[str, Any]] = LOOP_QOS) -> BagTopic:
         """Register a topic.
 
         Parameters
@@ -243,42 +157,84 @@ class BagWriter:
             Fully qualified topic name.
         msgtype : str
             ROS type name.
-        qos : rosbags.interfaces.Qos
-            Offered QoS profile recorded in the topic metadata.
+        qos : rosbags.interfaces.Qos or list of dict
+            Offered QoS profile recorded in the topic metadata, or the profiles as a
+            recovered bag lists them.
 
         Returns
         -------
-        rosbags.interfaces.Connection
+        BagTopic
             Handle for :meth:`write`.
         """
         mtype = message_type(msgtype)
-        return self._writer.add_connection(
-            topic, msgtype, msgdef=mtype.msgdef, rihs01=mtype.rihs01, offered_qos_profiles=[qos]
-        )
+        profiles = [qos_profile(qos)] if isinstance(qos, Qos) else list(qos)
+        if msgtype not in self._schemas:
+            self._schemas[msgtype] = self._mcap.register_schema(msgtype, "ros2msg",
+                                                                mtype.msgdef.encode())
+        channel_id = self._mcap.register_channel(
+            topic, "cdr", self._schemas[msgtype],
+            {"offered_qos_profiles": qos_yaml(profiles), "topic_type_hash": mtype.rihs01})
+        handle = BagTopic(channel_id, topic, msgtype, profiles)
+        self.topics.append(handle)
+        self.counts[channel_id] = 0
+        return handle
 
-    def write(self, connection: Connection, stamp_ns: int, data: bytes) -> None:
+    def write(self, topic: BagTopic, stamp_ns: int, data: bytes) -> None:
         """Append one serialized (CDR) message.
 
         Parameters
         ----------
-        connection : rosbags.interfaces.Connection
+        topic : BagTopic
             From :meth:`add_topic`.
         stamp_ns : int
-            Receive/log time in nanoseconds.
+            Log time in nanoseconds.
         data : bytes
             CDR message, written as-is.
         """
-        self._writer.write(connection, stamp_ns, data)
+        self.write_many(((stamp_ns, topic, data),))
 
-    def write_many(self, records: Iterable[tuple[int, Connection, bytes]]) -> None:
-        """Append (stamp in ns, connection, CDR) records in order: :meth:`write` for a batch,
-        without a Python call per message."""
-        self._writer.write_many(records)
+    def write_many(self, records: Iterable[tuple[int, BagTopic, bytes]]) -> None:
+        """Append (stamp in ns, topic, CDR) records in order, with one Python loop for a batch.
+
+        Parameters
+        ----------
+        records : iterable of (int, BagTopic, bytes)
+            Log time, topic and message of each record.
+        """
+        add, counts = self._mcap.add_message, self.counts
+        first, last = self.first_ns, self.last_ns
+        for stamp, topic, data in records:
+            cid = topic.channel_id
+            add(cid, stamp, data, stamp)
+            counts[cid] += 1
+            if first is None or stamp < first:
+                first = stamp
+            if last is None or stamp > last:
+                last = stamp
+        self.first_ns, self.last_ns = first, last
+
+    def flush(self) -> None:
+        """Close the chunk in progress and hand everything written to the OS."""
+        self._mcap.flush()
 
     def close(self) -> None:
-        """Finish the file; safe to call twice."""
-        if self._writer.storage is not None:
-            self._writer.close()
+        """Finish the file (``rosbag2`` metadata record, summary, footer) and write
+        ``metadata.yaml``; safe to call twice."""
+        if self._mcap is None:
+            return
+        text = metadata_yaml(self._metadata())
+        self._mcap.add_metadata("rosbag2", {"serialized_metadata": text, "ROS_DISTRO": "jazzy"})
+        self._mcap.finish()
+        self._file.close()
+        self._mcap = None
+        (self.path / "metadata.yaml").write_text(
+            metadata_yaml({"rosbag2_bagfile_information": self._metadata()}))
+
+    def _metadata(self) -> dict[str, Any]:
+        counts = [TopicCount(t.name, t.msgtype, message_type(t.msgtype).rihs01, t.qos_profiles,
+                             self.counts[t.channel_id]) for t in self.topics]
+        return bag_metadata(self.file_name, counts, self.first_ns or 0, self.last_ns or 0,
+                            to_custom_data(self.run_info))
 
 
 def write_trajectory(
@@ -287,11 +243,10 @@ def write_trajectory(
     """Write an in-process simulation in the format of a recorded lock-step run.
 
     Each key except ``"t"`` becomes the Float64 topic ``/<key>``; ``/clock`` carries the
-    step time. Message k is stamped ``k * ts`` (ns), or on the topics of
-    :data:`~hysteresis_control.bag.msgtypes.AFTER_THE_STEP` with the next step's clock (the
-    last clock for the last message), as a recorded lock-step run stamps them. Step by step
-    the order is ``/clock`` then the topics in the mapping's order, so the file is in time
-    order within each topic (readers that merge topics sort by time: rosbag2, rosbags, ours).
+    step time. Message k is stamped ``k * ts`` (ns), or ``(k + 1) * ts`` on the topics of
+    :data:`~hysteresis_control.bag.msgtypes.AFTER_THE_STEP`, as a recorded lock-step run
+    stamps them. Step by step the order is ``/clock`` then the topics in the mapping's
+    order.
 
     Parameters
     ----------
@@ -316,19 +271,23 @@ def write_trajectory(
     ValueError
         Arrays of different lengths.
     """
-    signals = {name: np.asarray(values, dtype=np.float64) for name, values in trajectory.items() if name != "t"}
+    signals = {name: np.asarray(values, dtype=np.float64)
+               for name, values in trajectory.items() if name != "t"}
     lengths = {len(values) for values in signals.values()}
     if len(lengths) > 1:
-        raise ValueError(f"trajectory arrays differ in length: { {k: len(v) for k, v in signals.items()} }")
+        raise ValueError(f"trajectory arrays differ in length: "
+                         f"{ {k: len(v) for k, v in signals.items()} }")
     steps = lengths.pop() if lengths else 0
     # Integer ns from the step index, not from t: k*ts in float would drift off the grid.
-    stamps = (np.arange(steps, dtype=np.int64) * round(ts * 1e9)).tolist()
+    ts_ns = round(ts * 1e9)
+    stamps = (np.arange(steps + 1, dtype=np.int64) * ts_ns).tolist()
     with BagWriter(path, metadata, ts) as bag:
         clock = bag.add_topic(CLOCK_TOPIC, CLOCK)
         topics = [(bag.add_topic("/" + name.lstrip("/")), encode_float64(values),
-                   stamps[1:] + stamps[-1:] if name.lstrip("/") in AFTER_THE_STEP else stamps)
+                   stamps[1:] if name.lstrip("/") in AFTER_THE_STEP else stamps)
                   for name, values in signals.items()]
-        bag.write_many(record for k, stamp in enumerate(stamps)
+        bag.write_many(record for k, stamp in enumerate(stamps[:steps])
                        for record in ((stamp, clock, encode_clock(stamp)),
-                                      *((at[k], connection, messages[k]) for connection, messages, at in topics)))
+                                      *((at[k], topic, messages[k])
+                                        for topic, messages, at in topics)))
     return Path(path)

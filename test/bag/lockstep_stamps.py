@@ -4,7 +4,7 @@ from hysteresis_control.bag.msgtypes import AFTER_THE_STEP
 
 
 def expected_stamps(topic: str, steps: int, ts_ns: int = 1_000_000) -> list[int]:
-    """Step k at k·ts; v(k) and the residual, published after the step, on the next clock
-    (the last clock for the last step)."""
+    """Step k at k·ts; v(k) and the residual, published after the step, at (k + 1)·ts, the
+    last one included."""
     lag = topic in AFTER_THE_STEP
-    return [min(k + lag, steps - 1) * ts_ns for k in range(steps)]
+    return [(k + lag) * ts_ns for k in range(steps)]

@@ -16,10 +16,7 @@ def test_float64_encoding_matches_rclpy():
 
 
 def test_float64_bulk_decode_of_rclpy_bytes_is_bit_exact():
-    blob = b"".join(serialize_message(Float64(data=float(v))) for v in VALUES)
-    buf = np.frombuffer(b"xyz" + blob, dtype=np.uint8)
-    offsets = 3 + 12 * np.arange(len(VALUES))
-    decoded = decode_float64(buf, offsets, np.full(len(VALUES), 12))
+    decoded = decode_float64([serialize_message(Float64(data=float(v))) for v in VALUES])
     assert decoded.view(np.uint64).tolist() == VALUES.view(np.uint64).tolist()
 
 
@@ -29,13 +26,12 @@ def test_clock_round_trip_through_rclpy(stamp_ns):
     msg = deserialize_message(data, Clock)
     assert msg.clock.sec * 10**9 + msg.clock.nanosec == stamp_ns
     assert data == serialize_message(msg)
-    buf = np.frombuffer(data, dtype=np.uint8)
-    assert decode_clock(buf, np.array([0]), np.array([12])).tolist() == [stamp_ns]
+    assert decode_clock([data]).tolist() == [stamp_ns]
 
 
 def test_wrong_size_or_header_is_refused():
-    buf = np.frombuffer(b"\x00\x00\x00\x00" + bytes(8), dtype=np.uint8)  # big-endian CDR header
+    big_endian = b"\x00\x00\x00\x00" + bytes(8)
     with pytest.raises(ValueError, match="little-endian"):
-        decode_float64(buf, np.array([0]), np.array([12]))
+        decode_float64([big_endian])
     with pytest.raises(ValueError, match="12-byte"):
-        decode_float64(buf, np.array([0]), np.array([8]))
+        decode_float64([encode_float64(VALUES)[0], big_endian[:8]])

@@ -81,7 +81,7 @@ def test_truncated_bag_recovers_every_complete_chunk(killed_bag):
     problems = " ".join(bag.damage.problems)
     assert "metadata.yaml missing" in problems and "without MCAP summary/footer" in problems
     assert 0 < bag.damage.lost_bytes < len(data)
-    assert bag.damage.readable_until_ns == bag.topics["/clock"].log_time_ns.max()
+    assert bag.damage.readable_until_ns == max(t.log_time_ns.max() for t in bag.topics.values())
 
 
 def test_lost_footer_and_wrong_counts_are_reported(tmp_path, written_bag):

@@ -121,34 +121,3 @@ def test_default_bag_path():
     assert default_bag_path().parent.name == "bags"
     with pytest.raises(ValueError):
         default_bag_path("../escape")
-
-
-def test_lean_message_path_writes_the_bytes_rosbags_writes(tmp_path):
-    # Our Writer/McapWriter.write overrides pack each record at once; the file must be the
-    # one rosbags' own field-by-field code writes, chunks, indexes and statistics included.
-    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-
-    from hysteresis_control.bag.cdr import encode_float64
-    from hysteresis_control.bag.msgtypes import FLOAT64, message_type
-    from hysteresis_control.bag.qos import LOOP_QOS
-    from hysteresis_control.bag.writer import _Rosbag2Writer
-
-    rng = np.random.default_rng(1)
-    # Three topics, 60 000 messages (several 1 MiB chunks), stamps slightly out of order.
-    stamps = (np.arange(60_000) * 1_000_000 + rng.integers(0, 3_000_000, 60_000)).tolist()
-    payloads = encode_float64(rng.normal(size=60_000))
-    mtype = message_type(FLOAT64)
-
-    def mcap_bytes(cls, folder):
-        writer = cls(tmp_path / folder / "bag", version=9, storage_plugin=StoragePlugin.MCAP)
-        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        writer.open()
-        topics = [writer.add_connection(f"/t{i}", FLOAT64, msgdef=mtype.msgdef, rihs01=mtype.rihs01,
-                                        offered_qos_profiles=[LOOP_QOS]) for i in range(3)]
-        for k, (stamp, data) in enumerate(zip(stamps, payloads)):
-            writer.write(topics[k % 3], stamp, data)
-        writer.close()
-        return (tmp_path / folder / "bag" / "bag.mcap").read_bytes()
-
-    ours, theirs = mcap_bytes(_Rosbag2Writer, "ours"), mcap_bytes(Writer, "rosbags")
-    assert len(ours) > 100_000 and ours == theirs
