@@ -1,0 +1,175 @@
+"""The case grids of ``hysteresis-control evaluate``: actuators, signals, plants, subsets.
+
+Every case is parameter overrides on a shipped configuration, so a case means the same
+loop as ``hysteresis-control simulate`` of that file with those values changed:
+
+* open loop — the defaults of ``actuator_plant`` (command limits ±10, slew limit 1 per
+  sample) with the actuator overrides, the signal w built as a reference (faded in over 2 s);
+* closed loop — one of the shipped ``example_7_*.yaml`` files with *one* thing changed: the
+  actuator, or the reference (or nothing: ``shipped``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["Spec", "Case", "ACTUATORS", "OPEN_SIGNALS", "CLOSED_REFERENCES", "PLANTS", "SUBSETS",
+           "grid"]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A named set of parameter overrides (``actuator.*`` or ``reference.*``)."""
+
+    name: str
+    params: dict[str, Any] = field(default_factory=dict)
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One cell of the grid: an actuator and a signal, in open loop or around a shipped plant.
+
+    Attributes
+    ----------
+    mode : {"open", "closed"}
+    actuator, signal : Spec
+        Overrides of ``actuator_plant`` and of the reference (``gnnc_controller``); empty
+        params keep the configuration's own (closed loop).
+    plant : str
+        Closed loop: the stem of the shipped configuration (``example_7_1``); open: "".
+    """
+
+    mode: str
+    actuator: Spec
+    signal: Spec
+    plant: str = ""
+
+    @property
+    def row(self) -> str:
+        """The heat map's row: the actuator (open loop) or the plant (closed loop)."""
+        return self.actuator.name if self.mode == "open" else self.plant
+
+    @property
+    def column(self) -> str:
+        """The heat map's column: the signal (open) or the one change (closed loop)."""
+        if self.mode == "open":
+            return self.signal.name
+        if self.signal.params:
+            return f"ref:{self.signal.name}"
+        return f"act:{self.actuator.name}" if self.actuator.params else "shipped"
+
+    @property
+    def id(self) -> str:
+        return f"{self.mode}/{self.row}/{self.column}"
+
+
+def _actuator(name: str, description: str, **params: Any) -> Spec:
+    return Spec(name, {f"actuator.{k}": v for k, v in params.items()}, description)
+
+
+def _reference(name: str, description: str, **params: Any) -> Spec:
+    return Spec(name, {f"reference.{k}": v for k, v in params.items()}, description)
+
+
+def _duhem(name: str, alpha: float, c: float, b1: float, description: str) -> Spec:
+    return _actuator(name, description, model="duhem", alpha=alpha, c=c, b1=b1)
+
+
+def _pi(name: str, thresholds: tuple, weights: tuple, description: str) -> Spec:
+    return _actuator(name, description, model="prandtl_ishlinskii", pi_thresholds=thresholds,
+                     pi_weights=weights)
+
+
+def _backlash(width: float) -> Spec:
+    return _actuator(f"backlash_{width:g}", f"backlash of width {width:g}, slope 1",
+                     model="backlash", backlash_width=width, backlash_slope=1.0)
+
+
+#: The actuators, by name; the first is the thesis's (the shipped one).
+ACTUATORS = {s.name: s for s in (
+    _duhem("duhem_thesis", 1.0, 3.1635, 0.345, "Duhem (4.2), the thesis's α=1, c=3.1635, B1=0.345"),
+    _duhem("duhem_c1.5", 1.0, 1.5, 0.345, "Duhem, smaller c: a flatter, thinner loop"),
+    _duhem("duhem_a3", 3.0, 3.1635, 0.345, "Duhem, larger α: branches saturate 3× sooner"),
+    _duhem("duhem_b1_1", 1.0, 3.1635, 1.0, "Duhem, larger B1: a steeper start of every branch"),
+    _pi("pi_default", (0.0, 0.2, 0.4, 0.6, 0.8), (1.0, 0.4, 0.3, 0.2, 0.1),
+        "Prandtl–Ishlinskii, the package's default (5 plays, r ≤ 0.8)"),
+    _pi("pi_wide", (0.0, 0.1, 0.3, 0.6, 1.0, 1.5), (0.5, 0.3, 0.3, 0.2, 0.2, 0.1),
+        "Prandtl–Ishlinskii, 6 plays up to r = 1.5 (a wide loop, weak elastic part)"),
+    _backlash(0.1),
+    _backlash(0.3),
+    _backlash(0.5),
+)}
+
+
+def _sine(name: str, amplitude: float, omega: float, offset: float = 0.0) -> Spec:
+    return _reference(name, f"{amplitude:g} sin({omega:g} t) + {offset:g}", kind="sine",
+                      amplitude=amplitude, omega=omega, offset=offset)
+
+
+def _classes(amplitude: float, steps: tuple) -> tuple[Spec, ...]:
+    """The non-sine signal classes at a peak of about ``amplitude``."""
+    return (
+        _reference("triangle", f"triangle of peak {amplitude:g}, ω = 1", kind="triangle",
+                   amplitude=amplitude, omega=1.0),
+        _reference("modulated", f"{amplitude:g}(1 − 0.7(1 − cos 0.25t)/2) sin 2t: nested minor "
+                   "loops", kind="modulated_sine", amplitude=amplitude, omega=2.0,
+                   modulation_omega=0.25, modulation_depth=0.7),
+        _reference("random", f"band-limited random (12 sines up to 2 rad/s, seed 7), peak <= "
+                   f"{amplitude:g}", kind="band_limited_random", amplitude=amplitude,
+                   bandwidth=2.0, components=12, seed=7),
+        _reference("steps", f"smoothed steps {steps[:4]}…, dwell 3 s, rise 0.8 s",
+                   kind="smoothed_steps", levels=steps, dwell=3.0, rise=0.8),
+    )
+
+
+_STEP_CYCLE = (0.0, 0.8, -0.5, 1.0, 0.2, -0.8, 0.5, -0.2)
+#: Open-loop signals w (actuator output units); 60 s each.
+OPEN_SIGNALS = {s.name: s for s in (
+    _sine("sine_a1", 1.0, 1.0), _sine("sine_a3", 3.0, 1.0), _sine("sine_fast", 1.0, 4.0),
+    _sine("sine_slow", 1.0, 0.4), _sine("offset_sine", 1.0, 1.0, offset=2.0),
+    *_classes(2.0, tuple(2.0 * x for x in _STEP_CYCLE * 3)),
+)}
+#: Closed-loop references x_d (plant output units, the shipped ones have amplitude 1).
+CLOSED_REFERENCES = {s.name: s for s in (
+    _sine("sine_w0.5", 1.0, 0.5), _sine("sine_w1.5", 1.0, 1.5), _sine("sine_a1.4", 1.4, 1.0),
+    _sine("offset_sine", 0.5, 1.0, offset=0.5),
+    *_classes(1.0, _STEP_CYCLE + _STEP_CYCLE[:3]),
+    _reference("chirp", "slow chirp 0.02 → 0.2 Hz over 30 s", kind="chirp", amplitude=1.0,
+               f0=0.02, f1=0.2, duration=30.0),
+)}
+#: The shipped configurations of chapter 7 (config/<name>.yaml).
+PLANTS = ("example_7_1", "example_7_2", "example_7_3", "example_7_4")
+
+_SHIPPED = Spec("shipped")
+
+
+def _full_open() -> list[Case]:
+    return [Case("open", a, s) for a in ACTUATORS.values() for s in OPEN_SIGNALS.values()]
+
+
+def _full_closed() -> list[Case]:
+    changes = ([(_SHIPPED, _SHIPPED)] + [(_SHIPPED, r) for r in CLOSED_REFERENCES.values()]
+               + [(a, _SHIPPED) for a in list(ACTUATORS.values())[1:]])
+    return [Case("closed", a, r, plant) for plant in PLANTS for a, r in changes]
+
+
+def _ci() -> list[Case]:
+    return [Case("open", ACTUATORS["duhem_thesis"], OPEN_SIGNALS["sine_a1"]),
+            Case("open", ACTUATORS["backlash_0.3"], OPEN_SIGNALS["triangle"]),
+            Case("closed", _SHIPPED, _SHIPPED, "example_7_1"),
+            Case("closed", ACTUATORS["pi_default"], _SHIPPED, "example_7_3")]
+
+
+#: Subset name -> the cases it runs.
+SUBSETS = {"full": lambda: _full_open() + _full_closed(), "ci": _ci}
+
+
+def grid(subset: str = "full", only: str | None = None) -> list[Case]:
+    """The cases of ``subset`` ("full" or "ci"), optionally only the ``open`` or ``closed`` ones."""
+    if subset not in SUBSETS:
+        raise ValueError(f"unknown subset {subset!r}; choose one of {sorted(SUBSETS)}")
+    if only not in (None, "open", "closed"):
+        raise ValueError(f"only must be 'open' or 'closed', got {only!r}")
+    return [c for c in SUBSETS[subset]() if only in (None, c.mode)]
