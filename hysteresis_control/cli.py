@@ -32,6 +32,9 @@ SUBCOMMANDS = {
                "list every node parameter (default, range, unit, live/read-only) or check a YAML file"),
     "bench": ("hysteresis_control.tools.bench",
               "measure simulator and ROS loop speed and timing; prints the figures"),
+    "evaluate": ("hysteresis_control.tools.evaluate",
+                 "generalisation benchmark: compensators on unseen actuators, signals and plants; "
+                 "report (markdown, JSON) and heat maps"),
 }
 
 
