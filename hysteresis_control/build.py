@@ -92,7 +92,17 @@ def build_compensator(p: Mapping[str, Any]):
         return PassThrough()
     if kind == "duhem_inverse":
         from hysteresis_control.core.inverse import DuhemInverse
-        return DuhemInverse(**_section(p, "inverse"))
+        return DuhemInverse(p["inverse.alpha"], p["inverse.c"], p["inverse.b1"])
+    if kind == "pi_inverse":
+        from hysteresis_control.core.inverse_pi import PrandtlIshlinskiiInverse
+        return PrandtlIshlinskiiInverse(p["inverse.pi_thresholds"], p["inverse.pi_weights"])
+    if kind == "backlash_inverse":
+        from hysteresis_control.core.inverse_backlash import BacklashInverse
+        return BacklashInverse(p["inverse.backlash_width"], p["inverse.backlash_slope"],
+                               p["inverse.initial_contact"])
+    if kind == "gain_matched":
+        from hysteresis_control.core.gain_matched import GainMatchedPassThrough
+        return GainMatchedPassThrough(slope=p["gain_matched.slope"] or None)  # 0: fitted on line
     from hysteresis_control.core.compensator import DRNNCompensator
     from hysteresis_control.core.supervisor import SupervisedCompensator
     return SupervisedCompensator(DRNNCompensator(**_section(p, "drnn")),

@@ -234,9 +234,11 @@ _CONTROLLER = (
 )
 
 _COMPENSATOR = (
-    P("compensator.kind", "drnn", "inverse compensator: the on-line DRNN (chapter 5), the exact Duhem model "
-      "inverse (an upper bound; needs the actuator's parameters) or none (u = w, hysteresis ignored)",
-      choices=("drnn", "duhem_inverse", "none")),
+    P("compensator.kind", "drnn", "inverse compensator: the on-line DRNN (chapter 5); the exact inverse "
+      "of the actuator model (an upper bound; needs its parameters, inverse.*): duhem_inverse, pi_inverse "
+      "(Prandtl–Ishlinskii), backlash_inverse; gain_matched (u = w/k̂ with k̂ the actuator's mean slope: "
+      "the uncompensated loop at the gain of an exact inverse); none (u = w, hysteresis ignored)",
+      choices=("drnn", "duhem_inverse", "pi_inverse", "backlash_inverse", "gain_matched", "none")),
     P("fallback.gain", 1.0, "safe mode command u = gain·w; 1/c (the inverse of the hysteresis' mean slope) "
       "keeps the loop gain the controller was tuned for", "", 1e-6, 1e6, live=True),
     P("fallback.holdoff", 1.0, "after the DRNN runs away: time in pass-through (u = w) before the reset "
@@ -261,6 +263,17 @@ _COMPENSATOR = (
     P("inverse.alpha", 1.0, "α the duhem_inverse assumes", "", 0.0, 1e3),
     P("inverse.c", 3.1635, "c the duhem_inverse assumes", "", -1e3, 1e3),
     P("inverse.b1", 0.345, "B1 the duhem_inverse assumes", "", -1e3, 1e3),
+    P("inverse.pi_thresholds", (0.0, 0.2, 0.4, 0.6, 0.8), "play radii r_i the pi_inverse assumes (needs "
+      "a radius 0)", "command units", 0.0, 1e6),
+    P("inverse.pi_weights", (1.0, 0.4, 0.3, 0.2, 0.1), "weights w_i the pi_inverse assumes (the partial "
+      "sums by ascending radius must be > 0)", "", -1e6, 1e6),
+    P("inverse.backlash_width", 0.2, "dead-band width the backlash_inverse assumes", "command units", 0.0, 1e3),
+    P("inverse.backlash_slope", 1.0, "slope in contact the backlash_inverse assumes", "", 1e-6, 1e6),
+    P("inverse.initial_contact", "centre", "backlash contact at start the backlash_inverse assumes",
+      choices=("centre", "upper", "lower")),
+    P("gain_matched.slope", 0.0, "mean slope k̂ of the actuator that gain_matched divides by (c for the "
+      "Duhem model, Σ w_i for Prandtl–Ishlinskii, the backlash slope); 0: fitted on line (least squares "
+      "of v on u weighted by |Δu|)", "", 0.0, 1e6),
 )
 
 _IDENTIFIER = (
