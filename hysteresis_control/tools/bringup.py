@@ -19,12 +19,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from hysteresis_control.launch_description import LOOP_EXECUTABLES, loop_description, ros_arguments
 from hysteresis_control.params import DEFAULT_CONFIG, config_dir
 
 __all__ = ["add_arguments", "run", "LOOP_EXECUTABLES", "node_command"]
-
-#: Executables of the loop, in start order (consumers before the producer that owns time).
-LOOP_EXECUTABLES = ("drnn_compensator", "gnnc_controller", "actuator_plant")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -65,29 +63,24 @@ def run(args: argparse.Namespace) -> int:
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     run_name = args.run_name or f"{args.config.stem}_{args.mode}_{time.strftime('%Y%m%d_%H%M%S')}"
-    priority = [] if args.rt_priority is None else ["-p", f"realtime_priority:={args.rt_priority}"]
-    common = ["--params-file", str(args.config), "-p", f"mode:={args.mode}",
-              "-p", f"observers:={1 if args.record else 0}", *priority, *args.extra]
-    plant_args = [*common, "-p", f"duration:={float(args.duration)}"]
+    # The processes and their parameters: the same description as launch/loop.launch.py.
+    nodes = loop_description(mode=args.mode, duration=args.duration, record=args.record,
+                             composed=args.composed, realtime_priority=args.rt_priority,
+                             bag_dir=str(args.bag_dir), run_name=run_name)
 
     procs: dict[str, subprocess.Popen] = {}
-    bag_path = None
+    bag_path = args.bag_dir / run_name if args.record else None
     try:
-        if args.record:
-            bag_path = args.bag_dir / run_name
-            procs["bag_recorder"] = _start("bag_recorder", [
-                "--params-file", str(_recorder_params(args, run_name, params)),
-                "-p", f"output_dir:={args.bag_dir}", "-p", f"run_name:={run_name}",
-                # lock-step: stamp with the plant's /clock, so message k is at k·ts as in a simulated bag
-                "-p", f"use_sim_time:={'true' if args.mode == 'lockstep' else 'false'}"], env)
-            time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
-        if args.composed:
-            procs["composed_loop"] = _start("composed_loop", plant_args, env)
-            plant = procs["composed_loop"]
-        else:
-            for exe in LOOP_EXECUTABLES:
-                procs[exe] = _start(exe, plant_args if exe == "actuator_plant" else common, env)
-            plant = procs["actuator_plant"]
+        for node in nodes:
+            if node.uses_config:
+                ros_args = ros_arguments(node, [str(args.config)], args.extra)
+            else:  # the recorder: the run's description and topics come in a file of their own
+                ros_args = ros_arguments(node, [str(_recorder_params(args, run_name, params))])
+            procs[node.executable] = _start(node.executable, ros_args, env)
+            if node.owns_time:
+                plant = procs[node.executable]
+            if node.executable == "bag_recorder":
+                time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
         stats = _supervise(plant, procs, args.duration)
     except (KeyboardInterrupt, _shutdown_exception()):
         stats = None
@@ -95,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         codes = _stop_all(procs)
     failed = {name: code for name, code in codes.items() if code not in (0, -signal.SIGINT)}
-    _print_summary(stats, bag_path, failed)
+    _print_summary(stats, bag_path, failed, params["actuator_plant"]["ts"])
     return 1 if failed else 0
 
 
@@ -188,10 +181,12 @@ def _stop_all(procs: dict[str, subprocess.Popen]) -> dict[str, int]:
     return {name: proc.returncode for name, proc in procs.items()}
 
 
-def _print_summary(stats: dict | None, bag_path: Path | None, failed: dict[str, int]) -> None:
+def _print_summary(stats: dict | None, bag_path: Path | None, failed: dict[str, int],
+                   ts: float) -> None:
     print("== loop summary ==")
     if stats:
-        rt = stats["steps"] * 1e-3 / stats["wall_time_s"] if stats.get("wall_time_s") else float("nan")
+        simulated = stats["steps"] * ts
+        rt = simulated / stats["wall_time_s"] if stats.get("wall_time_s") else float("nan")
         print(f"steps: {stats['steps']}  mode: {stats['mode']}  wall time: {stats['wall_time_s']:.2f} s  "
               f"({rt:.2f}x real time)")
         for key in ("round_trip_p50_us", "round_trip_p99_us", "jitter_p99_us", "stale_fraction",
