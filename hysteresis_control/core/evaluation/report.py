@@ -206,9 +206,7 @@ def heatmap(path: Path, cells: list[CellResult], labels: list[str], title: str, 
     fig, axes = plt.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True,
                              layout="constrained",
                              figsize=(panel[0] * ncols + 2.5, (panel[1] + 0.4) * nrows + 1.5))
-    cmap = matplotlib.colormaps["RdYlGn_r"].copy()
-    cmap.set_bad("lightgrey")
-    cmap.set_over("black")
+    cmap = matplotlib.colormaps["RdYlGn_r"].with_extremes(bad="lightgrey", over="black")
     norm = matplotlib.colors.TwoSlopeNorm(vmin=math.log10(threshold) - 2,
                                           vcenter=math.log10(threshold),
                                           vmax=math.log10(threshold) + 2)
