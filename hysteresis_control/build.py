@@ -6,6 +6,7 @@ means the same loop in both.
 
 from __future__ import annotations
 
+import logging
 from typing import Any, Mapping
 
 from hysteresis_control.core.hysteresis import (Backlash, DuhemHysteresis, HystereticActuator,
@@ -14,7 +15,7 @@ from hysteresis_control.core.plant import DiscreteTransferFunction
 from hysteresis_control.core.references import FadeIn, Reference, make_reference
 
 __all__ = ["build_actuator", "build_plant", "build_reference", "build_controller", "build_compensator",
-           "build_identifier", "build_loop", "set_live"]
+           "build_identifier", "build_loop", "set_live", "fit_reference"]
 
 _REFERENCE_FIELDS = {
     "sine": ("amplitude", "omega", "offset"),
@@ -57,6 +58,48 @@ def build_reference(p: Mapping[str, Any]) -> Reference:
 def _section(p: Mapping[str, Any], prefix: str) -> dict[str, Any]:
     """``prefix.name`` parameters as constructor keywords ``name``."""
     return {k[len(prefix) + 1:]: v for k, v in p.items() if k.startswith(prefix + ".")}
+
+
+def fit_reference(p: Mapping[str, Any], live: bool = False) -> tuple[dict[str, Any], float, str]:
+    """The reference of ``gnnc_controller`` against its lattice and the tracking bound.
+
+    The reference's envelope (:func:`~hysteresis_control.core.safety.reference_envelope`:
+    |x_d| and its backward differences up to the plant order, over a period after the
+    fade-in, or 600 s of an acyclic one) must stay in the GNNC's region A_d. Beyond it,
+    ``safety.envelope: resize`` grows ``gnnc.region_nodes`` to hold it (not ``live``: the
+    lattice of a running loop cannot change), else a :class:`ValueError` names the parameters.
+
+    Returns
+    -------
+    tuple
+        The parameters (``gnnc.region_nodes`` sized), the tracking bound (``safety.tracking_bound``
+        or half the reference's range) and what to log ('' if nothing).
+    """
+    from hysteresis_control.core import safety
+
+    reference = build_reference(p)
+    order = p["gnnc.order"]
+    window = safety.envelope_window(reference, lead_in=p["reference.fade_in"])
+    envelope = safety.reference_envelope(reference, order, p["ts"], *window)
+    bound = p["safety.tracking_bound"] or safety.default_tracking_bound(envelope)
+    if p["controller.kind"] != "gnnc":
+        return dict(p), bound, ""
+    controller = build_controller(p)
+    outside = safety.region_violations(envelope, controller.design_region)
+    if not outside:
+        return dict(p), bound, ""
+    sized = safety.region_for(envelope, controller.lattice.region_nodes, controller.lattice.delta,
+                              controller.psi)
+    what = "; ".join(f"max |x_d^({j})| = {peak:.4g} > {limit:.4g}" for j, peak, limit in outside)
+    if live or p["safety.envelope"] == "refuse":
+        raise ValueError(
+            f"the reference leaves the GNNC lattice's region A_d ({what}): lower reference.amplitude "
+            f"or its speed (reference.omega, ...), or set gnnc.region_nodes to {list(sized)}"
+            + ("" if live else " (or safety.envelope: resize)"))
+    p = {**p, "gnnc.region_nodes": tuple(float(m) for m in sized)}
+    size = build_controller(p).lattice.size
+    return p, bound, (f"the reference leaves the GNNC lattice's region A_d ({what}): gnnc.region_nodes "
+                      f"sized to {list(sized)} ({size} nodes) to hold it (safety.envelope: resize)")
 
 
 def build_controller(p: Mapping[str, Any]):
@@ -122,7 +165,10 @@ def build_loop(params: Mapping[str, Mapping[str, Any]]):
     """The in-process loop of a whole parameter file (``{node: values}``, see ``params.node_parameters``)."""
     from hysteresis_control.core.simulator import ClosedLoop
 
-    plant_p, ctrl_p = params["actuator_plant"], params["gnnc_controller"]
+    plant_p = params["actuator_plant"]
+    ctrl_p, bound, note = fit_reference(params["gnnc_controller"])
+    if note:
+        logging.getLogger("hysteresis_control").warning(note)
     return ClosedLoop(build_controller(ctrl_p), build_compensator(params["drnn_compensator"]),
                       build_actuator(plant_p), build_plant(plant_p), build_reference(ctrl_p),
-                      ts=plant_p["ts"])
+                      ts=plant_p["ts"], tracking_bound=bound)

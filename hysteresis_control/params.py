@@ -231,6 +231,13 @@ _CONTROLLER = (
       0.0, 10.0),
     P("pid.tracking_time", 0.05, "PID baseline: back-calculation anti-windup time constant T_t", "s",
       1e-6, 1e3),
+    P("safety.tracking_bound", 0.0, "a tracking error |y - x_d| beyond this puts the loop in its safe "
+      "state (adaptation frozen, compensator in pass-through, reported on /diagnostics) until restart; "
+      "0: half the reference's range", "plant output units", 0.0, 1e12, live=True),
+    P("safety.envelope", "resize", "a reference whose peaks (|x_d| and its derivatives up to the plant "
+      "order, over a period or 600 s) leave the GNNC lattice's region: resize (the lattice grows to hold "
+      "it at start, and says so in the log) or refuse (the node does not start; the message names the "
+      "parameters); a live change beyond the region is refused either way", choices=("resize", "refuse")),
 )
 
 _COMPENSATOR = (

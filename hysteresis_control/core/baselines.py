@@ -68,8 +68,11 @@ class PIDController:
         self.dy = 0.0
         self.w = self.w_raw = self.e = 0.0
 
-    def step(self, x_d: float, y: float) -> float:
-        """Return w(k) from x_d(k), y(k); non-finite input holds the last w."""
+    def step(self, x_d: float, y: float, adapt: bool = True) -> float:
+        """Return w(k) from x_d(k), y(k); non-finite input holds the last w.
+
+        Without ``adapt`` the integrator holds (conditional integration, for the steps
+        at an actuator limit, in the loop's safe state or on a stale tick)."""
         if not (math.isfinite(x_d) and math.isfinite(y)):
             return self.w
         e = x_d - y
@@ -78,7 +81,8 @@ class PIDController:
         self.y_prev = y
         w_raw = self.k_p * e + self.integral - self.k_d * self.dy
         w = min(self.output_max, max(self.output_min, w_raw))
-        self.integral += self.ts * (self.k_i * e + (w - w_raw) / self.tracking_time)
+        if adapt:
+            self.integral += self.ts * (self.k_i * e + (w - w_raw) / self.tracking_time)
         self.w, self.w_raw, self.e = w, w_raw, e
         return w
 

@@ -209,8 +209,9 @@ _S_SEEN, _S_YHIST, _S_DHIST, _S_SIZE = 10, 11, 14, 18  # y(k..k−2), x_d(k..k�
 
 
 @numba.njit(cache=True, nogil=True)
-def _gnnc_step(p, geo, st, weights, x_d, y):
-    """Steps 1–11 of section 6.4 on the state vector ``st``; returns w(k) (see the class)."""
+def _gnnc_step(p, geo, st, weights, x_d, y, adapt):
+    """Steps 1–11 of section 6.4 on the state vector ``st``; returns w(k) (see the class).
+    Without ``adapt``, steps 10 and 11 are skipped: ĉ and ĥ stay as they are."""
     if not (math.isfinite(x_d) and math.isfinite(y)):
         return st[_S_W]
     n = int(p[_P_ORDER])
@@ -247,14 +248,15 @@ def _gnnc_step(p, geo, st, weights, x_d, y):
     s_delta = s - phi * sat_s                              # step 3 (6.25)
     m = min(1.0, max(0.0, (r - 1.0) / p[_P_PSI]))          # step 4 (6.19)
     u_sl = -p[_P_KSL] * sat_s                              # step 5 (6.18)
-    scale = -ts * p[_P_KA] * (1.0 - m) * s_delta           # step 10 (6.32), after u_ad
+    scale = -ts * p[_P_KA] * (1.0 - m) * s_delta if adapt else 0.0  # step 10 (6.32), after u_ad
     u_ad = _evaluate_and_adapt(weights, geo, y0, x1, x2, scale)  # step 6 (6.22)
     h_hat = st[_S_HHAT]
     u_pd = -p[_P_KD] * s - h_hat * a_r                     # step 7 (6.16)
     w = u_pd + (1.0 - m) * u_ad + m * u_sl                 # step 8 (6.15)
     # Step 11 (sign and s_Δ: see the class docstring); projection keeps sgn(ĥ) > 0.
-    h_hat += ts * p[_P_GAMMA] * s_delta * a_r
-    st[_S_HHAT] = min(p[_P_HMAX], max(p[_P_HMIN], h_hat))
+    if adapt:
+        h_hat += ts * p[_P_GAMMA] * s_delta * a_r
+        st[_S_HHAT] = min(p[_P_HMAX], max(p[_P_HMIN], h_hat))
     st[_S_W], st[_S_S], st[_S_SDELTA], st[_S_R], st[_S_M] = w, s, s_delta, r, m
     st[_S_UPD], st[_S_UAD], st[_S_USL], st[_S_AR] = u_pd, u_ad, u_sl, a_r
     return w
@@ -325,6 +327,11 @@ class GaussianNetworkController:
       first sample) would put an impulse of size x_d(1)/t_s^n into x_d^(n) at k = 1.
     * **Non-finite input.** A NaN/inf y or x_d is ignored: w of the last valid step is
       held and nothing adapts.
+    * **Paused adaptation.** ``step(x_d, y, adapt=False)`` computes w as usual and skips
+      steps 10 and 11, for the steps whose data say nothing about the plant: the actuator
+      at a limit (anti-windup: Åström–Hägglund's conditional integration, applied to the
+      adaptive laws), the loop's safe state, a stale real-time tick
+      (:mod:`hysteresis_control.core.safety`).
 
     Parameters
     ----------
@@ -404,10 +411,17 @@ class GaussianNetworkController:
         self._st[:] = 0.0
         self._st[_S_HHAT] = self.h_hat0
 
-    def step(self, x_d: float, y: float) -> float:
-        """One step of section 6.4: return w(k) and adapt ĉ, ĥ for step k + 1."""
+    def step(self, x_d: float, y: float, adapt: bool = True) -> float:
+        """One step of section 6.4: return w(k) and, if ``adapt``, adapt ĉ, ĥ for step k + 1."""
         return _gnnc_step(self._p, self.lattice.geometry, self._st, self.lattice.weights,
-                          float(x_d), float(y))
+                          float(x_d), float(y), bool(adapt))
+
+    @property
+    def design_region(self) -> tuple[float, ...]:
+        """Half-widths m_iΔ/(1 + Ψ) of A_d = {r <= 1} per state axis (y, ẏ, ÿ): where the
+        network acts alone (m = 0) — the region a reference must stay in
+        (:func:`~hysteresis_control.core.safety.region_violations`)."""
+        return tuple(1.0 / w for w in self._p[_P_WINV:_P_WINV + self.order].tolist())
 
     @property
     def s(self) -> float:

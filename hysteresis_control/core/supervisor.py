@@ -6,6 +6,10 @@ back to pass-through (u = w, clipped to the learner's ``command_limit``: the con
 hysteresis, as in Fig. 2.2), the learner is reset to its initial weights, and after
 ``holdoff_steps`` it takes over again and relearns. The simulator and the node use
 this same object, so a lock-step run and a simulation fall back at the same step.
+
+The loop's safe state (:mod:`hysteresis_control.core.safety`: the tracking error left its
+bound) is the same pass-through, latched: :meth:`SupervisedCompensator.enter_safe_state`,
+and the learner neither adapts nor takes over again until :meth:`reset`.
 """
 
 from __future__ import annotations
@@ -49,10 +53,16 @@ class SupervisedCompensator:
         self.remaining = 0
         self.fallbacks = 0
         self.last_reason = ""
+        self.safe_state = False
 
     @property
     def in_fallback(self) -> bool:
         return self.remaining > 0
+
+    def enter_safe_state(self) -> None:
+        """Pass-through from the next step on, until :meth:`reset`: the loop's safe state."""
+        self.safe_state = True
+        self.remaining = max(self.remaining, 1)
 
     def step(self, w: float) -> float:
         if not self.remaining:
@@ -61,10 +71,15 @@ class SupervisedCompensator:
         limit = getattr(self.inner, "command_limit", math.inf)
         return min(limit, max(-limit, self.fallback_gain * self.fallback.step(w)))
 
-    def learn(self, v: float, u: float | None = None) -> None:
+    def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:
+        """The learner's learn (``adapt=False``: it records v and u, changes nothing), or in
+        pass-through the fallback's, counting the hold-off down (not in the safe state)."""
         if self.remaining:
             self.fallback.learn(v, u)
-            self.remaining -= 1
+            self.remaining -= not self.safe_state
+            return
+        if not adapt:
+            self._inner_learn(v, u, adapt=False)
             return
         self._inner_learn(v, u)
         if self.inner.diverged:
@@ -75,7 +90,7 @@ class SupervisedCompensator:
 
     def diagnostics(self) -> dict:
         d = dict(self.fallback.diagnostics() if self.remaining else self.inner.diagnostics())
-        d.update(fallback=self.in_fallback, fallbacks=self.fallbacks)
+        d.update(fallback=self.in_fallback, fallbacks=self.fallbacks, safe_state=self.safe_state)
         return d
 
     def state_dict(self) -> dict:

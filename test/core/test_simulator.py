@@ -14,7 +14,7 @@ from hysteresis_control.core.simulator import ClosedLoop, DivergenceError, TOPIC
 class EchoController:
     """w(k) = x_d(k) + 10·y(k): both inputs visible in the output."""
 
-    def step(self, x_d, y):
+    def step(self, x_d, y, adapt=True):
         return x_d + 10.0 * y
 
 
@@ -27,7 +27,7 @@ class Doubling:
     def step(self, w):
         return 2.0 * w
 
-    def learn(self, v):
+    def learn(self, v, u=None, adapt=True):
         self.learned.append(v)
 
 
@@ -44,7 +44,7 @@ class Identity:
     def step(self, u):
         return u
 
-    def learn(self, v):
+    def learn(self, v, u=None, adapt=True):
         pass
 
 
