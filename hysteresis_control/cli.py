@@ -23,6 +23,8 @@ SUBCOMMANDS = {
                   "regenerate the thesis's tables and figures (chapters 4, 5, 7) side by side"),
     "inspect": ("hysteresis_control.tools.inspect_cmd",
                 "summarise a bag: topics, counts, rates, gaps, loop metrics; --json, --plot"),
+    "repair": ("hysteresis_control.tools.repair_cmd",
+               "write a complete bag (MCAP summary, metadata.yaml) from one whose recorder was killed"),
     "play": ("hysteresis_control.tools.play_cmd", "republish a bag's topics with /clock at a chosen rate"),
     "excite": ("hysteresis_control.tools.excite",
                "write an excitation bag (u = A sin t, as Table 4.1) to replay into the actuator for identify"),

@@ -16,8 +16,9 @@ import numpy as np
 
 from .errors import BagError
 from .loop_metrics import loop_metrics
-from .msgtypes import CLOCK_TOPIC, LOOP_TOPICS
+from ..topics import CLOCK_TOPIC, LOOP_TOPICS
 from .reader import BagContents, read_bag
+from .repair import repair_command
 from .summary import bag_summary
 
 DEFAULT_TS = 1e-3
@@ -91,6 +92,7 @@ def inspect_bag(path: str | Path, settle: float | None = None, plot_dir: Path | 
             "problems": list(bag.damage.problems),
             "lost_bytes": bag.damage.lost_bytes,
             "readable_until_s": None if bag.damage.readable_until_ns is None else bag.damage.readable_until_ns * 1e-9,
+            "repair": repair_command(bag.path),
         }
     if plot_dir is not None:
         from .plots import write_plots  # matplotlib only when figures are asked for
@@ -141,6 +143,8 @@ def format_report(report: dict[str, Any]) -> str:
         lines.append(f"DAMAGED: {report['damage']['lost_bytes']} bytes lost; "
                      f"readable until t = {_fmt(report['damage']['readable_until_s'], '.3f')} s")
         lines += [f"  - {problem}" for problem in report["damage"]["problems"]]
+        lines.append(f"  repair it with: {report['damage']['repair']}  (writes a complete copy; "
+                     "--in-place replaces it and keeps a backup)")
     for name, where in report.get("plots", {}).items():
         lines.append(f"plot {name}: {where}")
     return "\n".join(lines)

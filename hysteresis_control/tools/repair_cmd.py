@@ -1,0 +1,61 @@
+"""``hysteresis-control repair BAG``: a complete bag from one whose recorder was killed.
+
+CLI glue for :func:`hysteresis_control.bag.repair.repair_bag`: exit status 0, or 2 when
+the path is not a damaged bag that can be repaired (the reason goes to stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from hysteresis_control.bag.errors import BagError
+from hysteresis_control.bag.repair import BACKUP_SUFFIX, REPAIRED_SUFFIX, repair_bag
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``repair``'s arguments to a (sub)parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        Parser to extend.
+    """
+    parser.add_argument("bag", type=Path, help="damaged bag directory or .mcap file")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("-o", "--output", type=Path, metavar="DIR",
+                       help=f"repaired bag to create (default: <bag>{REPAIRED_SUFFIX})")
+    where.add_argument("--in-place", action="store_true",
+                       help="replace the bag by the repaired one, keeping it as "
+                            f"<bag>{BACKUP_SUFFIX}")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``repair`` with parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        From a parser set up by :func:`add_arguments`.
+
+    Returns
+    -------
+    int
+        0, or 2 when nothing could be repaired.
+    """
+    try:
+        result = repair_bag(args.bag, args.output, in_place=args.in_place)
+    except BagError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for problem in result.problems:
+        print(f"was: {problem}")
+    print(f"repaired: {sum(result.counts.values())} messages on {len(result.counts)} topics "
+          f"written to {result.output}")
+    if args.in_place:
+        print(f"the damaged bag is kept as {result.source}")
+    print(f"check: hysteresis-control inspect {result.output}")
+    return 0
