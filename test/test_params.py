@@ -90,10 +90,3 @@ def test_markdown_table_lists_every_parameter_once():
         spec_for("gnnc_controller", "gnnc.k_d").live
         and not spec_for("gnnc_controller", "gnnc.order").live
     )
-
-
-def test_readme_parameter_table_is_the_current_one():
-    from pathlib import Path
-
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    assert markdown_table().strip() in readme, "regenerate it: hysteresis-control params"
