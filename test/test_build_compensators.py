@@ -1,7 +1,11 @@
 """build_compensator makes every baseline from its parameters, and they run in the shipped loop."""
 
+import math
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hysteresis_control import build
 from hysteresis_control.core.gain_matched import GainMatchedPassThrough
@@ -46,3 +50,29 @@ def test_the_shipped_loop_runs_with_each_baseline(model, kind):
     clamped = (np.abs(u) >= params["actuator_plant"]["actuator.command_max"]) | \
         (np.abs(np.diff(u, prepend=0.0)) >= params["actuator_plant"]["actuator.slew_limit"])
     assert np.max(np.abs(trajectory["compensation_error"][~clamped])) < 1e-9
+
+
+BASELINE_PARAMETERS = {
+    "inverse.pi_thresholds": st.lists(st.floats(0.0, 5.0), min_size=0, max_size=6).map(lambda r: (0.0, *r)),
+    "inverse.backlash_width": st.floats(0.0, 1e3),
+    "inverse.backlash_slope": st.floats(1e-6, 1e6),
+    "inverse.initial_contact": st.sampled_from(("centre", "upper", "lower")),
+    "gain_matched.slope": st.one_of(st.just(0.0), st.floats(1e-6, 1e6)),
+}
+TARGETS = st.lists(st.one_of(st.floats(-1e6, 1e6), st.sampled_from((math.nan, math.inf, -math.inf, 1e308))),
+                   min_size=1, max_size=60)
+
+
+@settings(max_examples=60, deadline=None)
+@given(kind=st.sampled_from(("pi_inverse", "backlash_inverse", "gain_matched")),
+       values=st.fixed_dictionaries(BASELINE_PARAMETERS), w=TARGETS, data=st.data())
+def test_no_baseline_ever_returns_nan(kind, values, w, data):
+    # positive PI weights: the partial sums of an invertible operator (others are refused at build)
+    values["inverse.pi_weights"] = tuple(data.draw(st.floats(1e-3, 1e3)) for _ in values["inverse.pi_thresholds"])
+    comp = _compensator(**{"compensator.kind": kind, **values})
+    for x in w:
+        u = comp.step(x)
+        assert math.isfinite(u)
+        comp.learn(data.draw(st.one_of(st.floats(-1e6, 1e6), st.just(math.nan))),
+                   data.draw(st.one_of(st.none(), st.floats(-1e6, 1e6))))
+    assert math.isfinite(comp.diagnostics()["residual"]) and not comp.diagnostics()["diverged"]

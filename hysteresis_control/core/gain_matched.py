@@ -56,16 +56,16 @@ class SlopeFit:
     s_uv: float = 0.0
 
     def add(self, u: float, v: float, weight: float) -> None:
-        """One sample (u_k, v_k) of weight ω_k >= 0."""
-        if weight <= 0.0:
+        """One sample (u_k, v_k) of weight ω_k >= 0; one that would overflow a sum is left out."""
+        if not weight > 0.0:
             return
-        self.travel += weight
-        share = weight / self.travel
+        travel = self.travel + weight
+        share = weight / travel
         du = u - self.mean_u
-        self.mean_u += share * du
-        self.mean_v += share * (v - self.mean_v)
-        self.s_uu += weight * du * (u - self.mean_u)
-        self.s_uv += weight * du * (v - self.mean_v)
+        mean_u, mean_v = self.mean_u + share * du, self.mean_v + share * (v - self.mean_v)
+        s_uu, s_uv = self.s_uu + weight * du * (u - mean_u), self.s_uv + weight * du * (v - mean_v)
+        if all(map(math.isfinite, (travel, mean_u, mean_v, s_uu, s_uv))):
+            self.travel, self.mean_u, self.mean_v, self.s_uu, self.s_uv = travel, mean_u, mean_v, s_uu, s_uv
 
     def slope(self, prior: float, prior_weight: float, low: float, high: float) -> float:
         """k̂ (class docstring)."""

@@ -2,11 +2,10 @@
 
 import numpy as np
 import pytest
-from baseline_signals import signals
+from baseline_signals import fitted, signals
 
 from hysteresis_control.core.actuator_baselines import exact_inverse_for, mean_slope
 from hysteresis_control.core.compensator import compensate
-from hysteresis_control.core.gain_matched import SlopeFit
 from hysteresis_control.core.hysteresis import Backlash, DuhemHysteresis, HystereticActuator, PrandtlIshlinskii
 from hysteresis_control.core.inverse import DuhemInverse
 from hysteresis_control.core.inverse_backlash import BacklashInverse
@@ -21,11 +20,7 @@ ACTUATORS = {
 
 def _large_loop_slope(actuator, amplitude=30.0):
     u = amplitude * np.sin(np.arange(1, 20001) * 1e-3)
-    v = actuator.run(u)
-    fit, u_prev = SlopeFit(), 0.0
-    for x, y in zip(u, v):
-        fit.add(x, y, abs(x - u_prev))
-        u_prev = x
+    fit = fitted(u, actuator.run(u))
     return fit.s_uv / fit.s_uu
 
 

@@ -4,19 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from baseline_signals import signals
+from baseline_signals import fitted, signals
 
 from hysteresis_control.core.compensator import compensate
 from hysteresis_control.core.gain_matched import GainMatchedPassThrough, SlopeFit
 from hysteresis_control.core.hysteresis import Backlash, DuhemHysteresis, PrandtlIshlinskii
-
-
-def _fit(u, v):
-    fit, u_prev = SlopeFit(), 0.0
-    for x, y in zip(u, v):
-        fit.add(x, y, abs(x - u_prev))
-        u_prev = x
-    return fit
 
 
 def _ls_slope(x, y, weight):
@@ -34,7 +26,7 @@ def test_the_recursion_is_the_weighted_least_squares_slope():
     rng = np.random.default_rng(3)
     u = signals(1.0)["minor_loops"]
     v = DuhemHysteresis().run(u) + rng.normal(0.0, 0.01, u.size)
-    fit = _fit(u, v)
+    fit = fitted(u, v)
     weight = np.abs(np.diff(u, prepend=0.0))
     assert fit.s_uv / fit.s_uu == pytest.approx(_ls_slope(u, v, weight), rel=1e-9)
 
@@ -42,7 +34,7 @@ def test_the_recursion_is_the_weighted_least_squares_slope():
 @pytest.mark.parametrize("signal", ["sine", "random", "random_walk"])
 def test_a_linear_actuator_is_fitted_exactly(signal):
     u = signals(1.0)[signal]
-    fit = _fit(u, Backlash(0.0, 1.7).run(u))  # no dead band: v = 1.7 u
+    fit = fitted(u, Backlash(0.0, 1.7).run(u))  # no dead band: v = 1.7 u
     assert fit.s_uv / fit.s_uu == pytest.approx(1.7, rel=1e-12)
 
 
@@ -50,7 +42,7 @@ def test_a_rest_adds_nothing():
     u = signals(1.0)["sine"]
     dwell = np.concatenate([u, np.full(5000, u[-1])])
     v = PrandtlIshlinskii().run(dwell)
-    assert _fit(dwell, v) == _fit(u, v[:u.size])
+    assert fitted(dwell, v) == fitted(u, v[:u.size])
 
 
 def _triangles(up, down, cycles=4):
@@ -62,13 +54,13 @@ def test_the_fit_is_rate_independent():
     # the same loops, rising five times faster than they fall: the same slope (a fit weighting
     # every sample alike moves by 2e-3, towards the slowly traversed branch)
     even, skewed = (_triangles(up, down) for up, down in ((1500, 1500), (500, 2500)))
-    even_fit, skewed_fit = (_fit(u, PrandtlIshlinskii().run(u)) for u in (even, skewed))
+    even_fit, skewed_fit = (fitted(u, PrandtlIshlinskii().run(u)) for u in (even, skewed))
     assert skewed_fit.s_uv / skewed_fit.s_uu == pytest.approx(even_fit.s_uv / even_fit.s_uu, rel=1e-4)
 
 
 def test_prior_holds_until_data_and_the_clamp_bounds():
     assert SlopeFit().slope(1.3, 1e-3, 1e-3, 1e3) == 1.3
-    falling = _fit(np.linspace(0.0, 1.0, 100), -np.linspace(0.0, 1.0, 100))
+    falling = fitted(np.linspace(0.0, 1.0, 100), -np.linspace(0.0, 1.0, 100))
     assert falling.slope(1.0, 1e-3, 0.05, 10.0) == 0.05
 
 
@@ -84,7 +76,7 @@ def test_the_fitted_loop_has_unit_gain_from_w_to_v(actuator):
     assert comp.diagnostics()["slope"] == comp.slope
 
 
-def test_adapt_false_records_but_does_not_fit():
+def test_adapt_false_records_but_does_notfitted():
     comp = GainMatchedPassThrough()
     for w in np.linspace(0.0, 1.0, 200):
         comp.learn(3.0 * comp.step(w), adapt=False)
@@ -108,3 +100,10 @@ def test_never_nan_and_state_round_trips():
         other.load_state_dict({**comp.state_dict(), "fit": {**comp.state_dict()["fit"], "s_uu": math.nan}})
     with pytest.raises(ValueError):
         GainMatchedPassThrough(slope=0.0)
+
+
+def test_an_overflowing_sample_is_left_out():
+    fit = fitted(np.linspace(0.0, 1.0, 50), 2.0 * np.linspace(0.0, 1.0, 50))
+    before = SlopeFit(**vars(fit))
+    fit.add(1e200, 1e200, 1e200)
+    assert fit == before
