@@ -73,7 +73,7 @@ def fit_reference(p: Mapping[str, Any], live: bool = False) -> tuple[dict[str, A
     -------
     tuple
         The parameters (``gnnc.region_nodes`` sized), the tracking bound (``safety.tracking_bound``
-        or half the reference's range) and what to log ('' if nothing).
+        or 5 % of the reference's range) and what to log ('' if nothing).
     """
     from hysteresis_control.core import safety
 

@@ -233,7 +233,7 @@ _CONTROLLER = (
       1e-6, 1e3),
     P("safety.tracking_bound", 0.0, "a tracking error |y - x_d| beyond this puts the loop in its safe "
       "state (adaptation frozen, compensator in pass-through, reported on /diagnostics) until restart; "
-      "0: half the reference's range", "plant output units", 0.0, 1e12, live=True),
+      "0: 5 % of the reference's range", "plant output units", 0.0, 1e12, live=True),
     P("safety.envelope", "resize", "a reference whose peaks (|x_d| and its derivatives up to the plant "
       "order, over a period or 600 s) leave the GNNC lattice's region: resize (the lattice grows to hold "
       "it at start, and says so in the log) or refuse (the node does not start; the message names the "

@@ -20,7 +20,7 @@ Three guards around the controller of chapter 6 (any controller with
   first v at a command limit can lie far inside, even on the other side of zero, after a
   slewed reversal, and a clip there locks the loop away from its own actuator.)
 * **Safe state, during the run.** A tracking error :math:`|y - x_d|` beyond a bound
-  (default: half the reference's range, :func:`default_tracking_bound`) latches the safe
+  (default: 5 % of the reference's range, :func:`default_tracking_bound`) latches the safe
   state: adaptation frozen, the compensator told to go to pass-through, a
   :class:`SafeState` record kept — the loop ends bounded and says why, instead of growing
   to 10⁶.
@@ -35,11 +35,14 @@ from typing import Callable, Sequence
 import numpy as np
 
 __all__ = ["Envelope", "reference_envelope", "region_violations", "region_for",
-           "envelope_window", "default_tracking_bound", "SafeState", "SupervisedController", "ENVELOPE_HORIZON"]
+           "envelope_window", "default_tracking_bound", "SafeState", "SupervisedController", "ENVELOPE_HORIZON",
+           "TRACKING_BOUND_SHARE"]
 
 #: Seconds of an acyclic reference that :func:`reference_envelope` looks at when the caller
 #: knows no run duration (a node runs until shut down).
 ENVELOPE_HORIZON = 600.0
+#: The default tracking bound as a share of the reference's range (:func:`default_tracking_bound`).
+TRACKING_BOUND_SHARE = 0.05
 #: Head-room :func:`region_for` leaves between the reference's peaks and A_d, for the
 #: transient error on top of x_d.
 REGION_MARGIN = 0.1
@@ -121,10 +124,18 @@ def region_for(envelope: Envelope, region_nodes: Sequence[int], delta: float, ps
 
 
 def default_tracking_bound(envelope: Envelope) -> float:
-    """Half the reference's range (its largest |x_d| if it has no range; 1 for x_d ≡ 0):
-    an error that large means the loop no longer follows the reference at all."""
+    """:data:`TRACKING_BOUND_SHARE` of the reference's range (of its largest |x_d| if it has
+    no range; 0.1 for x_d ≡ 0).
+
+    Early enough to matter, late enough not to trip: the shipped examples' largest error,
+    start-up included, is 0.2 % of the range (0.01–0.2 %; 0.1 % with amplitude 1.4 or
+    ω = 1.5 on example 7.1). Example 7.1's plant is open-loop unstable (a pole at +2.6 rad/s)
+    and its ±10 command holds it only while |y| ≲ 1.5: after a compensator that turns
+    against the loop (u = −w), a bound of 5 % (0.1) brings the loop back to 0.002, one of
+    10 % (0.2) is already too late (test_safety).
+    """
     scale = envelope.span or envelope.peaks[0] or 2.0
-    return 0.5 * scale
+    return TRACKING_BOUND_SHARE * scale
 
 
 @dataclass(frozen=True)

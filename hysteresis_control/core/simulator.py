@@ -114,7 +114,7 @@ class ClosedLoop:
         |y| above this (or a non-finite y) stops the run with :class:`DivergenceError`, > 0.
     tracking_bound : float
         |y − x_d| above this puts the loop in its safe state, > 0 (inf: never; the
-        parameter files' default is half the reference's range, see
+        parameter files' default is 5 % of the reference's range, see
         :func:`~hysteresis_control.build.build_loop`).
 
     The loop keeps its step counter between :meth:`run` calls (a second call continues
