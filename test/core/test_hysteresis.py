@@ -34,14 +34,50 @@ def test_duhem_matches_the_closed_form_branch():
     assert np.max(np.abs(v - exact)) < 1e-4
 
 
-def test_duhem_keeps_rising_after_a_reversal_as_measured():
-    # DESIGN.md: for u = 2 sin t, v peaks at 4.38 while u falls back to about 1.49.
-    u = 2.0 * np.sin(np.arange(0.0, 2 * math.pi, 1e-3))
-    v = DuhemHysteresis().run(u)
+def _duhem_ode_peak(alpha, c, b1, amplitude):
+    """Peak of v and u at the peak for u = A sin t from rest, by integrating (4.1) with scipy.
+
+    (4.1) is dv/dt = α|du/dt|(c u − v) + B1 du/dt; it is smooth on each monotone piece of u,
+    so it is integrated up to the reversal at t = π/2 and from there on separately.
+    """
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    def rate(t, v):
+        du = amplitude * math.cos(t)
+        return alpha * abs(du) * (c * amplitude * math.sin(t) - v) + b1 * du
+
+    tol = dict(rtol=1e-12, atol=1e-12)
+    rise = solve_ivp(rate, (0.0, math.pi / 2), [0.0], **tol)
+    fall = solve_ivp(rate, (math.pi / 2, math.pi), rise.y[:, -1], dense_output=True, **tol)
+    t_peak = brentq(lambda t: rate(t, fall.sol(t)[0]), math.pi / 2 + 1e-9, math.pi)
+    return float(fall.sol(t_peak)[0]), amplitude * math.sin(t_peak)
+
+
+@pytest.mark.parametrize("amplitude", [1.0, 2.0, 4.0])
+def test_duhem_keeps_rising_after_a_reversal_as_the_ode_does(amplitude):
+    # After u reverses, v goes on rising while α(c u − v) > B1, and peaks where dv/dt = 0. The
+    # forward difference (4.2) at ts = 1 ms must find the peak of the exact solution of
+    # (4.1): its value to the first-order error of the discretisation (< 1e-3 at this
+    # step, halving with it), the u at its sample to within one sample of u (A·ts).
+    alpha, c, b1, ts = 1.0, 3.1635, 0.345, 1e-3
+    v_ode, u_ode = _duhem_ode_peak(alpha, c, b1, amplitude)
+    u = amplitude * np.sin(np.arange(0.0, 2 * math.pi, ts))
+    v = DuhemHysteresis(alpha, c, b1).run(u)
     k = int(np.argmax(v))
-    assert v[k] == pytest.approx(4.3766, abs=1e-3)
-    assert u[k] == pytest.approx(1.4914, abs=1e-3)
-    assert DuhemHysteresis().sensitivity(-1.0) == pytest.approx(0.345)  # at rest: slope B1
+    assert abs(v[k] - v_ode) < 1e-3 * amplitude / 2
+    assert abs(u[k] - u_ode) < amplitude * ts
+    half = np.arange(0.0, 2 * math.pi, ts / 2)
+    v_half = DuhemHysteresis(alpha, c, b1).run(amplitude * np.sin(half))
+    assert abs(v_half.max() - v_ode) < 0.6 * abs(v[k] - v_ode)  # first order in the step
+    # At the peak dv/dt = 0 with du/dt < 0, so (4.1) gives c u − v = B1/α exactly.
+    assert c * u_ode - v_ode == pytest.approx(b1 / alpha, abs=1e-8)
+
+
+def test_duhem_slope_at_rest_is_b1():
+    # (4.1) with v = c u = 0: dv/du = B1 whatever the direction.
+    assert DuhemHysteresis().sensitivity(-1.0) == pytest.approx(0.345)
+    assert DuhemHysteresis().sensitivity(1.0) == pytest.approx(0.345)
 
 
 def test_command_limits_and_slew_limit_bound_what_the_model_sees():
