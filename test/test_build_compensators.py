@@ -23,7 +23,8 @@ def test_each_kind_is_built_from_its_parameters():
                          "inverse.pi_weights": (2.0, 1.0)})
     assert isinstance(pi, PrandtlIshlinskiiInverse)
     np.testing.assert_allclose(pi.operator.radii, [0.0, 1.0])
-    backlash = _compensator(**{"compensator.kind": "backlash_inverse", "inverse.backlash_width": 0.4,
+    backlash = _compensator(**{"compensator.kind": "backlash_inverse",
+                               "inverse.backlash_width": 0.4,
                                "inverse.backlash_slope": 2.0, "inverse.initial_contact": "lower"})
     assert isinstance(backlash, BacklashInverse) and backlash.v_prev == pytest.approx(2.0 * 0.2)
     fixed = _compensator(**{"compensator.kind": "gain_matched", "gain_matched.slope": 3.1635})
@@ -32,7 +33,8 @@ def test_each_kind_is_built_from_its_parameters():
     assert fitted.fit is not None
 
 
-@pytest.mark.parametrize("model, kind", [("prandtl_ishlinskii", "pi_inverse"), ("backlash", "backlash_inverse"),
+@pytest.mark.parametrize("model, kind", [("prandtl_ishlinskii", "pi_inverse"),
+                                         ("backlash", "backlash_inverse"),
                                          ("duhem", "gain_matched")])
 def test_the_shipped_loop_runs_with_each_baseline(model, kind):
     params = node_parameters(None)
@@ -53,14 +55,14 @@ def test_the_shipped_loop_runs_with_each_baseline(model, kind):
 
 
 BASELINE_PARAMETERS = {
-    "inverse.pi_thresholds": st.lists(st.floats(0.0, 5.0), min_size=0, max_size=6).map(lambda r: (0.0, *r)),
+    "inverse.pi_thresholds": st.lists(st.floats(0.0, 5.0), max_size=6).map(lambda r: (0.0, *r)),
     "inverse.backlash_width": st.floats(0.0, 1e3),
     "inverse.backlash_slope": st.floats(1e-6, 1e6),
     "inverse.initial_contact": st.sampled_from(("centre", "upper", "lower")),
     "gain_matched.slope": st.one_of(st.just(0.0), st.floats(1e-6, 1e6)),
 }
-TARGETS = st.lists(st.one_of(st.floats(-1e6, 1e6), st.sampled_from((math.nan, math.inf, -math.inf, 1e308))),
-                   min_size=1, max_size=60)
+EXTREMES = st.sampled_from((math.nan, math.inf, -math.inf, 1e308))
+TARGETS = st.lists(st.one_of(st.floats(-1e6, 1e6), EXTREMES), min_size=1, max_size=60)
 
 
 @settings(max_examples=60, deadline=None)
@@ -68,7 +70,8 @@ TARGETS = st.lists(st.one_of(st.floats(-1e6, 1e6), st.sampled_from((math.nan, ma
        values=st.fixed_dictionaries(BASELINE_PARAMETERS), w=TARGETS, data=st.data())
 def test_no_baseline_ever_returns_nan(kind, values, w, data):
     # positive PI weights: the partial sums of an invertible operator (others are refused at build)
-    values["inverse.pi_weights"] = tuple(data.draw(st.floats(1e-3, 1e3)) for _ in values["inverse.pi_thresholds"])
+    values["inverse.pi_weights"] = tuple(data.draw(st.floats(1e-3, 1e3))
+                                         for _ in values["inverse.pi_thresholds"])
     comp = _compensator(**{"compensator.kind": kind, **values})
     for x in w:
         u = comp.step(x)

@@ -65,7 +65,8 @@ class SlopeFit:
         mean_u, mean_v = self.mean_u + share * du, self.mean_v + share * (v - self.mean_v)
         s_uu, s_uv = self.s_uu + weight * du * (u - mean_u), self.s_uv + weight * du * (v - mean_v)
         if all(map(math.isfinite, (travel, mean_u, mean_v, s_uu, s_uv))):
-            self.travel, self.mean_u, self.mean_v, self.s_uu, self.s_uv = travel, mean_u, mean_v, s_uu, s_uv
+            self.travel, self.mean_u, self.mean_v = travel, mean_u, mean_v
+            self.s_uu, self.s_uv = s_uu, s_uv
 
     def slope(self, prior: float, prior_weight: float, low: float, high: float) -> float:
         """k̂ (class docstring)."""
@@ -95,14 +96,15 @@ class GainMatchedPassThrough(HeldCommandCompensator):
     name = "gain_matched"
 
     def __init__(self, slope: float | None = None, initial_slope: float = 1.0,
-                 prior_weight: float = 1e-3, slope_bounds: tuple[float, float] = (1e-3, 1e3)) -> None:
+                 prior_weight: float = 1e-3,
+                 slope_bounds: tuple[float, float] = (1e-3, 1e3)) -> None:
         super().__init__(u0=0.0)
         low, high = (float(b) for b in slope_bounds)
         if slope is not None and not (slope > 0.0 and math.isfinite(slope)):
             raise ValueError(f"slope must be finite and > 0 (None: estimated), got {slope!r}")
         if not 0.0 < low <= initial_slope <= high < math.inf or not prior_weight > 0.0:
-            raise ValueError(f"need 0 < k_min <= initial_slope <= k_max < inf and prior_weight > 0, got "
-                             f"{slope_bounds}, {initial_slope}, {prior_weight}")
+            raise ValueError("need 0 < k_min <= initial_slope <= k_max < inf and prior_weight > 0, "
+                             f"got {slope_bounds}, {initial_slope}, {prior_weight}")
         self.fixed_slope = None if slope is None else float(slope)
         self.initial_slope, self.prior_weight = float(initial_slope), float(prior_weight)
         self.slope_bounds = (low, high)

@@ -6,7 +6,12 @@ from baseline_signals import fitted, signals
 
 from hysteresis_control.core.actuator_baselines import exact_inverse_for, mean_slope
 from hysteresis_control.core.compensator import compensate
-from hysteresis_control.core.hysteresis import Backlash, DuhemHysteresis, HystereticActuator, PrandtlIshlinskii
+from hysteresis_control.core.hysteresis import (
+    Backlash,
+    DuhemHysteresis,
+    HystereticActuator,
+    PrandtlIshlinskii,
+)
 from hysteresis_control.core.inverse import DuhemInverse
 from hysteresis_control.core.inverse_backlash import BacklashInverse
 from hysteresis_control.core.inverse_pi import PrandtlIshlinskiiInverse
@@ -24,7 +29,8 @@ def _large_loop_slope(actuator, amplitude=30.0):
     return fit.s_uv / fit.s_uu
 
 
-@pytest.mark.parametrize("name, kind", [("duhem_other", DuhemInverse), ("pi", PrandtlIshlinskiiInverse),
+@pytest.mark.parametrize("name, kind", [("duhem_other", DuhemInverse),
+                                        ("pi", PrandtlIshlinskiiInverse),
                                         ("backlash_upper", BacklashInverse)])
 def test_exact_inverse_is_the_models_inverse(name, kind):
     inverse = exact_inverse_for(ACTUATORS[name]())
@@ -37,7 +43,8 @@ def test_exact_inverse_is_the_models_inverse(name, kind):
 
 @pytest.mark.parametrize("name", ACTUATORS)
 def test_mean_slope_is_the_slope_of_large_loops(name):
-    assert _large_loop_slope(ACTUATORS[name]()) == pytest.approx(mean_slope(ACTUATORS[name]()), rel=0.01)
+    expected = mean_slope(ACTUATORS[name]())
+    assert _large_loop_slope(ACTUATORS[name]()) == pytest.approx(expected, rel=0.01)
 
 
 def test_mean_slopes_are_the_analytic_ones():

@@ -46,7 +46,8 @@ def test_a_rest_adds_nothing():
 
 
 def _triangles(up, down, cycles=4):
-    one = np.concatenate([np.linspace(-1.0, 1.0, up, endpoint=False), np.linspace(1.0, -1.0, down, endpoint=False)])
+    one = np.concatenate([np.linspace(-1.0, 1.0, up, endpoint=False),
+                          np.linspace(1.0, -1.0, down, endpoint=False)])
     return np.concatenate([np.linspace(0.0, -1.0, 200, endpoint=False), np.tile(one, cycles)])
 
 
@@ -55,7 +56,8 @@ def test_the_fit_is_rate_independent():
     # every sample alike moves by 2e-3, towards the slowly traversed branch)
     even, skewed = (_triangles(up, down) for up, down in ((1500, 1500), (500, 2500)))
     even_fit, skewed_fit = (fitted(u, PrandtlIshlinskii().run(u)) for u in (even, skewed))
-    assert skewed_fit.s_uv / skewed_fit.s_uu == pytest.approx(even_fit.s_uv / even_fit.s_uu, rel=1e-4)
+    even_slope = even_fit.s_uv / even_fit.s_uu
+    assert skewed_fit.s_uv / skewed_fit.s_uu == pytest.approx(even_slope, rel=1e-4)
 
 
 def test_prior_holds_until_data_and_the_clamp_bounds():
@@ -72,7 +74,8 @@ def test_the_fitted_loop_has_unit_gain_from_w_to_v(actuator):
     comp = GainMatchedPassThrough()
     _, v = compensate(comp, actuator, w)
     last = slice(15000, None)
-    assert _ls_slope(w[last], v[last], np.abs(np.diff(w, prepend=0.0))[last]) == pytest.approx(1.0, abs=0.03)
+    weight = np.abs(np.diff(w, prepend=0.0))
+    assert _ls_slope(w[last], v[last], weight[last]) == pytest.approx(1.0, abs=0.03)
     assert comp.diagnostics()["slope"] == comp.slope
 
 
@@ -97,7 +100,8 @@ def test_never_nan_and_state_round_trips():
     other.load_state_dict(comp.state_dict())
     assert other.slope == comp.slope and other.step(0.5) == comp.step(0.5)
     with pytest.raises(ValueError):
-        other.load_state_dict({**comp.state_dict(), "fit": {**comp.state_dict()["fit"], "s_uu": math.nan}})
+        broken = {**comp.state_dict()["fit"], "s_uu": math.nan}
+        other.load_state_dict({**comp.state_dict(), "fit": broken})
     with pytest.raises(ValueError):
         GainMatchedPassThrough(slope=0.0)
 

@@ -41,11 +41,14 @@ def test_inverse_radii_are_the_initial_loading_curve(name):
     loading = [PrandtlIshlinskii(**spec).run(np.linspace(0.0, r, 101))[-1]
                for r in np.unique((0.0,) + spec["thresholds"])]
     np.testing.assert_allclose(op.radii, loading, atol=1e-12)
-    assert op.weights.sum() == pytest.approx(1.0 / (spec.get("linear_gain", 0.0) + sum(spec["weights"])))
+    slope = spec.get("linear_gain", 0.0) + sum(spec["weights"])
+    assert op.weights.sum() == pytest.approx(1.0 / slope)
 
 
-@pytest.mark.parametrize("thresholds, weights", [((0.2, 0.5), (1.0, 1.0)),  # no radius 0: backlash-like
-                                                 ((0.0, 0.5), (1.0, -1.5))])  # A_1 < 0: falling branch
+@pytest.mark.parametrize("thresholds, weights", [
+    ((0.2, 0.5), (1.0, 1.0)),  # no radius 0: backlash-like
+    ((0.0, 0.5), (1.0, -1.5)),  # A_1 < 0: a falling branch
+])
 def test_an_operator_that_is_not_invertible_is_refused(thresholds, weights):
     with pytest.raises(ValueError, match="not invertible"):
         PrandtlIshlinskiiInverse(thresholds, weights)
@@ -55,7 +58,8 @@ def test_an_operator_that_is_not_invertible_is_refused(thresholds, weights):
 @pytest.mark.parametrize("signal", list(signals()))
 def test_forward_of_inverse_is_the_identity(name, signal):
     w = signals(1.5)[signal]
-    _, v = compensate(PrandtlIshlinskiiInverse(**OPERATORS[name]), PrandtlIshlinskii(**OPERATORS[name]), w)
+    spec = OPERATORS[name]
+    _, v = compensate(PrandtlIshlinskiiInverse(**spec), PrandtlIshlinskii(**spec), w)
     assert np.max(np.abs(v - w)) < 1e-12
 
 
@@ -80,7 +84,8 @@ def test_plays_follow_the_command_the_actuator_really_applied():
     for x in w:
         v = actuator.step(inverse.step(x))
         inverse.learn(v)
-        assert float(inverse.operator.weights @ inverse.plays) == pytest.approx(actuator.u_applied, abs=1e-12)
+        applied = float(inverse.operator.weights @ inverse.plays)
+        assert applied == pytest.approx(actuator.u_applied, abs=1e-12)
     assert abs(v - 0.4) < 1e-12
 
 
