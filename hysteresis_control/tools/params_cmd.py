@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from hysteresis_control.params import (
+    LIVE_VIEW_PARAMETERS,
     NODE_NAMES,
     NODE_PARAMETERS,
     ParameterError,
@@ -16,8 +17,8 @@ from hysteresis_control.params import (
 
 __all__ = ["add_arguments", "run", "markdown_table", "parameter_tables", "TABLE_NAMES"]
 
-TABLE_NAMES = (*NODE_NAMES, "bag_recorder", "bag_player")
-"""Every executable's node with a parameter table: the loop nodes and the bag tools."""
+TABLE_NAMES = (*NODE_NAMES, "bag_recorder", "bag_player", "live_view")
+"""Every executable's node with a parameter table: the loop nodes, the bag tools, the viewer."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,7 +42,8 @@ def parameter_tables() -> dict[str, tuple[ParameterSpec, ...]]:
     from hysteresis_control.nodes.bag_player import PLAYER_PARAMETERS  # rclpy: only when asked
     from hysteresis_control.nodes.bag_recorder import RECORDER_PARAMETERS
 
-    return {**NODE_PARAMETERS, "bag_recorder": RECORDER_PARAMETERS, "bag_player": PLAYER_PARAMETERS}
+    return {**NODE_PARAMETERS, "bag_recorder": RECORDER_PARAMETERS, "bag_player": PLAYER_PARAMETERS,
+            "live_view": LIVE_VIEW_PARAMETERS}
 
 
 def markdown_table(nodes=None) -> str:
