@@ -26,6 +26,7 @@ NODES = {
     "composed_loop": "hysteresis_control.nodes.composed:main",
     "bag_recorder": "hysteresis_control.nodes.bag_recorder:main",
     "bag_player": "hysteresis_control.nodes.bag_player:main",
+    "live_view": "hysteresis_control.nodes.live_view:main",
 }
 
 setup(
@@ -36,6 +37,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/config/foxglove", glob("config/foxglove/*.json")),
         (f"share/{PACKAGE}/launch", glob("launch/*.py")),
     ],
     install_requires=requirements(),

@@ -34,6 +34,8 @@ SUBCOMMANDS = {
                "list every node parameter (default, range, unit, live/read-only) or check a YAML file"),
     "bench": ("hysteresis_control.tools.bench",
               "measure simulator and ROS loop speed and timing; prints the figures"),
+    "view": ("hysteresis_control.tools.view_cmd",
+             "serve the running loop to Foxglove (WebSocket, localhost:8765); --layout: the shipped layout"),
     "evaluate": ("hysteresis_control.tools.evaluate",
                  "generalisation benchmark: compensators on unseen actuators, signals and plants; "
                  "report (markdown, JSON) and heat maps"),
