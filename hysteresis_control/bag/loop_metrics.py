@@ -106,6 +106,16 @@ def reference_period(run_info: dict[str, Any]) -> float | None:
         return None
 
 
+def _events(bag: BagContents, name: str) -> np.ndarray | None:
+    """Samples of an event topic (``saturation``, ``safe_state``): empty if the topic was
+    recorded without a sample, None if it was not recorded."""
+    values = signal(bag, name)
+    if values is not None:
+        return values
+    recorded = any(t.name.rsplit("/", 1)[-1] == name for t in bag.topics.values())
+    return np.zeros(0) if recorded else None
+
+
 def loop_metrics(bag: BagContents, ts: float, settle: float | None = None) -> dict[str, Any]:
     """Tracking and compensation quality after convergence, and missed steps.
 
@@ -123,8 +133,12 @@ def loop_metrics(bag: BagContents, ts: float, settle: float | None = None) -> di
     -------
     dict
         ``settle_s``, ``tracking_error`` and ``compensation_error`` (``rms``,
-        ``max_abs``, ``samples``; None when the signals are missing), ``steps`` and
-        ``missed_steps`` (per loop topic: steps without a sample).
+        ``max_abs``, ``samples``; None when the signals are missing), ``steps``,
+        ``missed_steps`` (per loop topic: steps without a sample), ``saturated_share``
+        (steps with the actuator at a limit, per step: the nonzero samples of ``saturation``,
+        which the plant publishes on each such step and a simulation on every step) and
+        ``safe_state`` (whether the loop entered its safe state); the last two None when
+        their topics were not recorded.
     """
     if settle is None:
         settle = reference_period(bag.run_info)
@@ -140,10 +154,14 @@ def loop_metrics(bag: BagContents, ts: float, settle: float | None = None) -> di
         for topic in bag.topics.values()
         if topic.name.rsplit("/", 1)[-1] in LOOP_TOPICS
     }
+    saturation, safe_state = _events(bag, "saturation"), _events(bag, "safe_state")
     return {
         "settle_s": float(settle),
         "tracking_error": None if tracking is None else _error_stats(tracking, start),
         "compensation_error": None if compensation is None else _error_stats(compensation, start),
         "steps": steps,
         "missed_steps": missed,
+        "saturated_share": None if saturation is None or not steps
+        else float(np.count_nonzero(saturation)) / steps,
+        "safe_state": None if safe_state is None else bool(np.any(safe_state)),
     }

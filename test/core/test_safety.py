@@ -6,6 +6,9 @@ import numpy as np
 import pytest
 
 from hysteresis_control import build
+from hysteresis_control.bag.loop_metrics import loop_metrics
+from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.bag.writer import write_trajectory
 from hysteresis_control.core import safety
 from hysteresis_control.core.references import Sine
 from hysteresis_control.core.simulator import DivergenceError
@@ -102,7 +105,7 @@ def test_the_safe_state_latches_once_with_its_record():
 
 # -- the closed loop --------------------------------------------------------------------------------
 @pytest.mark.parametrize("compensator", ["drnn", "none"])
-def test_a_fast_reference_on_example_7_1_saturates_and_ends_bounded_and_reported(compensator):
+def test_a_fast_reference_on_example_7_1_saturates_and_ends_bounded_and_reported(compensator, tmp_path):
     # A chirp to 0.6 Hz asks for more than the ±10 command can give; before anti-windup the
     # compensated loop ran away to 1e6 (w to 2.8e9) and the uncompensated one wound w up to 5e3.
     params = loop_params({"reference.kind": "chirp", "reference.f1": 0.6},
@@ -110,9 +113,15 @@ def test_a_fast_reference_on_example_7_1_saturates_and_ends_bounded_and_reported
     loop = build.build_loop(params)
     traj = loop.run(duration=40.0)
     assert traj.saturated_share > 0.1
-    assert np.count_nonzero(traj["saturation"]) == round(traj.saturated_share * traj.steps)
     assert np.max(np.abs(traj["tracking_error"])) < 5.0
     assert np.max(np.abs(traj["w"])) < 1e3
+    # The saturated steps are the ones the actuator's guard reported, and the loop summary of
+    # the run's bag counts the same share.
+    assert np.count_nonzero(traj["saturation"]) == round(traj.saturated_share * traj.steps)
+    events = {name: traj[name] for name in ("saturation", "safe_state")}   # a small bag: only these
+    metrics = loop_metrics(read_bag(write_trajectory(tmp_path / "bag", events, traj.ts, {})), traj.ts)
+    assert metrics["saturated_share"] == pytest.approx(traj.saturated_share)
+    assert metrics["safe_state"] is (traj.safe_state is not None)
 
 
 class Saboteur:
