@@ -123,6 +123,9 @@ def test_divergence_fallbacks_and_missing_baselines():
     t = by_name(closed_cell(drnn=(1e-3, 3), gain_matched=1e-3, exact=1e-3).targets("drnn"))
     assert t["no_divergence"].status == "missed" and t["no_divergence"].value == 3
     assert t["vs_gain_matched"].status == "met"
+    safe = RunResult(CLOSED.id, "drnn", "ok", 0.02, safe_state=12.5)
+    (no_divergence, *_) = CellResult(CLOSED, {"drnn": safe}).targets("drnn")
+    assert no_divergence.status == "missed" and "safe state at t = 12.50 s" in no_divergence.note
     # a diverged baseline is beaten by any finite error; a missing one gives n/a
     t = by_name(closed_cell(drnn=1.0, gain_matched=math.inf, exact=None).targets("drnn"))
     assert t["vs_gain_matched"].status == "met" and t["vs_gain_matched"].value == 0.0

@@ -11,7 +11,8 @@ from hysteresis_control.core.evaluation import cases, targets
 from hysteresis_control.core.evaluation.compensators import COMPENSATORS, LEARNED
 from hysteresis_control.core.evaluation.report import SCHEMA
 
-RUN_KEYS = {"case_id", "compensator", "status", "error", "fallbacks", "note", "seconds"}
+RUN_KEYS = {"case_id", "compensator", "status", "error", "fallbacks", "safe_state", "saturated",
+            "note", "log", "seconds", "cpu_seconds"}
 TARGET_KEYS = {"name", "status", "value", "bound", "miss", "note"}
 
 
@@ -64,7 +65,8 @@ def test_ci_targets_follow_from_the_figures(ci_report):
             if cell["mode"] == "open":
                 assert got["open_0.5%"]["status"] == ("met" if error(own) <= 0.5 else "missed")
                 continue
-            diverged = own["status"] == "diverged" or own["fallbacks"] > 0
+            diverged = (own["status"] == "diverged" or own["fallbacks"] > 0
+                        or own["safe_state"] is not None)
             assert got["no_divergence"]["status"] == ("missed" if diverged else "met")
             e, gm, ex = error(own), error(runs["gain_matched"]), error(runs["exact"])
             ratio = e / gm if math.isfinite(e) else math.inf

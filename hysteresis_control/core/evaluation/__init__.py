@@ -68,5 +68,6 @@ def evaluate(subset: str = "full", only: str | None = None,
     start = time.perf_counter()
     results = run_all(runs, settings, jobs, progress)
     meta["runtime_s"] = time.perf_counter() - start
+    meta["cpu_s"] = sum(r.cpu_seconds for r in results)
     return Report(cells_from(cases, results), labels, [k for k in LEARNED if k in labels],
                   {**settings.as_dict(), "open_target_percent": OPEN_PERCENT}, meta)

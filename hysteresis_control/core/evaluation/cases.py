@@ -11,6 +11,7 @@ loop as ``hysteresis-control simulate`` of that file with those values changed:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -108,20 +109,21 @@ def _sine(name: str, amplitude: float, omega: float, offset: float = 0.0) -> Spe
                       amplitude=amplitude, omega=omega, offset=offset)
 
 
-def _classes(amplitude: float, steps: tuple) -> tuple[Spec, ...]:
-    """The non-sine signal classes at a peak of about ``amplitude``."""
-    return (
-        _reference("triangle", f"triangle of peak {amplitude:g}, ω = 1", kind="triangle",
-                   amplitude=amplitude, omega=1.0),
-        _reference("modulated", f"{amplitude:g}(1 − 0.7(1 − cos 0.25t)/2) sin 2t: nested minor "
-                   "loops", kind="modulated_sine", amplitude=amplitude, omega=2.0,
-                   modulation_omega=0.25, modulation_depth=0.7),
-        _reference("random", f"band-limited random (12 sines up to 2 rad/s, seed 7), peak <= "
-                   f"{amplitude:g}", kind="band_limited_random", amplitude=amplitude,
-                   bandwidth=2.0, components=12, seed=7),
-        _reference("steps", f"smoothed steps {steps[:4]}…, dwell 3 s, rise 0.8 s",
-                   kind="smoothed_steps", levels=steps, dwell=3.0, rise=0.8),
-    )
+def _modulated(amplitude: float, omega: float) -> Spec:
+    return _reference("modulated", f"{amplitude:g}(1 − 0.6(1 − cos 0.25t)/2) sin {omega:g}t: "
+                      "nested minor loops", kind="modulated_sine", amplitude=amplitude,
+                      omega=omega, modulation_omega=0.25, modulation_depth=0.6)
+
+
+def _random(amplitude: float) -> Spec:
+    return _reference("random", f"band-limited random (12 sines up to 2 rad/s, seed 7), peak <= "
+                      f"{amplitude:g}", kind="band_limited_random", amplitude=amplitude,
+                      bandwidth=2.0, components=12, seed=7)
+
+
+def _steps(levels: tuple, dwell: float, rise: float) -> Spec:
+    return _reference("steps", f"smoothed steps {levels[:4]}…, dwell {dwell:g} s, rise {rise:g} s",
+                      kind="smoothed_steps", levels=levels, dwell=dwell, rise=rise)
 
 
 _STEP_CYCLE = (0.0, 0.8, -0.5, 1.0, 0.2, -0.8, 0.5, -0.2)
@@ -129,13 +131,21 @@ _STEP_CYCLE = (0.0, 0.8, -0.5, 1.0, 0.2, -0.8, 0.5, -0.2)
 OPEN_SIGNALS = {s.name: s for s in (
     _sine("sine_a1", 1.0, 1.0), _sine("sine_a3", 3.0, 1.0), _sine("sine_fast", 1.0, 4.0),
     _sine("sine_slow", 1.0, 0.4), _sine("offset_sine", 1.0, 1.0, offset=2.0),
-    *_classes(2.0, tuple(2.0 * x for x in _STEP_CYCLE * 3)),
+    _reference("triangle", "triangle of peak 2, ω = 1", kind="triangle", amplitude=2.0, omega=1.0),
+    _modulated(3.0, 2.0), _random(2.0), _steps(tuple(2.0 * x for x in _STEP_CYCLE * 3), 3.0, 0.8),
 )}
-#: Closed-loop references x_d (plant output units, the shipped ones have amplitude 1).
+#: Closed-loop references x_d (plant output units; the shipped ones have amplitude 1). Each is
+#: smooth enough for the third-order plants' lattice: x_d and its first two derivatives
+#: bounded (a sharp triangle's x_d'' is a train of impulses of 1/ts, whose A_d would take
+#: 10^7 nodes), so the triangle is its first three odd harmonics.
 CLOSED_REFERENCES = {s.name: s for s in (
     _sine("sine_w0.5", 1.0, 0.5), _sine("sine_w1.5", 1.0, 1.5), _sine("sine_a1.4", 1.4, 1.0),
     _sine("offset_sine", 0.5, 1.0, offset=0.5),
-    *_classes(1.0, _STEP_CYCLE + _STEP_CYCLE[:3]),
+    _reference("triangle", "band-limited triangle (8/π²)(sin t − sin 3t/9 + sin 5t/25)",
+               kind="sum_of_sines", amplitude=1.0,
+               weights=tuple(8.0 / math.pi**2 * a for a in (1.0, -1.0 / 9.0, 1.0 / 25.0)),
+               omegas=(1.0, 3.0, 5.0)),
+    _modulated(1.0, 1.0), _random(1.0), _steps((0.0, 0.6, -0.4, 0.8, 0.2, -0.6, 0.4), 4.0, 2.0),
     _reference("chirp", "slow chirp 0.02 → 0.2 Hz over 30 s", kind="chirp", amplitude=1.0,
                f0=0.02, f1=0.2, duration=30.0),
 )}

@@ -3,17 +3,19 @@
 JSON schema (``SCHEMA``)::
 
     {"schema": "hysteresis_control.evaluate/1",
-     "meta": {"command", "subset", "jobs", "started_utc", "runtime_s", "machine": {...}},
+     "meta": {"command", "subset", "only", "jobs", "runs", "started_utc", "runtime_s",
+              "cpu_s", "machine": {...}},
      "settings": {open_duration, open_window, closed_duration, closed_settle,
                   divergence_factor, open_target_percent, ...},
      "compensators": [label, ...], "learned": [label, ...],
      "summary": {label: {"open": {met, missed, n/a}, "closed": {target: {met, missed, n/a}}}},
      "cells": [{"id", "mode", "plant", "actuator", "signal", "row", "column",
-                "runs": {label: {case_id, compensator, status, error, fallbacks, note,
-                                 seconds}},
+                "runs": {label: {case_id, compensator, status, error, fallbacks,
+                                 safe_state, saturated, note, log, seconds, cpu_seconds}},
                 "targets": {label: [{name, status, value, bound, miss, note}, ...]}}, ...]}
 
-``error`` and the targets' numbers are null where not finite (a diverged run).
+``error``, ``safe_state`` and the targets' numbers are null where not finite (a diverged run,
+no safe state).
 """
 
 from __future__ import annotations
@@ -77,8 +79,9 @@ def _figure(result) -> str:
     if result is None:
         return "–"
     if result.status == "ok":
-        text = f"{result.error:.3g}"
-        return text + (f" ({result.fallbacks} fb)" if result.fallbacks else "")
+        marks = ([f"{result.fallbacks} fb"] if result.fallbacks else []) + (
+            [f"safe {result.safe_state:.1f} s"] if not math.isnan(result.safe_state) else [])
+        return f"{result.error:.3g}" + (f" ({', '.join(marks)})" if marks else "")
     return {"diverged": "**div**", "unavailable": "n/a", "error": "**err**"}[result.status]
 
 
@@ -164,7 +167,9 @@ def markdown(report: Report) -> str:
              f"* command: `{m.get('command', '')}`",
              f"* machine: {m.get('machine', {}).get('description', '')}",
              f"* started {m.get('started_utc', '')}, runtime {m.get('runtime_s', math.nan):.1f} s "
-             f"with {m.get('jobs', '')} worker(s), {m.get('runs', '')} runs", "",
+             f"with {m.get('jobs', '')} worker(s), {m.get('runs', '')} runs; CPU time of the runs "
+             f"{m.get('cpu_s', math.nan):.1f} s (the wall time on idle cores, divided by the "
+             "workers)", "",
              "## Summary: cells meeting each target", ""]
     lines += _summary_lines(report) + [""]
     for mode in ("open", "closed"):

@@ -11,7 +11,8 @@ Closed loop
     max |x − x_d| for t >= ``closed_settle`` (past the 2-s fade-in and the first period of
     the shipped sin t). The run diverged if |x| left ``divergence_factor`` × max |x_d| (the
     simulator's ``DivergenceError``); the compensator's fall-backs to pass-through (its
-    run-away monitor) are counted beside.
+    run-away monitor), the loop's safe state (|x − x_d| beyond ``safety.tracking_bound``) and
+    the share of steps at an actuator limit are recorded beside.
 
 Every run is deterministic: the references' random seeds are fixed, the networks start from
 their fixed initial weights, and nothing else draws random numbers.
@@ -19,6 +20,7 @@ their fixed initial weights, and nothing else draws random numbers.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 import traceback
@@ -72,10 +74,17 @@ class RunResult:
         if unavailable or failed.
     fallbacks : int
         Times the compensator's run-away monitor switched it to pass-through.
+    safe_state : float
+        Closed loop: when the loop entered its safe state (|x − x_d| beyond the tracking
+        bound: adaptation frozen, compensator in pass-through), s; NaN if it never did.
+    saturated : float
+        Closed loop: share of the steps at which an actuator limit acted.
     note : str
         Why unavailable / where it diverged / the exception.
-    seconds : float
-        Wall time of the run.
+    log : tuple of str
+        What the package logged while building and running (e.g. a lattice resized).
+    seconds, cpu_seconds : float
+        Wall and CPU time of the run (on a shared machine the CPU time is the one to add up).
     """
 
     case_id: str
@@ -83,16 +92,27 @@ class RunResult:
     status: str
     error: float
     fallbacks: int = 0
+    safe_state: float = math.nan
+    saturated: float = 0.0
     note: str = ""
+    log: tuple[str, ...] = ()
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
     @property
     def diverged(self) -> bool:
         return self.status == "diverged"
 
+    @property
+    def ran_away(self) -> bool:
+        """Diverged, fell back to pass-through, or entered the safe state."""
+        return self.diverged or self.fallbacks > 0 or not math.isnan(self.safe_state)
+
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
-        d["error"] = None if not math.isfinite(self.error) else self.error
+        for key in ("error", "safe_state"):
+            d[key] = d[key] if math.isfinite(d[key]) else None
+        d["log"] = list(self.log)
         return d
 
 
@@ -109,7 +129,7 @@ def _nodes(case: Case) -> dict[str, dict[str, Any]]:
     return nodes
 
 
-def _open(case: Case, label: str, settings: Settings) -> tuple[str, float, int, str]:
+def _open(case: Case, label: str, settings: Settings) -> dict[str, Any]:
     from hysteresis_control import build
     from hysteresis_control.core.compensator import compensate
 
@@ -122,13 +142,14 @@ def _open(case: Case, label: str, settings: Settings) -> tuple[str, float, int, 
     _, v = compensate(compensator, actuator, w)
     fallbacks = int(getattr(compensator, "fallbacks", 0))
     if not np.all(np.isfinite(v)):
-        return "diverged", math.inf, fallbacks, "v went non-finite"
+        return {"status": "diverged", "error": math.inf, "fallbacks": fallbacks,
+                "note": "v went non-finite"}
     tail = t >= (1.0 - settings.open_window) * t[-1]
-    span = float(np.ptp(w))
-    return "ok", 100.0 * float(np.max(np.abs(w[tail] - v[tail]))) / span, fallbacks, ""
+    error = 100.0 * float(np.max(np.abs(w[tail] - v[tail]))) / float(np.ptp(w))
+    return {"status": "ok", "error": error, "fallbacks": fallbacks}
 
 
-def _closed(case: Case, label: str, settings: Settings) -> tuple[str, float, int, str]:
+def _closed(case: Case, label: str, settings: Settings) -> dict[str, Any]:
     from hysteresis_control import build
     from hysteresis_control.core.simulator import DivergenceError
 
@@ -140,12 +161,16 @@ def _closed(case: Case, label: str, settings: Settings) -> tuple[str, float, int
     loop.divergence_bound = settings.divergence_factor * max(peak, 1e-3)
     try:
         traj = loop.run(steps=steps)
+        outcome = {"status": "ok", "error": float(np.max(np.abs(
+            traj["tracking_error"][traj["t"] >= settings.closed_settle])))}
     except DivergenceError as exc:
-        return ("diverged", math.inf, int(getattr(compensator, "fallbacks", 0)),
-                f"|x| > {exc.bound:.3g} at t = {exc.step * loop.ts:.2f} s")
-    settled = traj["t"] >= settings.closed_settle
-    e = float(np.max(np.abs(traj["tracking_error"][settled])))
-    return "ok", e, int(getattr(compensator, "fallbacks", 0)), ""
+        traj = exc.trajectory
+        outcome = {"status": "diverged", "error": math.inf,
+                   "note": f"|x| > {exc.bound:.3g} at t = {exc.step * loop.ts:.2f} s"}
+    safe = traj.safe_state
+    return {**outcome, "fallbacks": int(getattr(compensator, "fallbacks", 0)),
+            "saturated": traj.saturated_share,
+            "safe_state": math.nan if safe is None else safe.time}
 
 
 _MODES = {"open": _open, "closed": _closed}
@@ -153,18 +178,34 @@ _MODES = {"open": _open, "closed": _closed}
 
 def run_one(run: Run, settings: Settings = Settings()) -> RunResult:
     """Run one compensator on one case; never raises (a failure is a result with a note)."""
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
+    logged = _Collector()
+    logger = logging.getLogger("hysteresis_control")
+    logger.addHandler(logged)
     try:
-        status, error, fallbacks, note = _MODES[run.case.mode](run.case, run.compensator, settings)
+        outcome = _MODES[run.case.mode](run.case, run.compensator, settings)
     except Unavailable as exc:
-        status, error, fallbacks, note = "unavailable", math.nan, 0, str(exc)
+        outcome = {"status": "unavailable", "error": math.nan, "note": str(exc)}
     except Exception as exc:  # noqa: BLE001 - one broken compensator must not stop the grid
         last = traceback.extract_tb(exc.__traceback__)[-1]
-        status, error, fallbacks, note = ("error", math.nan, 0,
-                                          f"{type(exc).__name__}: {exc} ({last.filename}:"
-                                          f"{last.lineno})")
-    return RunResult(run.case.id, run.compensator, status, error, fallbacks, note,
-                     time.perf_counter() - start)
+        outcome = {"status": "error", "error": math.nan,
+                   "note": f"{type(exc).__name__}: {exc} ({last.filename}:{last.lineno})"}
+    finally:
+        logger.removeHandler(logged)
+    return RunResult(run.case.id, run.compensator, log=tuple(dict.fromkeys(logged.messages)),
+                     seconds=time.perf_counter() - start,
+                     cpu_seconds=time.process_time() - cpu, **outcome)
+
+
+class _Collector(logging.Handler):
+    """Keeps the messages of one run (instead of printing them from every worker)."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.INFO)
+        self.messages: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.messages.append(record.getMessage())
 
 
 def run_all(runs: Iterable[Run], settings: Settings = Settings(), jobs: int = 2,

@@ -3,7 +3,8 @@
 Open loop (every actuator × signal)
     ``open_0.5%``: max |w − v| <= 0.5 % of the range of w.
 Closed loop (every plant × change), for a learning compensator C
-    ``no_divergence``: the loop stayed bounded and C never fell back to pass-through;
+    ``no_divergence``: the loop stayed bounded, never entered its safe state (tracking error
+    beyond its bound) and C never fell back to pass-through;
     ``vs_gain_matched``: e(C) <= 1.1 × e(gain-matched pass-through);
     ``vs_exact``: e(C) <= 2 × e(exact inverse of the actuator model);
     ``where_exact_helps``: where e(exact) <= e(gain-matched)/5, e(C) <= e(gain-matched)/3
@@ -109,8 +110,7 @@ class CellResult:
         if not _usable(own):
             return [Target(n, NA, note=_why(label, own)) for n in
                     ("no_divergence", "vs_gain_matched", "vs_exact", "where_exact_helps")]
-        return [_checked("no_divergence", own.fallbacks + (1 if own.diverged else 0), 0,
-                         own.note or f"{own.fallbacks} fall-backs"),
+        return [_no_divergence(own),
                 self._versus("vs_gain_matched", own, "gain_matched", VS_GAIN_MATCHED),
                 self._versus("vs_exact", own, "exact", VS_EXACT),
                 self._where_exact_helps(own)]
@@ -141,6 +141,16 @@ class CellResult:
                 "runs": {k: r.as_dict() for k, r in self.runs.items()},
                 "targets": {label: [t.as_dict() for t in self.targets(label)]
                             for label in learned if label in self.runs}}
+
+
+def _no_divergence(own: RunResult) -> Target:
+    """Run-away events: divergence, fall-backs to pass-through, the safe state (0 to meet)."""
+    safe = not math.isnan(own.safe_state)
+    events = own.fallbacks + int(own.diverged) + int(safe)
+    what = ([own.note] if own.diverged else []) + (
+        [f"{own.fallbacks} fall-back(s)"] if own.fallbacks else []) + (
+        [f"safe state at t = {own.safe_state:.2f} s"] if safe else [])
+    return _checked("no_divergence", events, 0, "; ".join(what))
 
 
 def _why(label: str, result: RunResult | None) -> str:
