@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 from .held_command import HeldCommandCompensator, finite_state
 
@@ -77,6 +78,18 @@ def inverse_pi_operator(thresholds: Sequence[float], weights: Sequence[float],
     return InversePI(inv_radii, inv_weights)
 
 
+@njit(cache=True)
+def _inverse_plays(plays, radii, weights, v, commit):
+    """Σ â_i F_{r̂_i}[v](k) from the plays F_{r̂_i}[v](k−1); stores the new plays if ``commit``."""
+    u = 0.0
+    for i in range(plays.size):
+        play = min(v + radii[i], max(v - radii[i], plays[i]))
+        if commit:
+            plays[i] = play
+        u += weights[i] * play
+    return u
+
+
 class PrandtlIshlinskiiInverse(HeldCommandCompensator):
     """u = P^{-1}[w]: the exact inverse of a :class:`PrandtlIshlinskii` actuator (module doc).
 
@@ -106,16 +119,13 @@ class PrandtlIshlinskiiInverse(HeldCommandCompensator):
         super().reset()
         self.plays = np.zeros_like(self.operator.radii)
 
-    def _advanced(self, v: float) -> np.ndarray:
-        """F_{r̂_i}[v](k) from the plays at k−1."""
-        return np.clip(self.plays, v - self.operator.radii, v + self.operator.radii)
-
     def _command(self, w: float) -> float:
-        return float(self.operator.weights @ self._advanced(w))
+        return _inverse_plays(self.plays, self.operator.radii, self.operator.weights, w, False)
 
     def _observe(self, v: float | None, u: float, adapt: bool) -> None:
         # Unmeasured: assume the command reached its target.
-        self.plays = self._advanced(self.w if v is None else v)
+        _inverse_plays(self.plays, self.operator.radii, self.operator.weights,
+                       self.w if v is None else v, True)
 
     def state_dict(self) -> dict:
         return {"kind": self.name, "u": self.u, "plays": self.plays.tolist()}
