@@ -45,7 +45,9 @@ def test_pacing_and_repeat(bag):
     plan = build_plan(bag, ["y"], clock=False)
     out, stats = published(plan, rate=2.0, repeat=2)
     assert len(out) == 200 == stats.messages
-    assert 2 * 0.099 / 2.0 <= stats.wall_s < 0.5
+    # Paced, never early: 2 × 99 ms of bag time at rate 2 take at least 99 ms. How close to
+    # that it gets is a figure of the machine (benchmarks/bench_bag.py, docs/benchmarks.md).
+    assert stats.wall_s >= 2 * 0.099 / 2.0
     assert len(stats.lateness_s) == 200 and np.all(stats.lateness_s >= 0)
 
 

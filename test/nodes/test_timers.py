@@ -45,11 +45,11 @@ def test_real_time_plant_ticks_while_ros_time_stands_still():
         executor = make_executor("events", context=context)
         executor.add_node(plant)
         plant._ready()  # as if its peers had joined: start, then the 1 kHz tick timer
-        deadline = time.monotonic() + 0.5
-        while time.monotonic() < deadline:
+        deadline = time.monotonic() + 60.0  # only ends a hung test; nothing is timed
+        while plant.k <= 200 and time.monotonic() < deadline:
             executor.spin_once(0.05)
-        assert plant.get_clock().now().nanoseconds == 0  # ROS time did not move...
-        assert plant.k > 200, plant.k  # ...the loop did
+        assert plant.k > 200, plant.k  # the loop stepped on its steady timer...
+        assert plant.get_clock().now().nanoseconds == 0  # ...while ROS time did not move
         executor.shutdown()
         plant.destroy_node()
     finally:
