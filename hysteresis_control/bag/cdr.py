@@ -14,7 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-CDR_LE_HEADER = b"\x00\x01\x00\x00"
+from ..topics import CDR_LE_HEADER
+
 HEADER_SIZE = len(CDR_LE_HEADER)
 FLOAT64_SIZE = HEADER_SIZE + 8
 CLOCK_SIZE = HEADER_SIZE + 8

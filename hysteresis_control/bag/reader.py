@@ -25,7 +25,8 @@ from mcap.stream_reader import StreamReader
 
 from .cdr import decode_clock, decode_float64
 from .errors import BagError
-from .msgtypes import CLOCK, FLOAT64, RUN_INFO_TOPIC, STRING, TYPESTORE
+from ..topics import CLOCK, FLOAT64, RUN_INFO_TOPIC, STRING
+from .msgtypes import TYPESTORE
 from .runinfo import from_custom_data
 
 MAGIC = b"\x89MCAP0\r\n"

@@ -22,24 +22,24 @@ from typing import Any
 import numpy as np
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
-from rosbags.interfaces import Qos
 
 from hysteresis_control import __version__
 
 from .cdr import encode_clock, encode_float64
 from .errors import BagError
 from .metadata import TopicCount, bag_metadata, metadata_yaml, qos_profile, qos_yaml
-from .msgtypes import (
+from ..topics import (
     AFTER_THE_STEP,
     CLOCK,
     CLOCK_TOPIC,
     FLOAT64,
+    LATCHED_QOS,
+    LOOP_QOS,
     RUN_INFO_TOPIC,
     STRING,
-    TYPESTORE,
-    message_type,
+    TopicQos,
 )
-from .qos import LATCHED_QOS, LOOP_QOS
+from .msgtypes import TYPESTORE, message_type
 from .runinfo import build_run_info, to_custom_data
 
 DEFAULT_ROOT = Path("bags")
@@ -148,7 +148,7 @@ class BagWriter:
         self.close()
 
     def add_topic(self, topic: str, msgtype: str = FLOAT64,
-                  qos: Qos | list[dict[str, Any]] = LOOP_QOS) -> BagTopic:
+                  qos: TopicQos | list[dict[str, Any]] = LOOP_QOS) -> BagTopic:
         """Register a topic.
 
         Parameters
@@ -157,7 +157,7 @@ class BagWriter:
             Fully qualified topic name.
         msgtype : str
             ROS type name.
-        qos : rosbags.interfaces.Qos or list of dict
+        qos : hysteresis_control.topics.TopicQos or list of dict
             Offered QoS profile recorded in the topic metadata, or the profiles as a
             recovered bag lists them.
 
@@ -167,7 +167,7 @@ class BagWriter:
             Handle for :meth:`write`.
         """
         mtype = message_type(msgtype)
-        profiles = [qos_profile(qos)] if isinstance(qos, Qos) else list(qos)
+        profiles = [qos_profile(qos.to_rosbags())] if isinstance(qos, TopicQos) else list(qos)
         if msgtype not in self._schemas:
             self._schemas[msgtype] = self._mcap.register_schema(msgtype, "ros2msg",
                                                                 mtype.msgdef.encode())

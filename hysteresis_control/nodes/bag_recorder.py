@@ -4,9 +4,19 @@ Subscriptions are ``raw=True``: rclpy hands over the CDR bytes, which go to the 
 unchanged (no deserialization). The recorder takes what arrived every
 :data:`POLL_PERIOD_S` in one batch instead of waking for each message, and stamps each
 message with the time DDS received it, so batching changes no stamp; the batch is
-written in order of receipt. With ``use_sim_time:=true`` a message is stamped with the
-last ``/clock`` published before it, as ``ros2 bag record --use-sim-time`` stamps with the
-clock at receipt.
+written in order of receipt.
+
+With ``use_sim_time:=true`` (a lock-step run) a message is stamped with the step it
+belongs to: the last ``/clock`` published before it, looked up by the message's own
+publication time and only once a later ``/clock`` has arrived, so neither the recorder's
+lag nor the order in which topics arrive moves a stamp. The topics of
+:data:`~hysteresis_control.bag.msgtypes.AFTER_THE_STEP` answer the step before theirs and
+are stamped one ``ts`` after their predecessor at least, so the run's last ``v``, after
+which no clock comes, is at ``steps * ts`` as in ``simulate --bag``.
+
+Chunks are written to disk once their oldest message is ``chunk_duration`` old (and at
+1 MiB), so a recorder killed with SIGKILL loses at most that much of each topic; the bag
+it leaves is made whole by ``hysteresis-control repair``.
 
 Parameters: :data:`RECORDER_PARAMETERS` (``--help`` and the README print them). With
 ``batch_scheduling`` (the default) every thread, DDS's included, runs under SCHED_BATCH: a
@@ -28,7 +38,7 @@ Fast DDS's receive thread wakes for most of them (hence ``batch_scheduling``).
 
 On SIGINT or SIGTERM the recorder stops, takes what is already queued in its
 subscriptions, then closes the bag (metadata.yaml + MCAP summary). QoS: reliable,
-volatile, keep-last 10 000 (see :mod:`hysteresis_control.bag.qos`): 10 s of messages may
+volatile, keep-last 10 000 (see :data:`hysteresis_control.topics.LOOP_QOS`): 10 s of messages may
 wait between two batches.
 """
 
@@ -49,25 +59,31 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
-from rosbags.interfaces import Connection, Qos, QosDurability
 
 from hysteresis_control.bag.cdr import clock_ns
 from hysteresis_control.bag.errors import BagError
-from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC, LOOP_STATS_TOPIC, LOOP_TOPICS, topic_type
-from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
-from hysteresis_control.bag.writer import BagWriter, default_bag_path
+from hysteresis_control.topics import (
+    AFTER_THE_STEP,
+    APPLIED_TOPIC,
+    CLOCK_TOPIC,
+    LOOP_STATS_TOPIC,
+    LATCHED_QOS,
+    LOOP_QOS,
+    LOOP_TOPICS,
+    TopicQos,
+    topic_type,
+)
+from hysteresis_control.bag.writer import BagTopic, BagWriter, default_bag_path
 from hysteresis_control.nodes.base import declare_spec
 from hysteresis_control.nodes.executor import freeze_startup_heap, set_batch_scheduling
-from hysteresis_control.nodes.qos import slow_acknack_environment
+from hysteresis_control.nodes.dds_profiles import slow_acknack_environment
 from hysteresis_control.nodes.shutdown import stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import ParameterSpec
 
-__all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "RECORDER_PARAMETERS", "main", "message_class",
-           "rclpy_qos"]
+__all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "RECORDER_PARAMETERS", "main", "message_class"]
 
 DEFAULT_TOPICS = (*LOOP_TOPICS, APPLIED_TOPIC, LOOP_STATS_TOPIC, CLOCK_TOPIC)
 RECORDER_PARAMETERS = (
@@ -84,6 +100,10 @@ RECORDER_PARAMETERS = (
                   "a loop node runs waits for it to block and is taken with the others, instead of preempting "
                   "it (beside the three-process loop 11.7-14.3 % of a core against 14.4-17.1 %); no privilege "
                   "needed"),
+    ParameterSpec("chunk_duration", 0.5, "a chunk of the bag is written to disk once its oldest "
+                  "message is this old (or at 1 MiB), so a recorder killed with SIGKILL loses at "
+                  "most this much of each topic; shorter chunks compress less", unit="s",
+                  low=0.05, high=60.0),
 )
 POLL_PERIOD_S = 0.02
 """The recorder takes its subscriptions' messages this often. Each poll costs a wake-up and a
@@ -104,17 +124,6 @@ def message_class(msgtype: str) -> type:
     """Python class of a ROS message type name such as ``std_msgs/msg/Float64``."""
     package, kind, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{package}.{kind}"), name)
-
-
-def rclpy_qos(qos: Qos, depth: int | None = None) -> QoSProfile:
-    """rclpy profile equal to a recorded (rosbags) reliable keep-last profile, or with ``depth``."""
-    durable = qos.durability == QosDurability.TRANSIENT_LOCAL
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth or qos.depth,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE,
-    )
 
 
 class _TakenByRecorder(CallbackGroup):
@@ -155,15 +164,22 @@ class BagRecorder(Node):
         metadata.setdefault("recorder", {"topics": resolved, "namespace": self.get_namespace()})
         self.path = default_bag_path(run_name or None, Path(output_dir))
         self.received = 0
+        self.unknown_step = 0   # messages published before the first /clock received
         self._sim_time = self.get_parameter("use_sim_time").value
         self._clocks = ClockHistory()
         self._order = "source_timestamp" if self._sim_time else "received_timestamp"
-        self._held: list[tuple[int, Connection | None, bytes]] = []
+        self._held: list[tuple[int, BagTopic | None, bytes]] = []
+        # Checked once a poll: flushing a poll early keeps every message within the bound.
+        self._chunk_ns = round((values["chunk_duration"] - 2 * POLL_PERIOD_S) * 1e9)
+        self._unflushed_since: int | None = None   # order stamp of the oldest unflushed message
+        ts = metadata.get("ts")
+        self._step_ns = round(float(ts) * 1e9) if ts else 0
+        self._last_stamp: dict[str, int] = {}
         # /run_info is stamped with the start of the recording, so the bag's time span is the run's.
         self._bag = BagWriter(self.path, metadata, metadata.get("ts"),
                               start_ns=self.get_clock().now().nanoseconds).__enter__()
         group = _TakenByRecorder()
-        self._readers: list[tuple[Subscription, Connection | None]] = []
+        self._readers: list[tuple[Subscription, BagTopic | None, bool]] = []
         for topic in resolved:
             msgtype = topic_type(topic)
             qos = LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS
@@ -172,13 +188,14 @@ class BagRecorder(Node):
             self._subscribe(CLOCK_TOPIC, topic_type(CLOCK_TOPIC), None, LOOP_QOS, group)  # time, not recorded
         self.get_logger().info(f"recording {len(resolved)} topics to {self.path}")
 
-    def _subscribe(self, topic: str, msgtype: str, connection: Connection | None, qos: Qos,
+    def _subscribe(self, topic: str, msgtype: str, connection: BagTopic | None, qos: TopicQos,
                    group: CallbackGroup) -> None:
-        subscription = self.create_subscription(message_class(msgtype), topic, _not_called, rclpy_qos(qos),
+        subscription = self.create_subscription(message_class(msgtype), topic, _not_called, qos.to_rclpy(),
                                                 callback_group=group, raw=True)
-        self._readers.append((subscription, connection))
+        # In lock-step every /clock sample goes into the history that stamps the others.
+        self._readers.append((subscription, connection, self._sim_time and topic == CLOCK_TOPIC))
 
-    def record(self) -> int:
+    def record(self, final: bool = False) -> int:
         """Take every message that has arrived and write it, in order.
 
         The order is that of receipt (``use_sim_time``: of publication, so that a message
@@ -186,7 +203,13 @@ class BagRecorder(Node):
         topic late, as it does for samples repaired after discovery). Messages from the
         last :data:`SETTLE_NS` wait for the next call: one of them may still be on its
         way into a subscription already emptied, so writing it would let an earlier one
-        follow it.
+        follow it. With ``use_sim_time`` a message also waits until a ``/clock`` published
+        after it has arrived: until then the clock of its step may still be on its way.
+
+        Parameters
+        ----------
+        final : bool
+            Write every message taken (the publishers have stopped).
 
         Returns
         -------
@@ -196,28 +219,43 @@ class BagRecorder(Node):
         cutoff = time.time_ns() - SETTLE_NS
         batch, order = self._held, self._order
         taken = -len(batch)
-        for subscription, connection in self._readers:
+        for subscription, connection, clock in self._readers:
             with subscription.handle:
                 take, msgtype = subscription.handle.take_message, subscription.msg_type
                 while (message := take(msgtype, True)) is not None:
                     batch.append((message[1][order], connection, message[0]))
+                    if clock:
+                        self._clocks.add(message[1][order], clock_ns(message[0]))
         taken += len(batch)
         batch.sort(key=_ORDER_STAMP)
-        ready = bisect_right(batch, cutoff, key=_ORDER_STAMP)
+        if self._sim_time and not final:
+            cutoff = min(cutoff, self._clocks.latest_published)
+        ready = len(batch) if final else bisect_right(batch, cutoff, key=_ORDER_STAMP)
         records = self._sim_stamped(batch[:ready]) if self._sim_time else batch[:ready]
         self._bag.write_many(records)
         self.received += len(records)
         self._held = batch[ready:]
+        if records and self._unflushed_since is None:
+            self._unflushed_since = batch[0][0]
+        if self._unflushed_since is not None and time.time_ns() - self._unflushed_since >= self._chunk_ns:
+            self._bag.flush()
+            self._unflushed_since = None
         return taken
 
-    def _sim_stamped(self, batch: list[tuple[int, Connection | None, bytes]]) -> list[tuple[int, Connection, bytes]]:
-        """The batch's recorded messages, each stamped with the last ``/clock`` published before it."""
-        clocks, records = self._clocks, []
-        for published, connection, data in batch:
-            if connection is None or connection.topic == CLOCK_TOPIC:
-                clocks.add(published, clock_ns(data))
-            if connection is not None:
-                records.append((clocks.at(published), connection, data))
+    def _sim_stamped(self, batch: list[tuple[int, BagTopic | None, bytes]]) -> list[tuple[int, BagTopic, bytes]]:
+        """The batch's recorded messages, each stamped with its step (see the module docstring)."""
+        clocks, last, step, records = self._clocks, self._last_stamp, self._step_ns, []
+        for published, topic, data in batch:
+            if topic is None:
+                continue
+            if not clocks.covers(published):   # a recorder joining a running loop (a split)
+                self.unknown_step += 1
+                continue
+            stamp = clocks.at(published)
+            if step and topic.name.rsplit("/", 1)[-1] in AFTER_THE_STEP and topic.name in last:
+                stamp = max(stamp, last[topic.name] + step)
+            last[topic.name] = stamp
+            records.append((stamp, topic, data))
         return records
 
     def drain(self) -> None:
@@ -225,12 +263,15 @@ class BagRecorder(Node):
         deadline = time.monotonic() + DRAIN_LIMIT_S
         while self.record() and time.monotonic() < deadline:
             time.sleep(DRAIN_IDLE_S)
-        self.record()
+        self.record(final=True)
 
     def close(self) -> None:
         """Close the bag (idempotent)."""
         self._bag.close()
         self.get_logger().info(f"closed {self.path} after {self.received} messages")
+        if self.unknown_step:
+            self.get_logger().warning(f"{self.unknown_step} messages published before the first "
+                                      "/clock this recorder received were left out: their step is unknown")
 
 
 class ClockHistory:
@@ -252,6 +293,17 @@ class ClockHistory:
         self._clock: list[int] = []
         self._keep = keep
         self._before_first = 0   # what a sim-time node's clock reads before the first /clock
+
+    def covers(self, published_ns: int) -> bool:
+        """Whether the step of a message published then is known: a clock published before it
+        was received (a recorder started while the loop runs missed the earlier ones)."""
+        return bool(self._published) and published_ns >= self._published[0]
+
+    @property
+    def latest_published(self) -> int:
+        """Publication time of the latest ``/clock`` received (0 before the first): the
+        clock of any message published before it is known."""
+        return self._published[-1] if self._published else 0
 
     def add(self, published_ns: int, clock_ns: int) -> None:
         """Record that ``/clock`` read ``clock_ns`` from ``published_ns`` (wall time) on."""

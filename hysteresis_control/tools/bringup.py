@@ -5,6 +5,11 @@ without needing ``launch``: start the recorder, then the compensator, controller
 actuator_plant (or the composed process), wait for discovery (the plant starts step 0
 only when its peers are on the graph), run for the duration or until Ctrl-C, stop every
 process with SIGINT (escalating to SIGTERM/SIGKILL if one hangs), and print a summary.
+
+The loop outlives its recorder: when ``bag_recorder`` dies, a new one records the rest of
+the run into a new bag, ``<run>_1`` (then ``_2``, …), a split of the same run, and bringup
+says so (``--on-recorder-exit stop`` ends the run instead). What the dead recorder left is
+made whole by ``hysteresis-control repair``.
 """
 
 from __future__ import annotations
@@ -16,10 +21,16 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from hysteresis_control.launch_description import LOOP_EXECUTABLES, loop_description, ros_arguments
+from hysteresis_control.launch_description import (
+    LOOP_EXECUTABLES,
+    LaunchedNode,
+    loop_description,
+    ros_arguments,
+)
 from hysteresis_control.params import DEFAULT_CONFIG, config_dir
 
 __all__ = ["add_arguments", "run", "LOOP_EXECUTABLES", "node_command"]
@@ -41,6 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "CAP_SYS_NICE). 50 kept a recorded composed real-time run within every target here; "
                              "three processes on two cores did worse with it (see README)")
     parser.add_argument("--bag-dir", type=Path, default=Path("bags"), help="folder for recorded bags")
+    parser.add_argument("--on-recorder-exit", choices=("split", "stop"), default="split",
+                        help="when the recorder dies: split (default) keeps the loop running and "
+                             "records the rest into <run>_1, <run>_2, ...; stop ends the run")
     parser.add_argument("--run-name", default=None, help="bag name (default: <config>_<mode>_<time>)")
     parser.add_argument("--ros-args", dest="extra", nargs=argparse.REMAINDER, default=[],
                         help="extra ROS arguments passed to every loop node (e.g. -p k_d:=120.0)")
@@ -69,40 +83,92 @@ def run(args: argparse.Namespace) -> int:
                              bag_dir=str(args.bag_dir), run_name=run_name)
 
     procs: dict[str, subprocess.Popen] = {}
-    bag_path = args.bag_dir / run_name if args.record else None
+    recording = None
     try:
         for node in nodes:
             if node.uses_config:
-                ros_args = ros_arguments(node, [str(args.config)], args.extra)
+                procs[node.executable] = _start(node.executable,
+                                                ros_arguments(node, [str(args.config)], args.extra), env)
             else:  # the recorder: the run's description and topics come in a file of their own
-                ros_args = ros_arguments(node, [str(_recorder_params(args, run_name, params))])
-            procs[node.executable] = _start(node.executable, ros_args, env)
+                recording = _Recording(node, args, run_name, params, env)
+                procs[node.executable] = recording.process
+                time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
             if node.owns_time:
                 plant = procs[node.executable]
-            if node.executable == "bag_recorder":
-                time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
-        stats = _supervise(plant, procs, args.duration)
+        stats = _supervise(plant, procs, args.duration, recording)
     except (KeyboardInterrupt, _shutdown_exception()):
         stats = None
         print("\ninterrupted: stopping the loop", file=sys.stderr)
     finally:
         codes = _stop_all(procs)
     failed = {name: code for name, code in codes.items() if code not in (0, -signal.SIGINT)}
-    _print_summary(stats, bag_path, failed, params["actuator_plant"]["ts"])
+    _print_summary(stats, recording.bags if recording else [], failed, params["actuator_plant"]["ts"])
     return 1 if failed else 0
 
 
-def _recorder_params(args: argparse.Namespace, run_name: str, params: dict) -> Path:
+class _Recording:
+    """The run's recorder; when it dies (``--on-recorder-exit split``) a new one records the
+    rest of the run into the next bag of the split, ``<run>_1``, ``<run>_2``, …
+
+    Parameters
+    ----------
+    node : LaunchedNode
+        The recorder as the launch description gives it.
+    args : argparse.Namespace
+        bringup's arguments.
+    run_name : str
+        Name of the run, and of its first bag.
+    params : dict
+        The loop nodes' parameters (stored in every bag of the run).
+    env : dict of str to str
+        Environment of the recorder processes.
+    """
+
+    def __init__(self, node: LaunchedNode, args: argparse.Namespace, run_name: str, params: dict,
+                 env: dict[str, str]) -> None:
+        self.node, self.args, self.run_name, self.params, self.env = node, args, run_name, params, env
+        self.bags: list[Path] = []
+        self.exits: list[int] = []
+        self.process = self._start()
+
+    def _start(self) -> subprocess.Popen:
+        part = len(self.bags)
+        name = self.run_name if part == 0 else f"{self.run_name}_{part}"
+        node = replace(self.node, parameters={**self.node.parameters, "run_name": name})
+        self.bags.append(self.args.bag_dir / name)
+        params_file = _recorder_params(self.args, name, self.params, split={"run": self.run_name, "part": part})
+        return _start(node.executable, ros_arguments(node, [str(params_file)]), self.env)
+
+    def restart_if_dead(self) -> bool:
+        """Start the next recorder of the split if this one has exited; False when it has
+        exited and the run should stop instead (``--on-recorder-exit stop``)."""
+        code = self.process.poll()
+        if code is None:
+            return True
+        if self.args.on_recorder_exit == "stop":
+            return False
+        self.exits.append(code)
+        dead = self.bags[-1]
+        self.process = self._start()
+        print(f"\nwarning: bag_recorder exited (status {code}) while the loop runs: the loop goes on, "
+              f"recording continues in {self.bags[-1]} (a split of run {self.run_name}); "
+              f"{dead} is kept as it is (repair a killed one with: hysteresis-control repair {dead})",
+              file=sys.stderr)
+        return True
+
+
+def _recorder_params(args: argparse.Namespace, run_name: str, params: dict,
+                     split: dict[str, Any]) -> Path:
     """A parameter file carrying the run's description into the bag (JSON in a YAML string)."""
     import tempfile
 
     from hysteresis_control import __version__
 
-    info = {"mode": args.mode, "ts": params["actuator_plant"]["ts"], "config_file": str(args.config), "package_version": __version__,
+    info = {"mode": args.mode, "split": split, "ts": params["actuator_plant"]["ts"], "config_file": str(args.config), "package_version": __version__,
             "duration_s": args.duration, "composed": args.composed, "extra_ros_args": args.extra,
             "parameters": {node: {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
                            for node, values in params.items()}}
-    from hysteresis_control.bag.msgtypes import APPLIED_TOPIC, CLOCK_TOPIC
+    from hysteresis_control.topics import APPLIED_TOPIC, CLOCK_TOPIC
     from hysteresis_control.nodes.bag_recorder import DEFAULT_TOPICS
 
     # Only what the mode publishes: /clock exists in lock-step, u_applied in real time.
@@ -125,13 +191,15 @@ def _start(executable: str, ros_args: list[str], env: dict[str, str]) -> subproc
     return subprocess.Popen(node_command(executable, ros_args), env=env, start_new_session=True)
 
 
-def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], duration: float) -> dict | None:
-    """Wait for the plant to finish (or a node to die), showing progress from ``loop_stats``."""
+def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], duration: float,
+               recording: _Recording | None) -> dict | None:
+    """Wait for the plant to finish (or a node to die), showing progress from ``loop_stats``;
+    a dead recorder is replaced (see :class:`_Recording`)."""
     import rclpy
     from rclpy.node import Node
     from std_msgs.msg import String
 
-    from hysteresis_control.nodes.qos import LATCHED_QOS
+    from hysteresis_control.topics import LATCHED_QOS
 
     rclpy.init(args=[])
     node = Node("bringup_supervisor")
@@ -146,10 +214,12 @@ def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], dura
             print(f"\r[{bar:<30}] {100 * frac:5.1f} %  step {latest['steps']}  "
                   f"wall {latest.get('wall_time_s', 0):.1f} s", end="", file=sys.stderr, flush=True)
 
-    node.create_subscription(String, "loop_stats", on_stats, LATCHED_QOS)
+    node.create_subscription(String, "loop_stats", on_stats, LATCHED_QOS.to_rclpy())
     try:
         while plant.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.2)
+            if recording is not None and recording.restart_if_dead():
+                procs["bag_recorder"] = recording.process
             dead = [n for n, p in procs.items() if p is not plant and p.poll() is not None]
             if dead:
                 print(f"\nerror: {', '.join(dead)} exited early (status "
@@ -181,7 +251,7 @@ def _stop_all(procs: dict[str, subprocess.Popen]) -> dict[str, int]:
     return {name: proc.returncode for name, proc in procs.items()}
 
 
-def _print_summary(stats: dict | None, bag_path: Path | None, failed: dict[str, int],
+def _print_summary(stats: dict | None, bags: list[Path], failed: dict[str, int],
                    ts: float) -> None:
     print("== loop summary ==")
     if stats:
@@ -193,13 +263,17 @@ def _print_summary(stats: dict | None, bag_path: Path | None, failed: dict[str, 
                     "rejected_commands"):
             if key in stats:
                 print(f"{key}: {stats[key]:.4g}")
-    if bag_path is not None and bag_path.exists():
-        from hysteresis_control.bag.errors import BagError
-        from hysteresis_control.bag.inspect import format_report, inspect_bag
+    from hysteresis_control.bag.errors import BagError
+    from hysteresis_control.bag.inspect import format_report, inspect_bag
+
+    for bag_path in (bag for bag in bags if bag.exists()):
         try:
             print(format_report(inspect_bag(bag_path)))
         except BagError as exc:
             print(f"error: {exc}")
         print(f"bag: {bag_path}")
+    if len(bags) > 1:
+        print(f"the recorder died {len(bags) - 1} time(s): the run is split into "
+              f"{', '.join(str(bag) for bag in bags)}")
     for name, code in failed.items():
         print(f"error: {name} exited with status {code}")

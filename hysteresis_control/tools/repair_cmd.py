@@ -12,6 +12,7 @@ from pathlib import Path
 
 from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.repair import BACKUP_SUFFIX, REPAIRED_SUFFIX, repair_bag
+from hysteresis_control.bag.verify import anyreader_counts, indexed_mcap_counts
 
 __all__ = ["add_arguments", "run"]
 
@@ -44,7 +45,8 @@ def run(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        0, or 2 when nothing could be repaired.
+        0; 1 when an outside reader reads other counts from the repaired bag; 2 when
+        nothing could be repaired.
     """
     try:
         result = repair_bag(args.bag, args.output, in_place=args.in_place)
@@ -57,5 +59,9 @@ def run(args: argparse.Namespace) -> int:
           f"written to {result.output}")
     if args.in_place:
         print(f"the damaged bag is kept as {result.source}")
-    print(f"check: hysteresis-control inspect {result.output}")
-    return 0
+    outside = {"rosbags' AnyReader": anyreader_counts(result.output),
+               "mcap's indexed reader": indexed_mcap_counts(result.output)}
+    for reader, counts in outside.items():
+        verdict = "reads the same counts" if counts == result.counts else f"reads {counts}"
+        print(f"checked: {reader} {verdict}")
+    return 0 if all(counts == result.counts for counts in outside.values()) else 1

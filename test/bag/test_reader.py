@@ -9,7 +9,7 @@ from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 
 from hysteresis_control.bag.errors import BagError
-from hysteresis_control.bag.msgtypes import LOOP_TOPICS
+from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.bag.writer import write_trajectory
 

@@ -11,9 +11,8 @@ from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.inspect import format_report, inspect_bag
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.bag.repair import repair_bag
+from hysteresis_control.bag.verify import anyreader_counts, indexed_mcap_counts
 from hysteresis_control.bag.writer import write_trajectory
-
-from bag_checks import anyreader_counts, indexed_mcap_counts
 
 
 @pytest.fixture

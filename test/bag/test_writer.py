@@ -17,7 +17,7 @@ from std_msgs.msg import Float64, String
 
 from hysteresis_control import __version__
 from hysteresis_control.bag.errors import BagError
-from hysteresis_control.bag.msgtypes import LOOP_TOPICS
+from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path, write_trajectory
 
 from lockstep_stamps import expected_stamps

@@ -1,29 +1,31 @@
 """The recorder as a real process: every published message in the bag after SIGINT/SIGTERM;
-after SIGKILL the reader recovers a prefix and reports the loss."""
+after SIGKILL at most the last chunk_duration (0.5 s) is lost, and repair makes the bag whole."""
 
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from builtin_interfaces.msg import Time
 from mcap.reader import make_reader
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import DescribeParameters
+from rclpy.executors import SingleThreadedExecutor
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from hysteresis_control.bag.inspect import inspect_bag
-from hysteresis_control.bag.reader import read_bag
-from hysteresis_control.nodes.bag_recorder import ClockHistory
-from hysteresis_control.nodes.qos import LOOP_QOS
-
 from bag_ros_helpers import CountingPublisher, ros_env, start_context, thread_policies
+from hysteresis_control.bag.inspect import format_report, inspect_bag
+from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.bag.repair import repair_bag
+from hysteresis_control.bag.verify import anyreader_counts, indexed_mcap_counts
+from hysteresis_control.nodes.bag_recorder import ClockHistory
+from hysteresis_control.topics import LOOP_QOS
 
 TOPICS = ["y", "u", "tracking_error"]
 
@@ -139,7 +141,7 @@ def test_sim_time_stamps_each_message_with_the_last_clock_before_it(tmp_path, ro
         "-p", f"output_dir:={tmp_path}", "-p", "run_name:=sim", "-p", "use_sim_time:=true",
         "-p", "topics:=['/clock','y']"], env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     node = rclpy.create_node("sim_publisher", context=ros_context)
-    clock, y = node.create_publisher(Clock, "/clock", LOOP_QOS), node.create_publisher(Float64, "y", LOOP_QOS)
+    clock, y = node.create_publisher(Clock, "/clock", LOOP_QOS.to_rclpy()), node.create_publisher(Float64, "y", LOOP_QOS.to_rclpy())
     try:
         deadline = time.monotonic() + 30
         while min(clock.get_subscription_count(), y.get_subscription_count()) < 1 and time.monotonic() < deadline:
@@ -179,15 +181,43 @@ def test_clock_history_stamps_by_publication_time_whatever_the_arrival_order():
     assert clocks.at(1) == clocks.at(45) == 4000  # before the oldest kept: the oldest, not 0
 
 
-def test_sigkill_recovers_a_prefix_and_reports_the_loss(tmp_path, ros_context):
-    sent, rc, _ = record(tmp_path, ros_context, signal.SIGKILL, 12000, ros_env())
-    assert rc == -signal.SIGKILL
-    assert not (tmp_path / "run" / "metadata.yaml").exists()
-    bag = read_bag(tmp_path / "run")
-    recovered = {t: bag.topics["/" + t].values.tolist() for t in TOPICS}
-    assert all(0 < len(recovered[t]) < len(sent[t]) for t in TOPICS)
-    assert all(recovered[t] == sent[t][: len(recovered[t])] for t in TOPICS)
-    report = inspect_bag(tmp_path / "run")
-    problems = " ".join(report["damage"]["problems"])
-    assert "metadata.yaml missing" in problems and "without MCAP summary/footer" in problems
-    assert report["summary"]["topics"]["/y"]["count"] == len(recovered["y"])
+def test_sigkill_loses_at_most_half_a_second_and_repair_makes_the_bag_whole(tmp_path, ros_context):
+    # A second subscriber hears what the recorder hears; the recorder is killed mid-run.
+    process = start_recorder(tmp_path, "run", ros_env())
+    publisher = CountingPublisher(ros_context, TOPICS)
+    listener = rclpy.create_node("second_subscriber", context=ros_context)
+    heard: list[tuple[float, int]] = []
+    listener.create_subscription(Float64, "y", lambda m: heard.append((m.data, time.time_ns())), LOOP_QOS.to_rclpy())
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(listener)
+    sender = threading.Thread(target=publisher.publish, args=(4000,), kwargs={"period": 0.001})
+    try:
+        publisher.wait_for_subscribers()
+        sender.start()
+        killed_at = None
+        while sender.is_alive():
+            executor.spin_once(timeout_sec=0.01)
+            if killed_at is None and len(heard) > 2500:
+                process.send_signal(signal.SIGKILL)
+                killed_at = time.time_ns()
+        sender.join()
+        process.wait(timeout=20)
+    finally:
+        executor.shutdown()
+        listener.destroy_node()
+        publisher.close()
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == -signal.SIGKILL and killed_at is not None
+    bag_dir = tmp_path / "run"
+    assert not (bag_dir / "metadata.yaml").exists()
+    report = inspect_bag(bag_dir)
+    assert "hysteresis-control repair" in format_report(report)
+    recovered = read_bag(bag_dir).topics["/y"].values.tolist()
+    assert recovered == publisher.sent["y"][: len(recovered)]
+    lost = [at for value, at in heard if at <= killed_at and value not in set(recovered)]
+    assert lost, "the kill came after every message was on disk: nothing measured"
+    assert (killed_at - min(lost)) * 1e-9 <= 0.5, f"lost the last {(killed_at - min(lost)) * 1e-9:.3f} s"
+    repaired = repair_bag(bag_dir).output
+    counts = {name: topic["count"] for name, topic in report["summary"]["topics"].items()}
+    assert anyreader_counts(repaired) == indexed_mcap_counts(repaired) == counts
