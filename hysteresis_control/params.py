@@ -126,6 +126,13 @@ _COMMON = (
     P("observers", 0, "subscribers besides the loop peers (a recorder, a viewer) that every output of "
       "this node must be matched with before it joins the loop, so they miss no step (bringup sets 1 "
       "when recording)", "", 0, 100),
+    P("allow_multiple_publishers", False, "accept more than one publisher on a loop input (u, w, y, v, "
+      "u_applied, stale_tick): off, a second one — another loop in the namespace, a stray tool — is reported "
+      "on /diagnostics and the plant applies safe_command while it is there, rather than a mix of two "
+      "command streams"),
+    P("stall_gap", 0.02, "real time: a gap of at least this long between two plant ticks, or between two "
+      "samples of a loop input, is a stall; the backlog that arrives back to back behind it is passed over "
+      "(no command, no learning from it) until samples come at the loop's pace again", "s", 2e-3, 10.0),
 )
 
 _REFERENCE = (

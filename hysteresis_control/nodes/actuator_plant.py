@@ -3,14 +3,19 @@
 Subscribes ``u``; publishes ``v``, ``y``, ``loop_stats`` and, in lock-step mode,
 ``/clock``; in real-time mode ``u_applied``, the command the actuator applied at each tick
 (the last u received, held when none arrived in time, after the limits), which the
-compensator learns from. The actuator clamps every command to its own limits and replaces
+compensator learns from, and ``stale_tick`` (the step k) before y(k+1) of every tick that did
+not apply a fresh command of the loop, so neither the controller nor the compensator learns
+from its samples. The actuator clamps every command to its own limits and replaces
 a non-finite one by the last valid command, so no publisher on the graph can drive it
 out of range.
 
 lock-step: publish y(k) and /clock(k), wait for u(k), apply it, publish v(k), then
 y(k+1) — time advances only when the command for the current step has arrived.
 real-time: a 1 kHz wall-clock tick applies the latest command (or holds the last one),
-counting late/missing commands, period jitter and the y→u round trip.
+counting late/missing commands, stalls, period jitter and the y→u round trip; after
+``command_timeout`` of its own periods without a command it applies ``safe_command``.
+While ``u`` has a second publisher (:mod:`~hysteresis_control.nodes.graph_guard`) it applies
+``safe_command`` in either mode.
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from hysteresis_control.nodes import topics
 from hysteresis_control.nodes.qos import CLOCK_QOS, LATCHED_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
-from hysteresis_control.nodes.timing import LoopTiming
+from hysteresis_control.nodes.timing import LoopTiming, health_figures
 
 __all__ = ["ActuatorPlant", "main"]
 
@@ -38,6 +43,7 @@ class ActuatorPlant(LoopNode):
     """The plant side of the loop; owns time in lock-step mode."""
 
     NAME = "actuator_plant"
+    WHILE_INTRUDED = "applying safe_command instead of either command stream"
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(self.NAME, **kwargs)
@@ -54,7 +60,7 @@ class ActuatorPlant(LoopNode):
         self.timed_out = False
         self.last_command_time = 0.0
         self.health = Health(self)
-        self.timing = LoopTiming(self.ts)
+        self.timing = LoopTiming(self.ts, p["stall_gap"])
         self.started = False
         self.finished = False
 
@@ -64,6 +70,7 @@ class ActuatorPlant(LoopNode):
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS) if self.lockstep else None
         # In lock-step every command is applied as sent; u_applied would only cost a publish.
         self.pub_applied = None if self.lockstep else self.create_loop_publisher("u_applied", LOOP_QOS)
+        self.pub_stale = None if self.lockstep else self.create_loop_publisher("stale_tick", LOOP_QOS)
         self.create_loop_subscription("u", self._on_u, LOOP_QOS)
         self._clock_msg = Clock()
         # Start once the controller and the compensator (and any observer) are matched, so
@@ -74,7 +81,8 @@ class ActuatorPlant(LoopNode):
                                + ([(self.pub_clock, observers, None)] if self.pub_clock else [])
                                + ([(self.pub_applied, 1, compensator)] if self.pub_applied else []), self._ready)
         self._tick_timer = None
-        self.create_timer(0.01, self._watchdog)
+        if self.lockstep:
+            self.create_timer(0.01, self._watchdog)
         self.on_peer_return(self.resolve_topic_name("y"), controller, self._resend_state)
 
     def check_parameters(self, values: dict[str, Any]) -> str | None:
@@ -127,7 +135,7 @@ class ActuatorPlant(LoopNode):
         if not self.started or self.finished:
             return
         now = time.perf_counter()
-        u = topics.decode(data)
+        u = topics.decode(data) if self.graph_guard.clear else self.values["safe_command"]   # neither stream's
         if finite(u):
             self.command = u
         else:
@@ -143,20 +151,26 @@ class ActuatorPlant(LoopNode):
             self._advance()
 
     def _watchdog(self) -> None:
-        """A dead peer: real time applies safe_command; lock-step reports the stall and waits."""
+        """Lock-step, a dead peer: report the stall and wait."""
         if not self.started or self.finished or self.timed_out:
             return
         silent = time.perf_counter() - max(self.last_command_time, self.timing.started_at)
-        limit = self.values["lockstep_timeout" if self.lockstep else "command_timeout"]
-        if silent > limit:
+        if silent > self.values["lockstep_timeout"]:
             self.timed_out = True
-            if self.lockstep:
-                self.health.set_state(Health.ERROR, f"loop stalled at step {self.k}: no command for "
-                                      f"{silent:.2f} s (is drnn_compensator running?); waiting")
-            else:
-                self.command = self.values["safe_command"]
-                self.health.set_state(Health.ERROR, f"no command for {silent * 1e3:.0f} ms at step {self.k}: "
-                                      f"applying safe_command = {self.command}")
+            self.health.set_state(Health.ERROR, f"loop stalled at step {self.k}: no command for "
+                                  f"{silent:.2f} s (is drnn_compensator running?); waiting")
+            self.health.count("command_timeout", f"step {self.k}")
+
+    def _hold(self) -> None:
+        """Real time, a tick without a fresh command: after ``command_timeout`` of the loop's own
+        periods, safe_command. Counted in ticks, not wall time: a plant that was not scheduled
+        itself has missed no command and must not switch to safe_command when it wakes."""
+        silent = self.timing.stale_run * self.ts
+        if not self.timed_out and silent >= self.values["command_timeout"]:
+            self.timed_out = True
+            self.command = self.values["safe_command"]
+            self.health.set_state(Health.ERROR, f"no command for {silent * 1e3:.0f} ms at step {self.k}: "
+                                  f"applying safe_command = {self.command}")
             self.health.count("command_timeout", f"step {self.k}")
 
     def _resend_state(self) -> None:
@@ -166,10 +180,16 @@ class ActuatorPlant(LoopNode):
             self._publish_state()
 
     def tick(self) -> None:
-        """One real-time period: apply the latest command, whether fresh or held."""
+        """One real-time period: apply the latest command, whether fresh or held; a tick that
+        applies no fresh command of the loop says so on ``stale_tick`` before y(k+1)."""
         if self.finished:
             return
-        self.timing.tick(time.perf_counter(), fresh=self.fresh)
+        fresh = self.fresh
+        self.timing.tick(time.perf_counter(), fresh=fresh)
+        if not fresh:
+            self._hold()
+        if not (fresh and self.graph_guard.clear):
+            self.pub_stale.publish(topics.encode(float(self.k)))
         self._advance()
 
     def _advance(self) -> None:
@@ -207,7 +227,9 @@ class ActuatorPlant(LoopNode):
 
     def _report_progress(self) -> None:
         if not self.finished:
-            self.pub_stats.publish(String(data=json.dumps(self.stats(final=False))))
+            stats = self.stats(final=False)
+            self.health.figures.update(health_figures(stats))
+            self.pub_stats.publish(String(data=json.dumps(stats)))
 
     def close(self) -> None:
         super().close()

@@ -22,6 +22,7 @@ from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 
 from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from hysteresis_control.nodes.graph_guard import GraphGuard, Watched
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
 from hysteresis_control.nodes.qos import LOOP_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
@@ -76,8 +77,15 @@ class LoopNode(Node):
 
     Subclasses read ``self.values`` (validated start-up values), may override
     :meth:`check_parameters` for cross-parameter rules, and must implement
-    :meth:`apply_parameter` for their live parameters.
+    :meth:`apply_parameter` for their live parameters. A node whose table has
+    ``allow_multiple_publishers`` (the loop's three) has every input it takes with
+    :meth:`create_loop_subscription` watched by a :class:`GraphGuard`, which reports through
+    ``self.health`` (created before the first such subscription) and does
+    :attr:`WHILE_INTRUDED` while an input has a second publisher.
     """
+
+    #: What the node does while a loop input has a second publisher (for the report).
+    WHILE_INTRUDED = "reported only; the loop goes on"
 
     def __init__(self, node_name: str, bus: LocalBus | None = None, **kwargs: Any) -> None:
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)   # before Node.__init__ may make timers
@@ -92,6 +100,7 @@ class LoopNode(Node):
             raise ParameterError(f"{self.get_name()}: {problem}")
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
+        self.graph_guard: GraphGuard | None = None
 
     def create_timer(self, timer_period_sec: float, callback: Callable, callback_group: Any = None,
                      clock: Clock | None = None, autostart: bool = True):
@@ -113,9 +122,19 @@ class LoopNode(Node):
         return LoopPublisher(publisher, self.bus, self.resolve_topic_name(topic))
 
     def create_loop_subscription(self, topic: str, callback: Callable[[bytes], None], qos: Any) -> None:
-        """Take a Float64 loop edge as raw CDR: from DDS, or composed on a bus, from the bus."""
+        """Take a Float64 loop edge as raw CDR: from DDS, or composed on a bus, from the bus;
+        watched by the node's :class:`GraphGuard` if it has one (see the class)."""
+        watched = None
+        if "allow_multiple_publishers" in self.values:
+            if self.graph_guard is None:
+                self.graph_guard = GraphGuard(self, self.health, self.values["allow_multiple_publishers"],
+                                              self.WHILE_INTRUDED)
+            watched = self.graph_guard.watch(self.resolve_topic_name(topic))
+            callback = _noting(self.graph_guard, watched, callback)
         if self.bus is None:
-            self.create_subscription(Float64, topic, callback, qos, raw=True)
+            subscription = self.create_subscription(Float64, topic, callback, qos, raw=True)
+            if watched is not None:
+                watched.matched = subscription.get_publisher_count
         else:
             self.bus.subscribe(self.resolve_topic_name(topic), self.get_name(), callback)
 
@@ -254,6 +273,17 @@ class LoopNode(Node):
                 value = spec.check(tuple(p.value) if spec.kind is tuple else p.value)
                 self.values[p.name] = value
                 self.apply_parameter(p.name, value)
+
+
+def _noting(guard: GraphGuard, watched: Watched, callback: Callable[[bytes], None]) -> Callable[[bytes], None]:
+    """``callback`` that first tells ``guard`` that a sample arrived on ``watched``."""
+    heard = guard.heard
+
+    def noted(data: bytes) -> None:
+        heard(watched)
+        callback(data)
+
+    return noted
 
 
 def check_command_line(argv: Sequence[str]) -> str:

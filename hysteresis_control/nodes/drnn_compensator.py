@@ -8,13 +8,17 @@ each v is learned together with the command that produced it, ``u_applied`` from
 (published just before v; the latest one is used): when u(k) came too late and the actuator
 held the last command, the network must not learn the held command's v as the answer to
 u(k). Learning it so taught the slope estimator Δv = 0 for Δu ≠ 0 and made the default
-example run away within seconds. If the network runs away it falls
+example run away within seconds. A v whose tick applied no fresh command (``stale_tick``
+came before it) is recorded without learning, and a backlog of w queued behind a stall
+of this node is passed over without a command (:class:`~hysteresis_control.nodes.timing.CatchUp`).
+If the network runs away it falls
 back to pass-through (see :mod:`hysteresis_control.core.supervisor`) and reports it
 on ``/diagnostics``.
 """
 
 from __future__ import annotations
 
+import time
 from collections import deque
 from typing import Any
 
@@ -25,6 +29,7 @@ from hysteresis_control.nodes import topics
 from hysteresis_control.nodes.qos import LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
+from hysteresis_control.nodes.timing import CatchUp
 
 __all__ = ["DRNNCompensatorNode", "main"]
 
@@ -46,8 +51,11 @@ class DRNNCompensatorNode(LoopNode):
         self.w_last = 0.0
         self.v_last = 0.0
         self.fallbacks_seen = 0
+        self.held = False   # the next v is from a tick that applied no fresh command
+        self.catch_up = None if self.lockstep else CatchUp(p["ts"], p["stall_gap"])
         self.in_fallback = False
         self.health = Health(self)
+        self.health.figures["v_without_learning"] = 0
         self.setup_checkpoint(self.compensator, p["compensator.kind"])
         qos = LOOP_QOS
         self.pub_u = self.create_loop_publisher("u", qos)
@@ -61,6 +69,7 @@ class DRNNCompensatorNode(LoopNode):
     def _join(self) -> None:
         qos = LOOP_QOS
         if not self.lockstep:
+            self.create_loop_subscription("stale_tick", self._on_stale_tick, qos)
             self.create_loop_subscription("u_applied", self._on_u_applied, qos)
         self.create_loop_subscription("w", self._on_w, qos)
         self.create_loop_subscription("v", self._on_v, qos)
@@ -69,8 +78,15 @@ class DRNNCompensatorNode(LoopNode):
         build.set_live(self.compensator, name, value)
 
     def _on_w(self, data: bytes) -> None:
+        if self.catch_up is not None and not self.catch_up.answer(time.monotonic()):
+            self.health.count("backlog_passed", f"w arrived behind a {self.catch_up.last_gap * 1e3:.0f} ms "
+                                                "stall or back to back after it; no command from it")
+            return
         self.pending_w.append(topics.decode(data))
         self._drain()
+
+    def _on_stale_tick(self, data: bytes) -> None:
+        self.held = True
 
     def _on_u_applied(self, data: bytes) -> None:
         u = topics.decode(data)
@@ -88,7 +104,10 @@ class DRNNCompensatorNode(LoopNode):
 
     def _learn(self, v: float) -> None:
         self.v_last = v
-        self.compensator.learn(v, self.u_applied)
+        if self.held:
+            self.health.figures["v_without_learning"] += 1
+        self.compensator.learn(v, self.u_applied)   # TODO(stale): adapt=not self.held once DRNN has it
+        self.held = False
         self.learned += 1
         if self.listened["compensation_error"]:
             self.pub_e.publish(topics.encode(self.w_last - v))

@@ -4,12 +4,17 @@ Subscribes ``y`` (and ``reference_in`` when ``reference.source`` is ``topic``);
 publishes ``w``, ``reference``, ``tracking_error`` (y − x_d), ``sliding_surface`` (s)
 and ``modulation`` (m). Step k is the k-th sample of ``y``: x_d(k) = x_d(k·ts), so
 a lock-step run is the in-process simulation, sample for sample. A controller
-restarted in the middle of a lock-step run picks k up from ``/clock``.
+restarted in the middle of a lock-step run picks k up from ``/clock``. In real time, a y
+from a tick that applied no fresh command (``stale_tick`` came before it) is stepped
+without adaptation, and a backlog of y queued behind a stall of this node is stepped
+without adaptation and answered with no output
+(:class:`~hysteresis_control.nodes.timing.CatchUp`).
 """
 
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 from rosgraph_msgs.msg import Clock
@@ -20,6 +25,7 @@ from hysteresis_control.nodes import topics
 from hysteresis_control.nodes.qos import CLOCK_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
+from hysteresis_control.nodes.timing import CatchUp
 
 __all__ = ["GNNCController", "main"]
 
@@ -39,7 +45,10 @@ class GNNCController(LoopNode):
         self.k: int | None = None
         self.clock_k = 0
         self.x_d_external = 0.0
+        self.held = False   # the next y is from a tick that applied no fresh command
+        self.catch_up = None if p["mode"] == "lockstep" else CatchUp(self.ts, p["stall_gap"])
         self.health = Health(self)
+        self.health.figures["steps_without_adaptation"] = 0
         self.setup_checkpoint(self.controller, p["controller.kind"])
         qos = LOOP_QOS
         self.pub = {name: self.create_loop_publisher(name, qos) if name == "w" else
@@ -52,8 +61,7 @@ class GNNCController(LoopNode):
         n = p["observers"]
         compensator = p["peers.compensator"]
         self.join_when_matched([(pub, n + (name == "w"), compensator if name == "w" else None)
-                                for name, pub in self.pub.items()],
-                               lambda: self.create_loop_subscription("y", self._on_y, qos))
+                                for name, pub in self.pub.items()], self._join)
         self.on_peer_return(self.resolve_topic_name("w"), compensator, self._resend)
         self._last = {name: 0.0 for name in OUTPUTS}
         # Lock-step: w last, so every output of step k is out before the loop can move /clock
@@ -63,6 +71,14 @@ class GNNCController(LoopNode):
         self._order = tuple(enumerate(OUTPUTS))
         if p["mode"] == "lockstep":
             self._order = self._order[1:] + self._order[:1]
+
+    def _join(self) -> None:
+        if self.catch_up is not None:
+            self.create_loop_subscription("stale_tick", self._on_stale_tick, LOOP_QOS)
+        self.create_loop_subscription("y", self._on_y, LOOP_QOS)
+
+    def _on_stale_tick(self, data: bytes) -> None:
+        self.held = True
 
     def apply_parameter(self, name: str, value: Any) -> None:
         if name.startswith("reference."):
@@ -97,7 +113,17 @@ class GNNCController(LoopNode):
             for name in OUTPUTS:
                 self._publish(name, self._last[name])
             return
-        w = self.controller.step(x_d, y)
+        answer = self.catch_up is None or self.catch_up.answer(time.monotonic())
+        adapt = answer and not self.held
+        self.held = False
+        if not adapt:
+            self.health.figures["steps_without_adaptation"] += 1
+        w = self.controller.step(x_d, y, adapt=adapt)
+        if not answer:
+            self.health.count("backlog_passed", f"y of step {self.k - 1} arrived behind a "
+                                                f"{self.catch_up.last_gap * 1e3:.0f} ms stall or back to back "
+                                                "after it; stepped without adaptation, no w from it")
+            return
         ctrl = self.controller
         # NaN for a controller without a sliding surface (PID), as the simulator records it.
         values = (w, x_d, y - x_d, getattr(ctrl, "s", math.nan), getattr(ctrl, "m", math.nan))

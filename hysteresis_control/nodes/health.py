@@ -3,7 +3,8 @@
 Each node counts what it refused or replaced — non-finite inputs, late or missing
 samples, fallbacks — logs the first occurrence of each kind (then at most once a
 second), and publishes its counters once a second, as ``rqt_robot_monitor`` and the
-ROS diagnostic aggregator expect.
+ROS diagnostic aggregator expect, together with its figures: whole numbers the node keeps
+up to date, e.g. the plant's stale ticks, stalls and jitter (the loop's own health).
 """
 
 from __future__ import annotations
@@ -18,13 +19,22 @@ __all__ = ["Health"]
 
 
 class Health:
-    """Counters plus a level (OK, WARN, ERROR) and a message, published periodically."""
+    """Counters and figures plus a level (OK, WARN, ERROR) and a message, published periodically.
+
+    Attributes
+    ----------
+    counts : dict
+        Events of each kind, through :meth:`count`.
+    figures : dict
+        Whole-number measurements the node sets directly (published beside the counts).
+    """
 
     OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
     def __init__(self, node: Node, period: float = 1.0) -> None:
         self.node = node
         self.counts: dict[str, int] = {}
+        self.figures: dict[str, int] = {}
         self._logged: dict[str, float] = {}
         self.level = self.OK
         self.message = "running"
@@ -58,7 +68,8 @@ class Health:
     def publish(self) -> None:
         status = DiagnosticStatus(level=self.level, name=self.node.get_fully_qualified_name(),
                                   message=self.message, hardware_id="hysteresis_control",
-                                  values=[KeyValue(key=k, value=str(v)) for k, v in sorted(self.counts.items())])
+                                  values=[KeyValue(key=k, value=str(v))
+                                          for k, v in sorted({**self.figures, **self.counts}.items())])
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.node.get_clock().now().to_msg()
         self._pub.publish(msg)

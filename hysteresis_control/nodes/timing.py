@@ -1,4 +1,5 @@
-"""Loop timing figures: steps/s, real-time period jitter, state→command round trip.
+"""Loop timing figures — steps/s, real-time period jitter, state→command round trip, stale
+ticks and stalls — and :class:`CatchUp`, which of an input's samples to answer after a stall.
 
 Memory is bounded, whatever the run's length: totals and maxima are counted over the
 whole run, percentiles over the most recent :data:`WINDOW` samples (a ring buffer).
@@ -8,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LoopTiming", "WINDOW"]
+__all__ = ["LoopTiming", "CatchUp", "WINDOW", "health_figures"]
 
 #: Samples kept for percentiles (about a minute at 1 kHz).
 WINDOW = 1 << 16
@@ -40,14 +41,36 @@ class LoopTiming:
 
     ``state_sent`` and ``command_received`` bracket the round trip y(k) → u(k);
     ``tick`` records a real-time period's start and whether a fresh command had
-    arrived since the previous tick.
+    arrived since the previous tick. A tick later than ``stall_gap`` after the previous one
+    ends a stall of the plant itself (its process was not scheduled): the periods in between
+    were never ticked (rcl's timers skip them rather than fire them back to back), so the
+    plant's time stood still with it.
+
+    Attributes
+    ----------
+    stale : int
+        Ticks that held the last command (no fresh one since the previous tick).
+    stale_run : int
+        Consecutive stale ticks up to the latest one.
+    stalls, missed : int
+        Stalls of the plant, and the periods they skipped.
+    largest_burst : int
+        The most commands received between two ticks (a catch-up burst of an upstream node).
+    longest_stall : float
+        The longest gap between two ticks, s.
     """
 
-    def __init__(self, ts: float) -> None:
-        self.ts = ts
+    def __init__(self, ts: float, stall_gap: float = 0.02) -> None:
+        self.ts, self.stall_gap = ts, stall_gap
         self._rtt = _Ring()
         self._period_error = _Ring()
         self.stale = 0
+        self.stale_run = 0
+        self.stalls = 0
+        self.missed = 0
+        self.longest_stall = 0.0
+        self.largest_burst = 0
+        self._commands = 0   # received since the latest tick
         self._sent: float | None = None
         self._t0: float | None = None
         self._last_tick: float | None = None
@@ -65,6 +88,7 @@ class LoopTiming:
         self._sent = now
 
     def command_received(self, now: float) -> None:
+        self._commands += 1
         if self._sent is not None:
             self._rtt.push(now - self._sent)
             self._sent = None
@@ -74,9 +98,17 @@ class LoopTiming:
 
     def tick(self, now: float, fresh: bool) -> None:
         if self._last_tick is not None:
-            self._period_error.push(abs(now - self._last_tick - self.ts))
+            gap = now - self._last_tick
+            self._period_error.push(abs(gap - self.ts))
+            if gap >= self.stall_gap:
+                self.stalls += 1
+                self.missed += round(gap / self.ts) - 1
+                self.longest_stall = max(self.longest_stall, gap)
             if not fresh:
                 self.stale += 1
+        self.stale_run = 0 if fresh else self.stale_run + 1
+        self.largest_burst = max(self.largest_burst, self._commands)
+        self._commands = 0
         self._last_tick = now
 
     def summary(self, now: float) -> dict:
@@ -96,5 +128,62 @@ class LoopTiming:
                        jitter_p99_us=float(np.percentile(err, 99)),
                        jitter_max_us=self._period_error.max * 1e6,
                        ticks=self._period_error.n + 1, stale_commands=self.stale,
-                       stale_fraction=self.stale / self._period_error.n)
+                       stale_fraction=self.stale / self._period_error.n, stalls=self.stalls,
+                       stall_missed_steps=self.missed, longest_stall_ms=self.longest_stall * 1e3,
+                       largest_burst=self.largest_burst)
         return out
+
+
+def health_figures(summary: dict) -> dict[str, int]:
+    """The loop's own health for ``/diagnostics``, as whole numbers, from :meth:`LoopTiming.summary`."""
+    keys = ("stale_commands", "stalls", "stall_missed_steps", "longest_stall_ms", "largest_burst",
+            "jitter_p99_us", "round_trip_p99_us")
+    return {k: round(summary[k]) for k in keys if k in summary}
+
+
+class CatchUp:
+    """Which samples of a real-time input to answer after a stall, and which to pass over.
+
+    A node that was not scheduled for a while (its process stopped, the VM descheduled)
+    finds the samples of that time queued (reliable, deep history) and takes them back to
+    back. Answering each would send a burst of commands computed from old states, one per
+    queued sample, into a plant that applies only the latest anyway. The producer never
+    sends faster than one sample per period, so a sample is taken as part of such a backlog
+    when it follows a gap of at least ``stall_gap`` (then the node cannot tell the backlog's
+    oldest sample from a fresh one of a producer that stalled itself), or when it arrives
+    within half a period of the previous one while the backlog the gap can have left
+    (gap / ts samples) is not used up. The first sample to arrive at the loop's pace is
+    answered again.
+
+    Attributes
+    ----------
+    stalls : int
+        Gaps of at least ``stall_gap`` seen.
+    passed : int
+        Samples passed over.
+    last_gap : float
+        The latest gap between two samples, s.
+    """
+
+    def __init__(self, ts: float, stall_gap: float) -> None:
+        self.ts, self.stall_gap = ts, stall_gap
+        self.stalls = 0
+        self.passed = 0
+        self.last_gap = 0.0
+        self._last: float | None = None
+        self._backlog = 0   # samples the latest stall may still have queued
+
+    def answer(self, now: float) -> bool:
+        """A sample arrived at ``now`` (s, monotonic): True to answer it, False to pass it over."""
+        gap = self.last_gap = 0.0 if self._last is None else now - self._last
+        self._last = now
+        behind = False
+        if gap >= self.stall_gap:
+            self.stalls += 1
+            self._backlog = int(gap / self.ts)
+            behind = True
+        elif self._backlog:
+            self._backlog -= 1
+            behind = gap < 0.5 * self.ts
+        self.passed += behind
+        return not behind

@@ -1,0 +1,74 @@
+"""Issue 14.5, real time through stalls, injected with SIGSTOP/SIGCONT of one node's process:
+a stalled controller's backlog is passed over (no burst of commands computed from old
+states) and nothing learns from the held ticks; a stalled plant skips the periods it missed
+and does not mistake its own stall for a silent peer."""
+
+import json
+import os
+import signal
+import time
+
+import pytest
+
+from fault_harness import Probe, wait_until
+from loop_harness import start, stop
+
+PLANT, CONTROLLER, COMPENSATOR = "/actuator_plant", "/gnnc_controller", "/drnn_compensator"
+
+
+def _freeze(proc, seconds):
+    os.killpg(proc.pid, signal.SIGSTOP)
+    time.sleep(seconds)
+    os.killpg(proc.pid, signal.SIGCONT)
+
+
+def _final_stats(output):
+    line = next(line for line in output.splitlines() if "loop stopped: " in line)
+    return json.loads(line.split("loop stopped: ", 1)[1])
+
+
+def _stalled_run(node, seconds, *params):
+    """The real-time loop for 4 s, ``node`` frozen for ``seconds``, 3 s more; (probe, the
+    plant's final stats)."""
+    args = ("-p", "mode:=realtime", *params)
+    procs = {name: start(name, *args) for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")}
+    probe = Probe(["u", "v"])
+    with probe:
+        try:
+            started = wait_until(lambda: len(probe.samples["v"]) > 4000, 90)
+            if started:
+                _freeze(procs[node], seconds)
+                n = len(probe.samples["v"])
+                resumed = wait_until(lambda: len(probe.samples["v"]) > n + 3000, 30)
+                time.sleep(1.5)   # the last /diagnostics
+        finally:
+            outputs = stop(*procs.values())
+    assert started and resumed, "\n".join(out[-1500:] for out in outputs)
+    return probe, _final_stats(outputs[-1])
+
+
+@pytest.mark.parametrize("catch_up", [True, False], ids=["catch-up", "without"])
+def test_a_stalled_controller_catches_up_without_a_burst_of_old_commands(catch_up):
+    # stall_gap 10 s: no gap counts as a stall, every queued sample is answered (today's fault).
+    probe, stats = _stalled_run("gnnc_controller", 0.3, *(() if catch_up else ("-p", "stall_gap:=10.0")))
+    unanswered = len(probe.samples["v"]) - len(probe.samples["u"])
+    controller, compensator = probe.counters(CONTROLLER), probe.counters(COMPENSATOR)
+    if catch_up:
+        # The ~300 y queued behind the stall got no w, so the plant got no u for them.
+        assert controller.get("backlog_passed", 0) >= 250, controller
+        assert unanswered >= 250, (unanswered, stats)
+    else:
+        assert "backlog_passed" not in controller and unanswered < 100, (unanswered, controller)
+    # The ticks held through the stall taught nothing, either way.
+    assert controller["steps_without_adaptation"] >= 250, controller
+    assert compensator["v_without_learning"] >= 250, compensator
+    assert stats["stale_commands"] >= 250, stats
+
+
+def test_a_stalled_plant_skips_the_periods_it_missed_and_applies_no_safe_command():
+    # Frozen 1.5 s, longer than command_timeout: its peers were not silent, it was.
+    probe, stats = _stalled_run("actuator_plant", 1.5, "-p", "command_timeout:=1.0")
+    assert stats["stalls"] >= 1 and stats["longest_stall_ms"] >= 1400, stats
+    assert stats["stall_missed_steps"] >= 1400, stats
+    assert "command_timeout" not in probe.counters(PLANT), probe.counters(PLANT)
+    assert probe.counters(PLANT)["stalls"] >= 1
