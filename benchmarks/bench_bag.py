@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from hysteresis_control.bag.inspect import inspect_bag
-from hysteresis_control.bag.msgtypes import LOOP_TOPICS
+from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.bag.writer import write_trajectory
 

@@ -8,7 +8,7 @@ udp-lockstep
     Three Python processes pass one 8-byte datagram around a loopback UDP ring as fast as
     they can: steps/s, the ceiling of a three-process lock-step loop in Python here.
 rclpy-lockstep
-    The same ring with one rclpy node per process (``LeanExecutor``, raw ``Float64``, the
+    The same ring with one rclpy node per process (``--executor``, raw ``Float64``, the
     loop's QoS, one topic per hop, no loop work, no diagnostics): the cost of a DDS hop.
 udp-realtime
     Process 0 ticks at 1 kHz (an absolute schedule) and sends each tick around the UDP ring;
@@ -96,23 +96,27 @@ def udp_realtime(port_base: int, steps: int) -> dict:
             "longest_stall_us": float(late_us.max())}
 
 
-def rclpy_ring(role: int, steps: int) -> dict | None:
-    """One rclpy node of the ring; role 0 counts steps/s."""
+def rclpy_ring(role: int, steps: int, executor: str) -> dict | None:
+    """One rclpy node of the ring, spun by :func:`~hysteresis_control.nodes.executor.spin_node`;
+    role 0 counts steps/s."""
+    import threading
+
     import rclpy
     from rclpy.node import Node
     from std_msgs.msg import Float64
 
-    from hysteresis_control.nodes.executor import LeanExecutor, freeze_startup_heap
-    from hysteresis_control.nodes.qos import LOOP_QOS
+    from hysteresis_control import topics
+    from hysteresis_control.nodes.executor import spin_node
 
     rclpy.init()
     node = Node(f"floor_{role}")
-    pub = node.create_publisher(Float64, f"floor_{(role + 1) % 3}", LOOP_QOS)
-    state: dict = {"result": None}
-    header = b"\x00\x01\x00\x00"   # CDR little-endian encapsulation
+    qos = topics.LOOP_QOS.to_rclpy()
+    pub = node.create_publisher(Float64, f"floor_{(role + 1) % 3}", qos)
+    state: dict = {"result": None, "matched_ticks": 0}
+    done = threading.Event()
 
     def forward(raw: bytes) -> None:
-        k = struct.unpack_from("<d", raw, 4)[0]
+        k = topics.decode(raw)
         if role == 0:
             k += 1
             if k == WARMUP:
@@ -122,34 +126,35 @@ def rclpy_ring(role: int, steps: int) -> dict | None:
                 state["result"] = {"steps_per_s": rate, "x_real_time": rate * TS}
                 k = -1.0
         if k >= 0 or role != 2:
-            pub.publish(header + struct.pack("<d", k))
+            pub.publish(topics.encode(k))
         if k < 0:
-            state["done"] = True
+            done.set()
 
-    sub = node.create_subscription(Float64, f"floor_{role}", forward, LOOP_QOS, raw=True)
-    executor = LeanExecutor()
-    executor.add_node(node)
-    freeze_startup_heap()
+    def start() -> None:
+        """Role 0: send step 0 once, a second after both its hops matched (the third one too)."""
+        if sub.get_publisher_count() and pub.get_subscription_count():
+            state["matched_ticks"] += 1
+        if state["matched_ticks"] == 3:
+            starter.cancel()
+            pub.publish(topics.encode(0.0))
+
+    sub = node.create_subscription(Float64, f"floor_{role}", forward, qos, raw=True)
     if role == 0:
-        while sub.get_publisher_count() < 1 or pub.get_subscription_count() < 1:
-            executor.spin_once(0.1)
-        time.sleep(1.0)   # the other hops match too
-        pub.publish(header + struct.pack("<d", 0.0))
-    while not state.get("done"):
-        executor.spin_once(0.1)
+        starter = node.create_timer(0.5, start)
+    spin_node(node, executor, stop=done)
     node.destroy_node()
     rclpy.shutdown()
     return state["result"]
 
 
-def run_ring(scenario: str, steps: int, fifo: int, index: int) -> dict:
+def run_ring(scenario: str, steps: int, fifo: int, index: int, executor: str) -> dict:
     """Start the two relays, run role 0 in a child too (same scheduling), return its figures."""
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                ROS_DOMAIN_ID=str(150 + (os.getpid() + index) % 80))
     port_base = 40000 + (os.getpid() * 7 + index * 3) % 20000
     prefix = ["chrt", "-f", str(fifo)] if fifo else []
     cmd = [*prefix, sys.executable, __file__, "--scenario", scenario, "--steps", str(steps),
-           "--port-base", str(port_base), "--role"]
+           "--port-base", str(port_base), "--executor", executor, "--role"]
     relays = [subprocess.Popen([*cmd, str(r)], env=env) for r in (1, 2)]
     try:
         out = subprocess.run([*cmd, "0"], env=env, capture_output=True, text=True, timeout=300, check=True)
@@ -168,13 +173,15 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20000, help="measured steps (ticks) per run")
     parser.add_argument("--repeat", type=int, default=3, help="runs per scenario")
     parser.add_argument("--fifo", type=int, default=0, help="SCHED_FIFO priority of the ring's processes (0: normal)")
+    parser.add_argument("--executor", default="auto", help="executor kind of the rclpy ring "
+                        "(hysteresis_control.nodes.executor.EXECUTOR_KINDS)")
     parser.add_argument("--scenario", help=argparse.SUPPRESS)
     parser.add_argument("--role", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--port-base", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.role is not None:
         if args.scenario == "rclpy-lockstep":
-            result = rclpy_ring(args.role, args.steps)
+            result = rclpy_ring(args.role, args.steps, args.executor)
         elif args.role:
             result = udp_relay(args.port_base, args.role)
         else:
@@ -186,7 +193,7 @@ def main() -> None:
           f"scheduling {'SCHED_FIFO ' + str(args.fifo) if args.fifo else 'normal'}")
     for scenario in args.scenarios.split(","):
         for i in range(args.repeat):
-            figures = run_ring(scenario, args.steps, args.fifo, i)
+            figures = run_ring(scenario, args.steps, args.fifo, i, args.executor)
             text = "  ".join(f"{k}={v:.4g}" for k, v in figures.items())
             print(f"{scenario:15} {text}", flush=True)
 

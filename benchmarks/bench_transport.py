@@ -24,7 +24,7 @@ Usage::
 
     python benchmarks/bench_transport.py                      # every variant, 60 s real-time
     python benchmarks/bench_transport.py --quick              # shorter runs
-    python benchmarks/bench_transport.py --executors lean --scenarios realtime-3p
+    python benchmarks/bench_transport.py --executors events --scenarios realtime-3p
 """
 
 from __future__ import annotations
@@ -35,7 +35,6 @@ import os
 import queue
 import signal
 import statistics
-import struct
 import subprocess
 import sys
 import threading
@@ -59,21 +58,6 @@ LOOP_EDGES = {
 # Which subscription of a role forwards the step index, and on which topic.
 FORWARD = {"controller": ("y", "w"), "compensator": ("w", "u")}
 
-# CDR little-endian encapsulation header + float64: the serialized std_msgs/Float64.
-_CDR_FLOAT64 = struct.Struct("<4xd")
-_CDR_HEADER = b"\x00\x01\x00\x00"
-
-
-def encode_raw(value: float) -> bytes:
-    """Serialize a Float64 by hand (what ``serialize_message`` would give)."""
-    return _CDR_HEADER + struct.pack("<d", value)
-
-
-def decode_raw(payload: bytes) -> float:
-    """Inverse of :func:`encode_raw`."""
-    return _CDR_FLOAT64.unpack(payload)[0]
-
-
 # --------------------------------------------------------------------------- child side
 
 
@@ -83,9 +67,9 @@ def _build_role(role: str, node_cls, args: argparse.Namespace, report: Callable[
     from rclpy.parameter import Parameter
     from std_msgs.msg import Float64
 
-    from hysteresis_control.nodes.qos import LOOP_QOS
+    from hysteresis_control import topics
 
-    qos = LOOP_QOS
+    qos = topics.LOOP_QOS.to_rclpy()
     raw = args.wire == "raw"
     sim_time = args.mode == "lockstep" and role != "plant"
     node = node_cls(
@@ -96,8 +80,8 @@ def _build_role(role: str, node_cls, args: argparse.Namespace, report: Callable[
 
     if raw:
         def send(topic: str, value: float) -> None:
-            publishers[topic].publish(encode_raw(value))
-        read = decode_raw
+            publishers[topic].publish(topics.encode(value))
+        read = topics.decode
     else:
         def send(topic: str, value: float) -> None:
             publishers[topic].publish(Float64(data=value))
@@ -362,13 +346,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--roles", help=argparse.SUPPRESS)
     parser.add_argument("--mode", choices=("lockstep", "realtime"), help=argparse.SUPPRESS)
-    parser.add_argument("--executor", default="lean", help=argparse.SUPPRESS)
+    parser.add_argument("--executor", default="events", help=argparse.SUPPRESS)
     parser.add_argument("--wire", default="msg", help=argparse.SUPPRESS)
     parser.add_argument("--sched", default="other", help=argparse.SUPPRESS)
     parser.add_argument("--steps", type=int, default=None,
                         help="measured steps (default 5000 lock-step, 60000 real-time)")
     parser.add_argument("--quick", action="store_true", help="2000 lock-step / 10 s real-time")
-    parser.add_argument("--executors", default="default,events,lean")
+    parser.add_argument("--executors", default="default,events")
     parser.add_argument("--wires", default="msg,raw")
     parser.add_argument("--scheds", default="other,fifo",
                         help="scheduling variants: other, fifo (needs CAP_SYS_NICE)")

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .msgtypes import CLOCK_TOPIC, LOOP_TOPICS
+from ..topics import CLOCK_TOPIC, LOOP_TOPICS
 from .reader import BagContents
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cdr import encode_clock
-from .msgtypes import CLOCK, CLOCK_TOPIC
+from ..topics import CLOCK, CLOCK_TOPIC
 from .reader import BagContents
 
 SPIN_MARGIN_S = 150e-6

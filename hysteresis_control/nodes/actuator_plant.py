@@ -30,8 +30,8 @@ from std_msgs.msg import String
 
 from hysteresis_control import build
 from hysteresis_control.core.hysteresis import Limits
-from hysteresis_control.nodes import topics
-from hysteresis_control.nodes.qos import CLOCK_QOS, LATCHED_QOS, LOOP_QOS
+from hysteresis_control import topics
+from hysteresis_control.topics import CLOCK_QOS, LATCHED_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import LoopTiming, health_figures
@@ -64,14 +64,14 @@ class ActuatorPlant(LoopNode):
         self.started = False
         self.finished = False
 
-        self.pub_y = self.create_loop_publisher("y", LOOP_QOS)
-        self.pub_v = self.create_loop_publisher("v", LOOP_QOS)
-        self.pub_stats = self.create_publisher(String, "loop_stats", LATCHED_QOS)
-        self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS) if self.lockstep else None
+        self.pub_y = self.create_loop_publisher("y", LOOP_QOS.to_rclpy())
+        self.pub_v = self.create_loop_publisher("v", LOOP_QOS.to_rclpy())
+        self.pub_stats = self.create_publisher(String, "loop_stats", LATCHED_QOS.to_rclpy())
+        self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS.to_rclpy()) if self.lockstep else None
         # In lock-step every command is applied as sent; u_applied would only cost a publish.
-        self.pub_applied = None if self.lockstep else self.create_loop_publisher("u_applied", LOOP_QOS)
-        self.pub_stale = None if self.lockstep else self.create_loop_publisher("stale_tick", LOOP_QOS)
-        self.create_loop_subscription("u", self._on_u, LOOP_QOS)
+        self.pub_applied = None if self.lockstep else self.create_loop_publisher("u_applied", LOOP_QOS.to_rclpy())
+        self.pub_stale = None if self.lockstep else self.create_loop_publisher("stale_tick", LOOP_QOS.to_rclpy())
+        self.create_loop_subscription("u", self._on_u, LOOP_QOS.to_rclpy())
         self._clock_msg = Clock()
         # Start once the controller and the compensator (and any observer) are matched, so
         # step 0 is not published into the void.

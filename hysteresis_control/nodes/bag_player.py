@@ -30,12 +30,12 @@ from rclpy.signals import SignalHandlerOptions
 
 from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.playback import PlaybackStats, build_plan, parse_remap, play
-from hysteresis_control.bag.qos import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.bag.reader import read_bag
-from hysteresis_control.nodes.bag_recorder import message_class, rclpy_qos
+from hysteresis_control.nodes.bag_recorder import message_class
+from hysteresis_control.topics import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import declare_spec
 from hysteresis_control.nodes.executor import freeze_startup_heap, set_realtime_priority
-from hysteresis_control.nodes.qos import REPLAY_HEARTBEAT_MS, heartbeat_environment
+from hysteresis_control.nodes.dds_profiles import REPLAY_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import ParameterSpec
@@ -99,7 +99,7 @@ class BagPlayer(Node):
         # 18 850 commands, and a recorder 4 % of a replay as fast as possible).
         self._publishers = [
             self.create_publisher(message_class(msgtype), topic,
-                                  rclpy_qos(LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS))
+                                  (LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS).to_rclpy())
             for topic, msgtype in zip(self.plan.topics, self.plan.msgtypes)
         ]
 
@@ -143,7 +143,7 @@ class BagPlayer(Node):
 def _replay(args: list[str] | None, overrides: list[Parameter]) -> int:
     """Shared body of :func:`main` and :func:`run_play`: Ctrl-C or SIGTERM ends the replay
     after the message in flight, and what was published still reaches its subscribers."""
-    # Deep histories publish without stalls only with a short heartbeat (nodes.qos).
+    # Deep histories publish without stalls only with a short heartbeat (nodes.dds_profiles).
     os.environ.update(heartbeat_environment(REPLAY_HEARTBEAT_MS))
     with stop_on_signals() as stop:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)

@@ -24,7 +24,7 @@ from std_msgs.msg import Float64
 from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from hysteresis_control.nodes.graph_guard import GraphGuard, Watched
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
-from hysteresis_control.nodes.qos import LOOP_HEARTBEAT_MS, heartbeat_environment
+from hysteresis_control.nodes.dds_profiles import LOOP_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
@@ -325,10 +325,9 @@ def _spin(nodes: Sequence[Node], stop: threading.Event) -> None:
                              "(rclpy's EventsExecutor has no guard conditions, which drive the local "
                              "bus); use auto, lean or default")
     if kind == "auto":
-        # events mis-times sim-time timers in this rclpy (lock-step); in real time it needs the
-        # least CPU and gives the fewest stale commands (benchmarks/bench_transport.py) — but
-        # it cannot serve the guard condition of a composed loop's bus.
-        kind = "events" if values.get("mode") == "realtime" and not composed else "lean"
+        # events needs the least CPU per DDS sample (benchmarks/bench_transport.py), but it
+        # cannot serve the guard condition of a composed loop's bus.
+        kind = "lean" if composed else "events"
     priority = values.get("realtime_priority", 0)
     spin_node(nodes, kind, realtime_priority=priority or None, stop=stop)
 
@@ -357,7 +356,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
             # RCLError traceback that names neither node nor parameter.
             if check_command_line(sys.argv if args is None else args) == "realtime":
                 # Writers release acknowledged samples in batches once per heartbeat; at Fast
-                # DDS's 3 s a release of ~3000 stalls a tick (nodes.qos). In lock-step the
+                # DDS's 3 s a release of ~3000 stalls a tick (nodes.dds_profiles). In lock-step the
                 # extra heartbeats cost more than they save (measured, see README).
                 os.environ.update(heartbeat_environment(LOOP_HEARTBEAT_MS))
             rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)

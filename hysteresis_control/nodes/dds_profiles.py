@@ -1,20 +1,7 @@
-"""QoS of the loop topics, and the DDS transport of a node's process.
+"""Fast DDS XML profiles of a node's process: writer heartbeats and reader acknowledgements.
 
-Loop edges and per-step diagnostics (``LOOP_QOS``): RELIABLE, VOLATILE, KEEP_LAST 10000.
-In lock-step a lost sample would stall the loop for good, so RELIABLE; only one sample
-per edge and step is in flight, but a recorder or viewer on the same topics must not
-lose samples while it falls behind: a reliable keep-last writer drops what it holds beyond
-its depth. At 1000 a recorder sharing two cores with a lock-step loop lost ~0.4 % of a
-20 s run; 10 s of samples absorb that backlog (a recorder persistently slower than the
-loop still loses data after 10 s of lag). Real time uses
-the same profile: a BEST_EFFORT writer does not match a RELIABLE reader, so a
-best-effort loop could not be recorded completely; on loopback nothing is lost, so
-reliability costs no retransmissions (measured with ``hysteresis-control bench``).
-VOLATILE: a late joiner must not act on stale loop values (a restarted peer is re-sent
-the pending sample explicitly, see ``LoopNode.on_peer_return``).
-
-``LATCHED_QOS`` (run summaries) keeps the last sample for late subscribers;
-``CLOCK_QOS`` is /clock as rosbag2 and sim-time clients expect it.
+The loop's QoS is in :mod:`hysteresis_control.topics`; this module tunes how Fast DDS keeps
+it, per process, through ``FASTRTPS_DEFAULT_PROFILES_FILE`` (set before ``rclpy.init()``).
 
 Transport: local traffic goes over Fast DDS's shared memory. Under
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (as tests and benchmarks run) rmw_fastrtps
@@ -29,13 +16,9 @@ from __future__ import annotations
 
 import os
 import tempfile
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-LOOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CLOCK_QOS = LOOP_QOS
+__all__ = ["LOOP_HEARTBEAT_MS", "REPLAY_HEARTBEAT_MS", "SLOW_ACKNACK_PROFILE",
+           "heartbeat_environment", "heartbeat_profile", "slow_acknack_environment"]
 
 # A writer learns what a reliable reader holds from the reader's ACKNACK, which answers the
 # writer's heartbeat (every 3 s by default). Until then every sample sent stays in the

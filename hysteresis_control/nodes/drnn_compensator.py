@@ -25,8 +25,8 @@ from typing import Any
 from std_msgs.msg import Float64
 
 from hysteresis_control import build
-from hysteresis_control.nodes import topics
-from hysteresis_control.nodes.qos import LOOP_QOS
+from hysteresis_control import topics
+from hysteresis_control.topics import LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import CatchUp
@@ -57,7 +57,7 @@ class DRNNCompensatorNode(LoopNode):
         self.health = Health(self)
         self.health.figures["v_without_learning"] = 0
         self.setup_checkpoint(self.compensator, p["compensator.kind"])
-        qos = LOOP_QOS
+        qos = LOOP_QOS.to_rclpy()
         self.pub_u = self.create_loop_publisher("u", qos)
         self.pub_e = self.create_publisher(Float64, "compensation_error", qos)
         self.listened = self.track_listeners({"compensation_error": self.pub_e})
@@ -67,7 +67,7 @@ class DRNNCompensatorNode(LoopNode):
         self.join_when_matched([(self.pub_u, n + 1, p["peers.plant"]), (self.pub_e, n, None)], self._join)
 
     def _join(self) -> None:
-        qos = LOOP_QOS
+        qos = LOOP_QOS.to_rclpy()
         if not self.lockstep:
             self.create_loop_subscription("stale_tick", self._on_stale_tick, qos)
             self.create_loop_subscription("u_applied", self._on_u_applied, qos)

@@ -15,11 +15,10 @@ from __future__ import annotations
 from collections import deque
 from typing import Any
 
-from hysteresis_control import build
-from hysteresis_control.nodes import topics
+from hysteresis_control import build, topics
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
-from hysteresis_control.nodes.qos import LOOP_QOS
+from hysteresis_control.topics import LOOP_QOS
 
 __all__ = ["DRNNIdentifierNode", "main"]
 
@@ -38,10 +37,11 @@ class DRNNIdentifierNode(LoopNode):
         self.recent_v: deque[float] = deque(maxlen=window)
         self.pairs = 0
         self.health = Health(self)
-        self.pub_model = self.create_loop_publisher("v_model", LOOP_QOS)
-        self.pub_error = self.create_loop_publisher("identification_error", LOOP_QOS)
-        self.create_loop_subscription(p["identifier.command_topic"], self._on_command, LOOP_QOS)
-        self.create_loop_subscription("v", self._on_v, LOOP_QOS)
+        qos = LOOP_QOS.to_rclpy()
+        self.pub_model = self.create_loop_publisher("v_model", qos)
+        self.pub_error = self.create_loop_publisher("identification_error", qos)
+        self.create_loop_subscription(p["identifier.command_topic"], self._on_command, qos)
+        self.create_loop_subscription("v", self._on_v, qos)
 
     def apply_parameter(self, name: str, value: Any) -> None:
         build.set_live(self.identifier, name, value)

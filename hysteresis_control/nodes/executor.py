@@ -1,66 +1,71 @@
-"""Executors and the spin helper every node of the loop uses.
+"""The executors of the loop's processes, their scheduling, and the spin loop they all use.
 
-The loop exchanges one ``std_msgs/msg/Float64`` per edge and step at 1 kHz
-(ts = 1 ms, section 6.4), so per-message executor overhead, not DDS, sets the
-speed of a lock-step run. rclpy's :class:`~rclpy.executors.SingleThreadedExecutor`
-rebuilds a wait set, a generator and a :class:`~rclpy.task.Task` coroutine for
-every callback; :class:`LeanExecutor` keeps rclpy's semantics for what the nodes
-use (subscriptions, timers, services -- parameter services included --, clients,
-guard conditions, waitables such as QoS event handlers, ``create_task``) but
-reuses one wait set and calls plain callbacks directly.
+The loop exchanges one ``std_msgs/msg/Float64`` per edge and step at 1 kHz (ts = 1 ms,
+section 6.4), so per-callback executor overhead sets much of the speed of a lock-step run.
+The nodes spin on rclpy's executors, through rclpy's public API only (kinds of
+:func:`make_executor`):
 
-Nodes spin through :func:`spin_node`::
+``events``
+    ``rclpy.experimental.EventsExecutor``: the ready queue, timers and entity bookkeeping
+    live in C++; the fastest here for loop edges that go through DDS. In this rclpy its
+    timers on ROS time with ``use_sim_time`` fire at wrong sim times (every loop timer runs
+    on the steady clock, see :meth:`~hysteresis_control.nodes.base.LoopNode.create_timer`),
+    and it has no guard conditions, so it cannot drive the composed loop's local bus.
+``lean``
+    :class:`LeanExecutor`: rclpy's :class:`~rclpy.executors.SingleThreadedExecutor` with
+    the nodes' many services and QoS event handlers left out of most waits; serves guard
+    conditions, so it drives the composed loop.
+``default``
+    :class:`~rclpy.executors.SingleThreadedExecutor`, rclpy's reference executor.
+
+``benchmarks/bench_transport.py`` and ``docs/benchmarks.md`` compare them. Nodes spin
+through :func:`spin_node`::
 
     rclpy.init(args=argv)
     node = ActuatorPlant()
-    spin_node(node, "lean", realtime_priority=50 if mode == "realtime" else None)
-
-``benchmarks/bench_transport.py`` measures the kinds against each other.
+    spin_node(node, "events", realtime_priority=50 if mode == "realtime" else None)
 """
 
 from __future__ import annotations
 
 import gc
-import inspect
 import os
-from contextlib import ExitStack
-from threading import Event, Lock
+from threading import Event
 from time import monotonic_ns
-from typing import Any, Callable, Literal, Sequence
+from typing import Any, Literal, Sequence
 
-from rclpy.client import Client
+from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
+from rclpy.event_handler import EventHandler
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
-from rclpy.event_handler import EventHandler
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.service import Service
-from rclpy.subscription import Subscription
-from rclpy.task import Task
-from rclpy.waitable import NumberOfEntities, Waitable
+from rclpy.timer import Timer
 
-ExecutorKind = Literal["lean", "default", "events"]
-EXECUTOR_KINDS: tuple[ExecutorKind, ...] = ("lean", "default", "events")
-SPIN_TIMEOUT = 0.1  # s; only bounds how late a stop request is noticed
+__all__ = ["EXECUTOR_KINDS", "ExecutorKind", "LeanExecutor", "freeze_startup_heap", "make_executor",
+           "set_batch_scheduling", "set_realtime_priority", "spin_node"]
+
+ExecutorKind = Literal["events", "lean", "default"]
+EXECUTOR_KINDS: tuple[ExecutorKind, ...] = ("events", "lean", "default")
+SPIN_TIMEOUT = 0.1
+"""Seconds one wait may last: only bounds how late a stop request is noticed."""
 
 
 class LeanExecutor(SingleThreadedExecutor):
     """rclpy's single-threaded executor, checking services and QoS events only now and then.
 
-    Every node carries seven parameter services and every publisher and subscription
+    Every node carries seven parameter services and every publisher and subscription its
     QoS event handlers; rclpy's executor gathers, enters and adds each of them to the wait
-    set of every wait, which cost more than the loop's own work (measured, see
-    ``benchmarks/bench_transport.py``). Here services and
-    :class:`~rclpy.event_handler.EventHandler` waitables join a wait at most once per
-    ``slow_period``; everything else (subscriptions, timers, clients, guard conditions,
-    other waitables, tasks, callback groups) is rclpy's own
-    :meth:`~rclpy.executors.Executor.wait_for_ready_callbacks`, unchanged. A steady-clock
-    timer on the first node added bounds an idle wait by ``slow_period``, so a
-    ``set_parameters`` request is served within about ``slow_period``.
+    set of every wait. Here services and :class:`~rclpy.event_handler.EventHandler`
+    waitables join a wait at most once per ``slow_period``; everything else (subscriptions,
+    timers, clients, guard conditions, other waitables, tasks, callback groups) is rclpy's
+    own :meth:`~rclpy.executors.Executor.wait_for_ready_callbacks`, unchanged. A
+    steady-clock timer on the first node added ends an idle wait after ``slow_period``, so
+    a ``set_parameters`` request is served within about ``slow_period``.
 
-    Only public rclpy API is used: :meth:`~rclpy.executors.Executor.can_execute` decides
-    which entities a wait gathers, :meth:`spin_once` is the base class's.
+    Only public rclpy API is used: :meth:`can_execute` decides which entities a wait
+    gathers; :meth:`spin_once` is the base class's.
 
     Parameters
     ----------
@@ -84,7 +89,7 @@ class LeanExecutor(SingleThreadedExecutor):
         self._wake: tuple[Node, Timer] | None = None
 
     def add_node(self, node: Node) -> bool:
-        """Add ``node``; the first one also carries the executor's ``slow_period`` wake-up timer."""
+        """Add ``node``; the first one also carries the ``slow_period`` wake-up timer."""
         added = super().add_node(node)
         if added and self._wake is None:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -92,14 +97,14 @@ class LeanExecutor(SingleThreadedExecutor):
         return added
 
     def remove_node(self, node: Node) -> None:
-        """Remove ``node`` (and the wake-up timer, if it carries it)."""
+        """Remove ``node``, and the wake-up timer if it carries it."""
         if self._wake is not None and self._wake[0] is node:
             node.destroy_timer(self._wake[1])
             self._wake = None
         super().remove_node(node)
 
     def can_execute(self, entity: Any) -> bool:
-        """rclpy's answer, but ``False`` for a slow entity between two slow periods."""
+        """rclpy's answer, but ``False`` for a slow entity until its period is due."""
         if isinstance(entity, self.SLOW_ENTITIES):
             if not self._slow_due:
                 return False
@@ -107,7 +112,7 @@ class LeanExecutor(SingleThreadedExecutor):
         return super().can_execute(entity)
 
     def spin_once(self, timeout_sec: float | None = None) -> None:
-        """Wait once (slow entities included when their period is due) and run one callback.
+        """Wait once (with the slow entities when their period is due) and run one callback.
 
         Parameters
         ----------
@@ -185,15 +190,15 @@ def _set_scheduler(policy: int, priority: int, this_thread_only: bool) -> None:
             pass
 
 
-def make_executor(kind: ExecutorKind = "lean", *, context: Context | None = None) -> Executor:
+def make_executor(kind: ExecutorKind = "events", *, context: Context | None = None) -> Executor:
     """Create an executor of the given kind.
 
     Parameters
     ----------
     kind
-        ``"lean"`` (:class:`LeanExecutor`, the recommended one), ``"default"``
-        (rclpy's :class:`~rclpy.executors.SingleThreadedExecutor`) or
-        ``"events"`` (``rclpy.experimental.EventsExecutor``).
+        ``"events"`` (``rclpy.experimental.EventsExecutor``), ``"lean"``
+        (:class:`LeanExecutor`) or ``"default"`` (rclpy's
+        :class:`~rclpy.executors.SingleThreadedExecutor`).
     context
         The rclpy context, or ``None`` for the default context.
 
@@ -202,12 +207,12 @@ def make_executor(kind: ExecutorKind = "lean", *, context: Context | None = None
     Executor
         A new executor with no nodes.
     """
+    if kind == "events":
+        return EventsExecutor(context=context)
     if kind == "lean":
         return LeanExecutor(context=context)
     if kind == "default":
         return SingleThreadedExecutor(context=context)
-    if kind == "events":
-        return EventsExecutor(context=context)
     raise ValueError(f"executor_kind={kind!r} is not one of {EXECUTOR_KINDS}")
 
 
@@ -224,7 +229,7 @@ def freeze_startup_heap() -> None:
 
 def spin_node(
     nodes: Node | Sequence[Node],
-    executor_kind: ExecutorKind = "lean",
+    executor_kind: ExecutorKind = "events",
     *,
     realtime_priority: int | None = None,
     stop: Event | None = None,
@@ -247,8 +252,8 @@ def spin_node(
         in real-time mode); without the privilege a warning is logged and the
         node spins under the normal scheduler.
     stop
-        Event that ends the spin; tested after every wait, which never lasts
-        longer than the LeanExecutor's slow period or ``SPIN_TIMEOUT``.
+        Event that ends the spin; tested after every wait, which never lasts longer
+        than ``SPIN_TIMEOUT`` (or the :class:`LeanExecutor`'s ``slow_period``).
     """
     node_list = [nodes] if isinstance(nodes, Node) else list(nodes)
     if realtime_priority is not None:
@@ -261,9 +266,10 @@ def spin_node(
         executor.add_node(node)
     freeze_startup_heap()
     stop = stop or Event()
-    # rclpy 7.1.5's EventsExecutor.spin() never fires timers and burns a core (measured);
-    # its spin_once() with a timeout works.
-    timeout = None if executor_kind == "lean" else SPIN_TIMEOUT
+    # rclpy 7.1's EventsExecutor.spin() never fires timers and burns a core (measured);
+    # its spin_once() with a timeout works. A timeout costs rclpy's wait-set executors a timer
+    # per wait; the LeanExecutor's own wake-up timer bounds its waits.
+    timeout = None if isinstance(executor, LeanExecutor) else SPIN_TIMEOUT
     try:
         while executor.context.ok() and not stop.is_set():
             executor.spin_once(timeout)

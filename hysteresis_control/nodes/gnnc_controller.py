@@ -21,8 +21,8 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from hysteresis_control import build
-from hysteresis_control.nodes import topics
-from hysteresis_control.nodes.qos import CLOCK_QOS, LOOP_QOS
+from hysteresis_control import topics
+from hysteresis_control.topics import CLOCK_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import CatchUp
@@ -50,11 +50,11 @@ class GNNCController(LoopNode):
         self.health = Health(self)
         self.health.figures["steps_without_adaptation"] = 0
         self.setup_checkpoint(self.controller, p["controller.kind"])
-        qos = LOOP_QOS
+        qos = LOOP_QOS.to_rclpy()
         self.pub = {name: self.create_loop_publisher(name, qos) if name == "w" else
                     self.create_publisher(Float64, name, qos) for name in OUTPUTS}
         self.listened = self.track_listeners(self.pub)
-        self._clock_sub = self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
+        self._clock_sub = self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS.to_rclpy())
         if p["reference.source"] == "topic":
             self.create_subscription(Float64, "reference_in", self._on_reference, qos, raw=True)
         # Join the loop (take y) only when the compensator and any observer hear every output.
@@ -74,8 +74,8 @@ class GNNCController(LoopNode):
 
     def _join(self) -> None:
         if self.catch_up is not None:
-            self.create_loop_subscription("stale_tick", self._on_stale_tick, LOOP_QOS)
-        self.create_loop_subscription("y", self._on_y, LOOP_QOS)
+            self.create_loop_subscription("stale_tick", self._on_stale_tick, LOOP_QOS.to_rclpy())
+        self.create_loop_subscription("y", self._on_y, LOOP_QOS.to_rclpy())
 
     def _on_stale_tick(self, data: bytes) -> None:
         self.held = True

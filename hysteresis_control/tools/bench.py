@@ -51,6 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="SCHED_FIFO priority of the node processes (0, the default: normal scheduling, "
         "which gave the better real-time figures on the 2-core VM; see README)",
     )
+    parser.add_argument("--domain-id", type=int, default=None,
+                        help="ROS_DOMAIN_ID of the ROS cases (default: one of its own, 150-229)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
@@ -114,14 +116,16 @@ def bench_ros(
     duration: float,
     executor: str | None = None,
     rt_priority: int = 0,
+    domain_id: int | None = None,
 ) -> dict[str, Any]:
-    """One loop run over DDS; the plant's final ``loop_stats`` plus per-process CPU."""
+    """One loop run over DDS, on this host only, in ROS domain ``domain_id`` (default: one of
+    its own, so a benchmark never joins or disturbs a live system); the plant's final
+    ``loop_stats`` plus per-process CPU."""
     from hysteresis_control.tools.bringup import LOOP_EXECUTABLES, node_command
 
-    # A domain of its own, on this host only: a benchmark must not join (or disturb) a live system.
     env = dict(
         os.environ,
-        ROS_DOMAIN_ID=str(150 + os.getpid() % 80),
+        ROS_DOMAIN_ID=str(150 + os.getpid() % 80 if domain_id is None else domain_id),
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
     )
     common = [
@@ -192,7 +196,8 @@ def run(args: argparse.Namespace) -> int:
         if case in cases:
             rows.append(
                 bench_ros(
-                    args.config, mode, composed, args.duration, args.executor, args.rt_priority
+                    args.config, mode, composed, args.duration, args.executor, args.rt_priority,
+                    args.domain_id,
                 )
             )
     if args.json:

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hysteresis_control.bag.msgtypes import LOOP_TOPICS
+from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.writer import write_trajectory
 
 STEPS = 2500

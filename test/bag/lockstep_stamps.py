@@ -1,6 +1,6 @@
 """The log times a lock-step bag carries, recorded or simulated (see ``msgtypes.AFTER_THE_STEP``)."""
 
-from hysteresis_control.bag.msgtypes import AFTER_THE_STEP
+from hysteresis_control.topics import AFTER_THE_STEP
 
 
 def expected_stamps(topic: str, steps: int, ts_ns: int = 1_000_000) -> list[int]:

@@ -9,7 +9,7 @@ from collections.abc import Callable
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64
 
-from hysteresis_control.nodes.qos import LOOP_QOS
+from hysteresis_control.topics import LOOP_QOS
 from loop_harness import Collector
 
 
@@ -51,7 +51,8 @@ class Probe(Collector):
         """
         pub = self._publishers.get(topic)
         if pub is None:
-            pub = self._publishers[topic] = self.node.create_publisher(Float64, topic, LOOP_QOS)
+            pub = self.node.create_publisher(Float64, topic, LOOP_QOS.to_rclpy())
+            self._publishers[topic] = pub
             assert wait_until(lambda: pub.get_subscription_count() >= 1, timeout), (
                 f"nobody subscribes {topic}"
             )

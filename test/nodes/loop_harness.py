@@ -16,7 +16,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
-from hysteresis_control.nodes.qos import LOOP_QOS
+from hysteresis_control.topics import LOOP_QOS
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "config"
@@ -57,7 +57,7 @@ class Collector:
         self.samples: dict[str, list[float]] = {n: [] for n in names}
         for name in names:
             self.node.create_subscription(
-                Float64, name, lambda m, n=name: self.samples[n].append(m.data), LOOP_QOS
+                Float64, name, lambda m, n=name: self.samples[n].append(m.data), LOOP_QOS.to_rclpy()
             )
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)

@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from bag_ros_helpers import ros_env
-from hysteresis_control.nodes.qos import (
+from hysteresis_control.nodes.dds_profiles import (
     LOOP_HEARTBEAT_MS,
     REPLAY_HEARTBEAT_MS,
     heartbeat_environment,

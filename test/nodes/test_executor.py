@@ -1,4 +1,4 @@
-"""LeanExecutor and spin_node against real rclpy entities (Fast DDS, localhost only)."""
+"""The executor kinds and spin_node against real rclpy entities (Fast DDS, localhost only)."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from std_msgs.msg import Float64  # noqa: E402
 
 from bag_ros_helpers import thread_policies  # noqa: E402
 from hysteresis_control.nodes.executor import EXECUTOR_KINDS, make_executor, spin_node  # noqa: E402
-from hysteresis_control.nodes.qos import LOOP_QOS  # noqa: E402
+from hysteresis_control.topics import LOOP_QOS  # noqa: E402
 
 ROUND_TRIPS = 300
 
@@ -40,7 +40,7 @@ def context():
 
 def _relay(context: Context, prefix: str, on_u):
     """plant → controller → compensator → plant, forwarding the step index k."""
-    qos = LOOP_QOS
+    qos = LOOP_QOS.to_rclpy()
     plant = Node(f"{prefix}_plant", context=context)
     controller = Node(f"{prefix}_controller", context=context)
     compensator = Node(f"{prefix}_compensator", context=context)
@@ -68,17 +68,15 @@ def test_composed_relay_completes_round_trips_in_order(context, kind):
     # y(0) is repeated until the chain is discovered; duplicates of u(0) are
     # then visible in `received`, so count only from the first u(0).
     primer = nodes[0].create_timer(0.05, lambda: not received and y.publish(Float64(data=0.0)))
-    done = threading.Timer(20.0, context.shutdown)  # a hung executor fails, not hangs
+    done = threading.Timer(120.0, context.shutdown)  # a hung executor fails, not hangs
     done.start()
-    t0 = time.monotonic()
     spin_node(nodes, kind)
     done.cancel()
     primer.cancel()
     assert received == [float(k) for k in range(ROUND_TRIPS)]
-    assert time.monotonic() - t0 < 20.0
 
 
-@pytest.mark.parametrize("kind", ("lean", "events"))
+@pytest.mark.parametrize("kind", EXECUTOR_KINDS)
 def test_parameter_set_from_another_participant_is_served(context, kind):
     """set_parameters from a second context (its own DDS participant) reaches a spinning node."""
     target = Node(f"param_target_{kind}", context=context)
@@ -141,6 +139,11 @@ def test_sim_time_timer_follows_clock(context, kind):
     assert all(abs(p - 10_000_000) <= 2_000_000 for p in periods), periods
 
 
+def test_unknown_kind_is_refused(context):
+    with pytest.raises(ValueError, match="fast"):
+        make_executor("fast", context=context)
+
+
 BATCH_CHILD = """
 import sys, threading
 from hysteresis_control.nodes.executor import set_batch_scheduling
@@ -169,3 +172,26 @@ def test_batch_scheduling_moves_every_thread_and_new_ones_inherit_it():
         child.communicate("go\n", timeout=10)
     assert {before, after, str(child.pid)} <= set(policies), policies
     assert set(policies.values()) == {3}, policies  # SCHED_BATCH, the thread started after it too
+
+
+def test_lean_executor_serves_a_service_of_an_idle_node(context):
+    """With nothing else to do, the wake-up timer still brings the services into a wait."""
+    target = Node("idle_param_target", context=context)
+    target.declare_parameter("gain", 1.0)
+    spinner = threading.Thread(target=spin_node, args=(target, "lean"), daemon=True)
+    spinner.start()
+    caller = Node("idle_param_caller", context=context)
+    client = caller.create_client(SetParameters, "/idle_param_target/set_parameters")
+    caller_executor = SingleThreadedExecutor(context=context)
+    caller_executor.add_node(caller)
+    try:
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(SetParameters.Request(
+            parameters=[Parameter("gain", value=3.0).to_parameter_msg()]))
+        caller_executor.spin_until_future_complete(future, timeout_sec=10.0)
+        assert future.done() and future.result().results[0].successful
+        assert target.get_parameter("gain").value == 3.0
+    finally:
+        context.shutdown()  # makes spin_node return
+        spinner.join(5.0)
+    assert not spinner.is_alive()

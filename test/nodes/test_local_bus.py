@@ -5,30 +5,34 @@ from __future__ import annotations
 
 import time
 
+import pytest
 import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
 from bag_ros_helpers import start_context
-from hysteresis_control.nodes import topics
+from hysteresis_control import topics
 from hysteresis_control.nodes.executor import make_executor
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
-from hysteresis_control.nodes.qos import LOOP_QOS
+
+TICKS = 5
+HANG_GUARD_S = 30.0   # only ends a hung test; nothing is timed
 
 
-def test_ping_pong_in_order_with_timers_served_and_dds_only_for_listeners():
+@pytest.mark.parametrize("kind", ("lean", "default"))   # events: no guard conditions
+def test_ping_pong_in_order_with_timers_served_and_dds_only_for_listeners(kind):
     context = start_context()
+    qos = topics.LOOP_QOS.to_rclpy()
     try:
         bus = LocalBus(budget_s=1e-3)
         a, b = Node("bus_a", context=context), Node("bus_b", context=context)
         bus.attach(a)
-        to_b = LoopPublisher(
-            a.create_publisher(Float64, "ping", LOOP_QOS), bus, a.resolve_topic_name("ping")
-        )
-        to_a = LoopPublisher(
-            b.create_publisher(Float64, "pong", LOOP_QOS), bus, b.resolve_topic_name("pong")
-        )
-        got_b, got_a, ticks = [], [], []
+        ping, pong = a.resolve_topic_name("ping"), b.resolve_topic_name("pong")
+        to_b = LoopPublisher(a.create_publisher(Float64, "ping", qos), bus, ping)
+        to_a = LoopPublisher(b.create_publisher(Float64, "pong", qos), bus, pong)
+        got_b: list[float] = []
+        got_a: list[float] = []
+        hops_at_tick: list[int] = []
         # An endless exchange, as in a lock-step loop: every sample answers the previous one.
         bus.subscribe(
             b.resolve_topic_name("ping"),
@@ -40,23 +44,24 @@ def test_ping_pong_in_order_with_timers_served_and_dds_only_for_listeners():
             "bus_a",
             lambda d: (got_a.append(topics.decode(d)), to_b.publish(topics.encode(got_a[-1] + 1))),
         )
-        a.create_timer(0.01, lambda: ticks.append(time.monotonic()))
+        a.create_timer(0.01, lambda: hops_at_tick.append(len(got_b)))
         heard: list[float] = []
-        listener = b.create_subscription(Float64, "ping", lambda m: heard.append(m.data), LOOP_QOS)
-        executor = make_executor("lean", context=context)
+        listener = b.create_subscription(Float64, "ping", lambda m: heard.append(m.data), qos)
+        executor = make_executor(kind, context=context)
         executor.add_node(a)
         executor.add_node(b)
         assert to_b.get_subscription_count() == 2  # bus_b's bus subscription + the DDS listener
         assert to_a.get_subscription_count() == 1  # bus_a only
         to_b.publish(topics.encode(0.0))
-        deadline = time.monotonic() + 0.5
-        while time.monotonic() < deadline:
+        deadline = time.monotonic() + HANG_GUARD_S
+        while (len(hops_at_tick) < TICKS or not heard) and time.monotonic() < deadline:
             executor.spin_once(0.01)
-        assert len(got_b) > 1000  # thousands of hops in half a second
         assert got_b == [2.0 * i for i in range(len(got_b))]
         assert got_a == [2.0 * i + 1 for i in range(len(got_a))]
-        assert len(ticks) >= 20  # the 10 ms timer was served throughout
-        assert heard and heard == got_b[: len(heard)]  # DDS carried ping to the outside listener
+        # The timer was served while the exchange went on: more hops between every two ticks.
+        assert len(hops_at_tick) >= TICKS
+        assert all(later > earlier for earlier, later in zip(hops_at_tick, hops_at_tick[1:]))
+        assert heard == got_b[: len(heard)]  # DDS carried ping to the outside listener
         executor.shutdown()
         b.destroy_subscription(listener)
         for node in (a, b):

@@ -13,8 +13,8 @@ import pytest
 from std_msgs.msg import String
 
 from fault_harness import wait_until
-from hysteresis_control.nodes.qos import LATCHED_QOS
 from hysteresis_control.nodes.shutdown import stop_on_signals
+from hysteresis_control.topics import LATCHED_QOS
 from loop_harness import CONFIG, Collector, start, stop
 
 
@@ -37,7 +37,7 @@ def test_sigint_mid_run_ends_cleanly_with_the_final_report_delivered():
     collector = Collector(["y"], namespace=ns)
     reports = []
     collector.node.create_subscription(
-        String, "loop_stats", lambda m: reports.append(json.loads(m.data)), LATCHED_QOS
+        String, "loop_stats", lambda m: reports.append(json.loads(m.data)), LATCHED_QOS.to_rclpy()
     )
     common = (
         "--params-file",
