@@ -152,7 +152,9 @@ class CatchUp:
     when it follows a gap of at least ``stall_gap`` (then the node cannot tell the backlog's
     oldest sample from a fresh one of a producer that stalled itself), or when it arrives
     within half a period of the previous one while the backlog the gap can have left
-    (gap / ts samples) is not used up. The first sample to arrive at the loop's pace is
+    (gap / ts samples) is not used up, or while it is one of more than stall_gap / ts samples
+    in a row each so close to the previous: a node persistently slower than the loop builds
+    a backlog without any long gap. The first sample to arrive at the loop's pace is
     answered again.
 
     Attributes
@@ -172,18 +174,21 @@ class CatchUp:
         self.last_gap = 0.0
         self._last: float | None = None
         self._backlog = 0   # samples the latest stall may still have queued
+        self._close = 0     # samples in a row within half a period of the previous one
 
     def answer(self, now: float) -> bool:
         """A sample arrived at ``now`` (s, monotonic): True to answer it, False to pass it over."""
-        gap = self.last_gap = 0.0 if self._last is None else now - self._last
+        gap = self.last_gap = self.ts if self._last is None else now - self._last
         self._last = now
-        behind = False
+        close = gap < 0.5 * self.ts
+        self._close = self._close + 1 if close else 0
+        behind = close and self._close * self.ts > self.stall_gap
         if gap >= self.stall_gap:
             self.stalls += 1
             self._backlog = int(gap / self.ts)
             behind = True
         elif self._backlog:
             self._backlog -= 1
-            behind = gap < 0.5 * self.ts
+            behind = behind or close
         self.passed += behind
         return not behind

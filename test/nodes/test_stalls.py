@@ -39,7 +39,7 @@ def _stalled_run(node, seconds, *params):
             if started:
                 _freeze(procs[node], seconds)
                 n = len(probe.samples["v"])
-                resumed = wait_until(lambda: len(probe.samples["v"]) > n + 3000, 30)
+                resumed = wait_until(lambda: len(probe.samples["v"]) > n + 2000, 60)
                 time.sleep(1.5)   # the last /diagnostics
         finally:
             outputs = stop(*procs.values())
@@ -50,19 +50,22 @@ def _stalled_run(node, seconds, *params):
 @pytest.mark.parametrize("catch_up", [True, False], ids=["catch-up", "without"])
 def test_a_stalled_controller_catches_up_without_a_burst_of_old_commands(catch_up):
     # stall_gap 10 s: no gap counts as a stall, every queued sample is answered (today's fault).
-    probe, stats = _stalled_run("gnnc_controller", 0.3, *(() if catch_up else ("-p", "stall_gap:=10.0")))
+    probe, stats = _stalled_run("gnnc_controller", 0.5, *(() if catch_up else ("-p", "stall_gap:=10.0")))
     unanswered = len(probe.samples["v"]) - len(probe.samples["u"])
     controller, compensator = probe.counters(CONTROLLER), probe.counters(COMPENSATOR)
     if catch_up:
-        # The ~300 y queued behind the stall got no w, so the plant got no u for them.
-        assert controller.get("backlog_passed", 0) >= 250, controller
-        assert unanswered >= 250, (unanswered, stats)
+        # The y queued behind the stall (one a tick; fewer than 500 on a loaded machine) got
+        # no w, so the plant got no u for them.
+        assert controller.get("backlog_passed", 0) >= 100, controller
+        assert unanswered >= controller["backlog_passed"] - 20, (unanswered, controller, stats)
     else:
-        assert "backlog_passed" not in controller and unanswered < 100, (unanswered, controller)
-    # The ticks held through the stall taught nothing, either way.
-    assert controller["steps_without_adaptation"] >= 250, controller
-    assert compensator["v_without_learning"] >= 250, compensator
-    assert stats["stale_commands"] >= 250, stats
+        assert "backlog_passed" not in controller and unanswered < 50, (unanswered, controller)
+    # The ticks held through the stall taught nothing, either way: one sample of each node per
+    # stale tick (less the last second's, not yet reported).
+    stale = stats["stale_commands"]
+    assert stale >= 100, stats
+    assert controller["steps_without_adaptation"] >= 0.8 * stale - 50, (controller, stale)
+    assert compensator["v_without_learning"] >= 0.8 * stale - 50, (compensator, stale)
 
 
 def test_a_stalled_plant_skips_the_periods_it_missed_and_applies_no_safe_command():

@@ -79,3 +79,14 @@ def test_after_a_stall_of_the_producer_one_sample_is_passed_over():
     arrivals = [k * 1e-3 for k in range(10)] + [0.309 + k * 1e-3 for k in range(50)]
     answered, catch_up = _answers(arrivals)
     assert answered.count(False) == 1 and not answered[10] and catch_up.stalls == 1
+
+
+def test_a_node_persistently_slower_than_the_loop_passes_over_what_piled_up():
+    # No long gap: the node takes 1.3 ms per sample for 0.2 s, so its queue grows; it then
+    # takes what piled up back to back (20 µs apart).
+    arrivals = [k * 1.3e-3 for k in range(150)]
+    arrivals += [arrivals[-1] + (j + 1) * 2e-5 for j in range(60)]
+    arrivals += [arrivals[-1] + (j + 1) * 1e-3 for j in range(10)]
+    answered, catch_up = _answers(arrivals)
+    assert all(answered[:170]) and not any(answered[170:210]) and all(answered[210:])
+    assert catch_up.stalls == 0 and catch_up.passed == 40
