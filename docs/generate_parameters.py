@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hysteresis_control.tools.params_cmd import markdown_table
+from hysteresis_control.nodes.parameter_tables import markdown_table
 
 PATH = Path(__file__).with_name("parameters.md")
 

@@ -22,8 +22,8 @@ from hysteresis_control.launch_description import (
     ROS_BUILTIN_PARAMETERS,
     loop_description,
 )
+from hysteresis_control.nodes.parameter_tables import parameter_tables
 from hysteresis_control.params import node_parameters
-from hysteresis_control.tools.params_cmd import parameter_tables
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = ROOT / "launch" / "loop.launch.py"

@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from hysteresis_control.nodes.parameter_tables import markdown_table
 from hysteresis_control.params import (
     NODE_PARAMETERS,
     ParameterError,
@@ -12,7 +13,6 @@ from hysteresis_control.params import (
     spec_for,
     validate,
 )
-from hysteresis_control.tools.params_cmd import markdown_table
 
 
 def write(tmp_path, text):

@@ -305,6 +305,7 @@ class DiagonalRecurrentNet:
         }
 
     def load_state_dict(self, state: dict) -> None:
+        """Restore :meth:`state_dict`; ValueError on wrong shapes or non-finite weights."""
         wi = np.array(state["W_I"], dtype=float)
         wo = np.array(state["W_o"], dtype=float)
         if wi.shape != (self.n_inputs, self.n_hidden) or wo.shape != (self.n_hidden,):
@@ -314,7 +315,6 @@ class DiagonalRecurrentNet:
             )
         if not (np.all(np.isfinite(wi)) and np.all(np.isfinite(wo))):
             raise ValueError("state holds non-finite weights")
-        """Restore :meth:`state_dict`; ValueError on wrong shapes or non-finite weights."""
         x = np.array(state.get("X", np.full(self.n_hidden, 1.5)), dtype=float)
         q = np.array(state.get("Q", np.zeros((self.n_inputs, self.n_hidden))), dtype=float)
         if x.shape != (self.n_hidden,) or q.shape != (self.n_inputs, self.n_hidden):

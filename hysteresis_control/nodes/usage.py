@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from hysteresis_control.tools.params_cmd import markdown_table
+from hysteresis_control.nodes.parameter_tables import markdown_table
 
 __all__ = ["help_requested", "help_text"]
 
@@ -37,7 +37,7 @@ def help_text(doc: str, nodes: Sequence[str] = ()) -> str:
         What the executable does (its module docstring).
     nodes
         Node names whose parameter tables apply
-        (:func:`~hysteresis_control.tools.params_cmd.parameter_tables`).
+        (:func:`~hysteresis_control.nodes.parameter_tables.parameter_tables`).
     """
     parts = [
         f"usage: ros2 run hysteresis_control {Path(sys.argv[0]).stem} {ROS_ARGUMENTS}",

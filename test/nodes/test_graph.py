@@ -8,19 +8,8 @@ from rclpy.parameter import Parameter
 
 from hysteresis_control import build
 from hysteresis_control.params import node_parameters
+from hysteresis_control.topics import LOOP_TOPICS as TOPICS
 from loop_harness import CONFIG, collector, start, stop
-
-TOPICS = (
-    "reference",
-    "y",
-    "w",
-    "u",
-    "v",
-    "tracking_error",
-    "compensation_error",
-    "sliding_surface",
-    "modulation",
-)
 
 
 def test_namespaced_and_remapped_loop_runs():
