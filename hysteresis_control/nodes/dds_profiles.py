@@ -20,22 +20,14 @@ import tempfile
 __all__ = ["LOOP_HEARTBEAT_MS", "REPLAY_HEARTBEAT_MS", "SLOW_ACKNACK_PROFILE",
            "heartbeat_environment", "heartbeat_profile", "slow_acknack_environment"]
 
-# A writer learns what a reliable reader holds from the reader's ACKNACK, which answers the
-# writer's heartbeat (every 3 s by default). Until then every sample sent stays in the
-# writer's history, and an ACKNACK releases them in one batch, under the writer's lock:
-# with a 10 000-deep history a replay's publishes stalled for milliseconds (p99 lateness
-# 7.5-20 ms at ×1 with a recorder subscribed); a 10 ms heartbeat keeps that batch small
-# (p99 0.43-0.83 ms, every sample delivered; benchmarks/bench_bag.py), and the player keeps
-# it (REPLAY_HEARTBEAT_MS): at 50 ms it replayed as fast as possible at 74 700 messages/s
-# against 97 800. The loop's writers do the same in real time: with ~10 writers the releases
-# stalled a tick every few hundred ms; with a 10 ms heartbeat, stale ticks fell from a
-# median 0.84 % to 0.36 % and jitter p99 from 158 to 113 µs in 6 interleaved 10-s pairs.
-# 50 ms (LOOP_HEARTBEAT_MS) keeps that: in 3 interleaved 20-s pairs stale 0.26/0.64/0.31 %
-# against 0.32/0.36/0.41 %, jitter p99 84/179/100 against 109/102/110 µs, CPU 65-74 %
-# against 72-78 %; every heartbeat is a message that wakes each reader, so a recorder beside
-# the loop woke ~550 times a second less (11.6-13.3 % of a core against 13.1-13.4 %). In
-# lock-step extra heartbeats cost more than they save (median 2.17× against 2.44× real
-# time at 10 ms), so only real-time nodes set one (nodes.base).
+# A writer frees the samples a reliable reader has acknowledged only when the reader's
+# ACKNACK answers the writer's heartbeat (every 3 s by default), all at once and under the
+# writer's lock: with 10 000-deep histories such a release stalls publishing for milliseconds
+# (a replay's p99 lateness, a real-time tick). A short heartbeat keeps the batches small. Each
+# heartbeat also wakes every reader, so the loop's real-time writers use the longest period
+# that keeps the gain, and in lock-step extra heartbeats cost more than they save: only
+# real-time nodes set one (nodes.base). Figures: docs/benchmarks.md and
+# benchmarks/bench_bag.py.
 LOOP_HEARTBEAT_MS = 50
 REPLAY_HEARTBEAT_MS = 10
 
@@ -71,10 +63,9 @@ def _profile_file(name: str, text: str) -> str:
 
 
 # A recorder's readers answer every heartbeat after heartbeatResponseDelay (5 ms by default),
-# so at the loop writers' 10 ms heartbeat a recorder of 10 topics sent ~1000 ACKNACKs a second:
-# its Fast DDS event thread took 2.4-2.7 % of a core beside a real-time loop. Waiting 50 ms
-# answers ~5 heartbeats with one (0.75-0.83 %), and a writer still frees its acknowledged
-# samples in batches of ~50 rather than thousands.
+# so a recorder of 10 topics beside the loop's writers sent about a thousand ACKNACKs a second.
+# Waiting 50 ms answers several heartbeats with one, and a writer still frees its acknowledged
+# samples in small batches.
 SLOW_ACKNACK_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <data_reader profile_name="hysteresis_control_slow_acknack" is_default_profile="true">
