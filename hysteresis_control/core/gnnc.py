@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Sequence
+from collections.abc import Sequence
 
 import numba
 import numpy as np
@@ -34,7 +34,8 @@ _G_COUNTS, _G_LOWS, _G_DELTA, _G_A, _G_RADIUS, _G_CMAX, _G_SIZE = 0, 3, 6, 9, 10
 
 @numba.njit(cache=True, nogil=True)
 def _evaluate_and_adapt(weights, geo, x0, x1, x2, scale):
-    """u_ad = Σ ĉ_i g(x − ξ_i) over the nodes within l mesh steps (∞-norm) of x, then ĉ_i += scale·g_i.
+    """u_ad = Σ ĉ_i g(x − ξ_i) over the nodes within l mesh steps (∞-norm) of x, then
+    ĉ_i += scale·g_i.
 
     The Gaussian (6.23) is separable, exp(−a d²) = Π_j exp(−a (x_j − ξ_j)²), so the
     per-axis factors are computed once (2l exponentials per axis) and the box of
@@ -164,7 +165,8 @@ class GaussianLattice:
 
     def nodes(self) -> np.ndarray:
         """All centres ξ_i, shape (N, n), in the order of :attr:`weights` (C order)."""
-        axes = [self._lows[j] + self.delta * np.arange(self.shape[j]) for j in range(self.dimension)]
+        axes = [self._lows[j] + self.delta * np.arange(self.shape[j])
+                for j in range(self.dimension)]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dimension)
 
     def gaussian(self, x: np.ndarray) -> np.ndarray:
@@ -390,7 +392,8 @@ class GaussianNetworkController:
         w_inv = [(1.0 + self.psi) / (mi * self.lattice.delta) if mi > 0 else math.inf
                  for mi in self.lattice.region_nodes]
         pad = [0.0] * (3 - n)
-        self._p = np.array([n, self.ts, float(k_d), float(k_a), float(k_sl), float(phi), float(gamma),
+        self._p = np.array([n, self.ts, float(k_d), float(k_a), float(k_sl), float(phi),
+                            float(gamma),
                             self.psi, self.h_min, self.h_max] + Lambda + pad + w_inv + pad)
         assert self._p.size == _P_SIZE
         self._st = np.zeros(_S_SIZE)
@@ -447,7 +450,8 @@ class GaussianNetworkController:
         return {"c_hat": self.lattice.weights.copy(), "h_hat": np.array(self.h_hat)}
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        """Restore ĉ and ĥ from :meth:`state_dict`; wrong keys, shapes or values raise ValueError."""
+        """Restore ĉ and ĥ from :meth:`state_dict`; wrong keys, shapes or values raise
+        ValueError."""
         missing = {"c_hat", "h_hat"} - set(state)
         if missing:
             raise ValueError(f"state dict lacks {sorted(missing)}")

@@ -29,13 +29,14 @@ Three guards around the controller of chapter 6 (any controller with
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 
 __all__ = ["Envelope", "reference_envelope", "region_violations", "region_for",
-           "envelope_window", "default_tracking_bound", "SafeState", "SupervisedController", "ENVELOPE_HORIZON",
+           "envelope_window", "default_tracking_bound", "SafeState", "SupervisedController",
+           "ENVELOPE_HORIZON",
            "TRACKING_BOUND_SHARE"]
 
 #: Seconds of an acyclic reference that :func:`reference_envelope` looks at when the caller
@@ -90,7 +91,8 @@ def reference_envelope(reference, order: int, ts: float, start: float, stop: flo
     return Envelope(tuple(peaks), float(np.min(x)), float(np.max(x)))
 
 
-def envelope_window(reference, lead_in: float = 0.0, run_duration: float = 0.0) -> tuple[float, float]:
+def envelope_window(reference, lead_in: float = 0.0,
+                    run_duration: float = 0.0) -> tuple[float, float]:
     """Where :func:`reference_envelope` looks: after ``lead_in`` (a fade-in: the start-up
     transient of the excluded first period, whose quintic blend asks for up to 2.4× the
     sine's x_d''), one period of a cyclic reference, else to the end of the run
@@ -101,19 +103,22 @@ def envelope_window(reference, lead_in: float = 0.0, run_duration: float = 0.0) 
     return lead_in, max(lead_in, run_duration if run_duration > 0.0 else ENVELOPE_HORIZON)
 
 
-def region_violations(envelope: Envelope, half_widths: Sequence[float]) -> list[tuple[int, float, float]]:
-    """The state components whose peak leaves A_d: (j, max |x_d^(j)|, half-width of A_d on axis j)."""
+def region_violations(envelope: Envelope,
+                      half_widths: Sequence[float]) -> list[tuple[int, float, float]]:
+    """The state components whose peak leaves A_d: (j, max |x_d^(j)|, A_d's half-width)."""
     return [(j, envelope.peaks[j], limit) for j, limit in enumerate(half_widths)
             if envelope.peaks[j] > limit]
 
 
-def region_for(envelope: Envelope, region_nodes: Sequence[int], delta: float, psi: float) -> tuple[int, ...]:
+def region_for(envelope: Envelope, region_nodes: Sequence[int], delta: float,
+               psi: float) -> tuple[int, ...]:
     r"""Half-widths m_j (mesh steps) whose A_d holds the reference, with :data:`REGION_MARGIN`
     on the axes it left.
 
     A_d's half-width on axis j is :math:`m_j\Delta/(1+\Psi)` (see
     :class:`~hysteresis_control.core.gnnc.GaussianNetworkController`), so an axis the
-    reference leaves needs :math:`m_j = \lceil (1+\Psi)(1+\text{margin})\max|x_d^{(j)}|/\Delta\rceil`;
+    reference leaves needs
+    :math:`m_j = \lceil (1+\Psi)(1+\text{margin})\max|x_d^{(j)}|/\Delta\rceil`;
     the others keep their m_j.
     """
     sized = list(int(m) for m in region_nodes)

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -81,7 +81,8 @@ class Trajectory(Mapping):
 
 
 class DivergenceError(RuntimeError):
-    """The loop left its bound; ``step`` is the k at which y(k+1) did, ``trajectory`` the steps before."""
+    """The loop left its bound; ``step`` is the k at which y(k+1) did, ``trajectory`` the steps
+    before."""
 
     def __init__(self, step: int, value: float, bound: float, trajectory: Trajectory) -> None:
         super().__init__(f"closed loop diverged at step {step} (t = {step * trajectory.ts:.6g} s): "
@@ -215,8 +216,8 @@ class ClosedLoop:
             self.k = k0 + k + 1
             self.saturation = saturation
             n = k + 1
-            partial = self._trajectory(t[:n], x_d[:n], *(r[:n] for r in (y_rec, w_rec, u_rec, v_rec, s_rec,
-                                                                          m_rec, sat_rec)))
+            recorded = (y_rec, w_rec, u_rec, v_rec, s_rec, m_rec, sat_rec)
+            partial = self._trajectory(t[:n], x_d[:n], *(r[:n] for r in recorded))
             raise DivergenceError(k0 + k, stop.value, bound, partial) from None
         self.k = k0 + steps
         self.saturation = saturation
@@ -227,7 +228,8 @@ class ClosedLoop:
     def _trajectory(self, t, x_d, *recorded) -> Trajectory:
         y, w, u, v, s, m, saturation = (np.array(r, dtype=float) for r in recorded)
         record = self.supervisor.safe_state
-        safe = np.zeros(len(t)) if record is None else (t >= record.time - 0.5 * self.ts).astype(float)
+        k = np.rint(t / self.ts)
+        safe = np.zeros(len(t)) if record is None else (k >= record.step).astype(float)
         return Trajectory({"t": t, "reference": x_d, "y": y, "w": w, "u": u, "v": v,
                            "tracking_error": y - x_d, "compensation_error": w - v,
                            "sliding_surface": s, "modulation": m, "saturation": saturation,

@@ -2,10 +2,11 @@
 
 When the wrapped compensator reports ``diverged`` (its residual or weights ran away,
 see :class:`~hysteresis_control.core.compensator.DRNNCompensator`), the loop falls
-back to pass-through (u = w, clipped to the learner's ``command_limit``: the controller's sliding term alone fights the
-hysteresis, as in Fig. 2.2), the learner is reset to its initial weights, and after
-``holdoff_steps`` it takes over again and relearns. The simulator and the node use
-this same object, so a lock-step run and a simulation fall back at the same step.
+back to pass-through (u = w, clipped to the learner's ``command_limit``: the controller's
+sliding term alone fights the hysteresis, as in Fig. 2.2), the learner is reset to its
+initial weights, and after ``holdoff_steps`` it takes over again and relearns. The simulator
+and the node use this same object, so a lock-step run and a simulation fall back at the same
+step.
 
 The loop's safe state (:mod:`hysteresis_control.core.safety`: the tracking error left its
 bound) is the same pass-through, latched: :meth:`SupervisedCompensator.enter_safe_state`,

@@ -71,6 +71,10 @@ class ActuatorPlant(LoopNode):
         # In lock-step every command is applied as sent; u_applied would only cost a publish.
         self.pub_applied = None if self.lockstep else self.create_loop_publisher("u_applied", LOOP_QOS.to_rclpy())
         self.pub_stale = None if self.lockstep else self.create_loop_publisher("stale_tick", LOOP_QOS.to_rclpy())
+        # Before y(k+1), on each step at which a limit of the actuator acted (anti-windup).
+        self.pub_saturation = self.create_loop_publisher(topics.SATURATION_TOPIC,
+                                                         LOOP_QOS.to_rclpy())
+        self.saturated = 0
         self.create_loop_subscription("u", self._on_u, LOOP_QOS.to_rclpy())
         self._clock_msg = Clock()
         # Start once the controller and the compensator (and any observer) are matched, so
@@ -197,6 +201,12 @@ class ActuatorPlant(LoopNode):
         round trip's critical path), then v(k), which the compensator pairs by count."""
         self.fresh = False
         v = self.actuator.step(self.command)
+        saturation = self.actuator.saturation
+        if saturation:
+            self.saturated += 1
+            self.pub_saturation.publish(topics.encode(saturation))
+            self.health.count("saturated", f"{self.actuator.saturated.name.lower()} limit at "
+                                           f"step {self.k} (the loop's adaptation pauses)")
         self.plant.step(v)
         self.k += 1
         done = self.steps is not None and self.k >= self.steps
@@ -223,7 +233,9 @@ class ActuatorPlant(LoopNode):
 
     def stats(self, final: bool = True) -> dict[str, Any]:
         return {"final": final, "steps": self.k, "planned_steps": self.steps, "mode": self.values["mode"],
-                "rejected_commands": self.rejected, **self.timing.summary(time.perf_counter())}
+                "rejected_commands": self.rejected, "saturated_steps": self.saturated,
+                "saturated_share": self.saturated / self.k if self.k else 0.0,
+                **self.timing.summary(time.perf_counter())}
 
     def _report_progress(self) -> None:
         if not self.finished:

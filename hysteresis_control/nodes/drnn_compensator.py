@@ -13,7 +13,9 @@ came before it) is recorded without learning, and a backlog of w queued behind a
 of this node is passed over without a command (:class:`~hysteresis_control.nodes.timing.CatchUp`).
 If the network runs away it falls
 back to pass-through (see :mod:`hysteresis_control.core.supervisor`) and reports it
-on ``/diagnostics``.
+on ``/diagnostics``. A v of a step at which a limit of the actuator acted (``saturation``
+came before it) is recorded with ``adapt=False`` (anti-windup), and ``safe_state`` from the
+controller puts the compensator in pass-through until restart (WARN on ``/diagnostics``).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from std_msgs.msg import Float64
 
 from hysteresis_control import build
 from hysteresis_control import topics
-from hysteresis_control.topics import LOOP_QOS
+from hysteresis_control.topics import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import CatchUp
@@ -52,6 +54,7 @@ class DRNNCompensatorNode(LoopNode):
         self.v_last = 0.0
         self.fallbacks_seen = 0
         self.held = False   # the next v is from a tick that applied no fresh command
+        self.saturated = False   # the next v is from a step at an actuator limit
         self.catch_up = None if self.lockstep else CatchUp(p["ts"], p["stall_gap"])
         self.in_fallback = False
         self.health = Health(self)
@@ -65,12 +68,15 @@ class DRNNCompensatorNode(LoopNode):
         n = p["observers"]
         self.u_applied: float | None = None
         self.join_when_matched([(self.pub_u, n + 1, p["peers.plant"]), (self.pub_e, n, None)], self._join)
+        self.create_subscription(Float64, topics.SAFE_STATE_TOPIC, self._on_safe_state,
+                                 LATCHED_QOS.to_rclpy())
 
     def _join(self) -> None:
         qos = LOOP_QOS.to_rclpy()
         if not self.lockstep:
             self.create_loop_subscription("stale_tick", self._on_stale_tick, qos)
             self.create_loop_subscription("u_applied", self._on_u_applied, qos)
+        self.create_loop_subscription(topics.SATURATION_TOPIC, self._on_saturation, qos)
         self.create_loop_subscription("w", self._on_w, qos)
         self.create_loop_subscription("v", self._on_v, qos)
 
@@ -87,6 +93,16 @@ class DRNNCompensatorNode(LoopNode):
 
     def _on_stale_tick(self, data: bytes) -> None:
         self.held = True
+
+    def _on_saturation(self, data: bytes) -> None:
+        self.saturated = True
+
+    def _on_safe_state(self, msg: Float64) -> None:
+        enter = getattr(self.compensator, "enter_safe_state", None)
+        if msg.data and enter is not None:
+            enter()
+            self.health.set_state(Health.WARN, "safe state (gnnc_controller): pass-through "
+                                               "(u = gain·w) until restart")
 
     def _on_u_applied(self, data: bytes) -> None:
         u = topics.decode(data)
@@ -106,8 +122,11 @@ class DRNNCompensatorNode(LoopNode):
         self.v_last = v
         if self.held:
             self.health.figures["v_without_learning"] += 1
-        self.compensator.learn(v, self.u_applied)   # TODO(stale): adapt=not self.held once DRNN has it
-        self.held = False
+        # At an actuator limit v says nothing about the inverse (anti-windup).
+        adapt = not self.saturated
+        # TODO(stale): and not self.held once DRNN has it
+        self.compensator.learn(v, self.u_applied, adapt=adapt)
+        self.held = self.saturated = False
         self.learned += 1
         if self.listened["compensation_error"]:
             self.pub_e.publish(topics.encode(self.w_last - v))

@@ -9,6 +9,14 @@ from a tick that applied no fresh command (``stale_tick`` came before it) is ste
 without adaptation, and a backlog of y queued behind a stall of this node is stepped
 without adaptation and answered with no output
 (:class:`~hysteresis_control.nodes.timing.CatchUp`).
+
+Safety (:mod:`hysteresis_control.core.safety`, the simulator's code): at start the
+reference's envelope is checked against the lattice (``safety.envelope``: the lattice is
+sized to it and the log says so, or the node refuses to start naming the parameters; a live
+reference change beyond it is refused). A ``saturation`` report of the plant (before y(k+1))
+pauses adaptation and holds w at step k+1. A tracking error beyond ``safety.tracking_bound``
+latches the safe state: adaptation frozen, ``safe_state`` (latched) published for the
+compensator, ERROR on ``/diagnostics`` with the record.
 """
 
 from __future__ import annotations
@@ -20,12 +28,18 @@ from typing import Any
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from hysteresis_control import build
-from hysteresis_control import topics
-from hysteresis_control.topics import CLOCK_QOS, LOOP_QOS
+from hysteresis_control import build, topics
+from hysteresis_control.core.safety import SafeState, SupervisedController
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import CatchUp
+from hysteresis_control.topics import (
+    CLOCK_QOS,
+    LATCHED_QOS,
+    LOOP_QOS,
+    SAFE_STATE_TOPIC,
+    SATURATION_TOPIC,
+)
 
 __all__ = ["GNNCController", "main"]
 
@@ -37,10 +51,16 @@ class GNNCController(LoopNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(self.NAME, **kwargs)
-        p = self.values
+        p, tracking_bound, note = build.fit_reference(self.values)
+        if note:
+            self.get_logger().warn(note)
+        self.region_nodes = p["gnnc.region_nodes"]   # as sized: what a live change must fit
         self.ts = p["ts"]
         self.controller = build.build_controller(p)
         build.build_controller(p).step(0.0, 0.0)  # compile / load the kernels now, not at step 0
+        self.supervisor = SupervisedController(self.controller, tracking_bound, self.ts,
+                                               on_safe_state=self._on_safe_state)
+        self.saturation = 0.0   # the plant's report for the step whose y comes next
         self.reference = build.build_reference(p)
         self.k: int | None = None
         self.clock_k = 0
@@ -54,7 +74,10 @@ class GNNCController(LoopNode):
         self.pub = {name: self.create_loop_publisher(name, qos) if name == "w" else
                     self.create_publisher(Float64, name, qos) for name in OUTPUTS}
         self.listened = self.track_listeners(self.pub)
-        self._clock_sub = self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS.to_rclpy())
+        self.pub_safe_state = self.create_publisher(Float64, SAFE_STATE_TOPIC,
+                                                    LATCHED_QOS.to_rclpy())
+        self._clock_sub = self.create_subscription(Clock, "/clock", self._on_clock,
+                                                   CLOCK_QOS.to_rclpy())
         if p["reference.source"] == "topic":
             self.create_subscription(Float64, "reference_in", self._on_reference, qos, raw=True)
         # Join the loop (take y) only when the compensator and any observer hear every output.
@@ -75,14 +98,34 @@ class GNNCController(LoopNode):
     def _join(self) -> None:
         if self.catch_up is not None:
             self.create_loop_subscription("stale_tick", self._on_stale_tick, LOOP_QOS.to_rclpy())
+        self.create_loop_subscription(SATURATION_TOPIC, self._on_saturation, LOOP_QOS.to_rclpy())
         self.create_loop_subscription("y", self._on_y, LOOP_QOS.to_rclpy())
 
     def _on_stale_tick(self, data: bytes) -> None:
         self.held = True
 
+    def _on_saturation(self, data: bytes) -> None:
+        self.saturation = topics.decode(data)
+
+    def _on_safe_state(self, record: SafeState) -> None:
+        self.pub_safe_state.publish(Float64(data=1.0))
+        self.health.set_state(Health.ERROR, f"{record}; restart the loop to leave it")
+
+    def check_parameters(self, values: dict[str, Any]) -> str | None:
+        """A live reference must fit the running lattice (at start, __init__ fits it)."""
+        if not hasattr(self, "supervisor"):
+            return None
+        try:
+            build.fit_reference({**values, "gnnc.region_nodes": self.region_nodes}, live=True)
+        except ValueError as exc:
+            return str(exc)
+        return None
+
     def apply_parameter(self, name: str, value: Any) -> None:
-        if name.startswith("reference."):
+        if name.startswith(("reference.", "safety.")):
             self.reference = build.build_reference(self.values)
+            self.supervisor.tracking_bound = build.fit_reference(
+                {**self.values, "gnnc.region_nodes": self.region_nodes}, live=True)[1]
         elif name.startswith(self.values["controller.kind"] + "."):
             build.set_live(self.controller, name, value)
 
@@ -94,7 +137,8 @@ class GNNCController(LoopNode):
         if finite(x_d):
             self.x_d_external = x_d
         else:
-            self.health.count("rejected_reference", f"reference = {x_d!r}; holding {self.x_d_external}")
+            self.health.count("rejected_reference",
+                              f"reference = {x_d!r}; holding {self.x_d_external}")
 
     def _on_y(self, data: bytes) -> None:
         if self.k is None:  # first sample: step 0 of a fresh run, or where a restart joined
@@ -118,11 +162,13 @@ class GNNCController(LoopNode):
         self.held = False
         if not adapt:
             self.health.figures["steps_without_adaptation"] += 1
-        w = self.controller.step(x_d, y, adapt=adapt)
+        w = self.supervisor.step(x_d, y, self.saturation, adapt=adapt)
+        self.saturation = 0.0
         if not answer:
-            self.health.count("backlog_passed", f"y of step {self.k - 1} arrived behind a "
-                                                f"{self.catch_up.last_gap * 1e3:.0f} ms stall or back to back "
-                                                "after it; stepped without adaptation, no w from it")
+            self.health.count("backlog_passed",
+                              f"y of step {self.k - 1} arrived behind a "
+                              f"{self.catch_up.last_gap * 1e3:.0f} ms stall or back to back "
+                              "after it; stepped without adaptation, no w from it")
             return
         ctrl = self.controller
         # NaN for a controller without a sliding surface (PID), as the simulator records it.
@@ -138,7 +184,8 @@ class GNNCController(LoopNode):
     def _resend(self) -> None:
         """A restarted compensator missed w(k): send it again so the loop resumes."""
         if self.k:
-            self.health.count("peer_returned", f"drnn_compensator came back at step {self.k}; re-sending w")
+            self.health.count("peer_returned",
+                              f"drnn_compensator came back at step {self.k}; re-sending w")
             self.pub["w"].publish(topics.encode(self._last["w"]))
 
 

@@ -1,4 +1,5 @@
-"""The loop never runs away silently (issue 12, item 4): envelope, anti-windup, safe state, drift."""
+"""The loop never runs away silently (issue 12, item 4): envelope, anti-windup, safe state,
+drift."""
 
 import math
 
@@ -19,7 +20,7 @@ EXAMPLE_7_1 = "config/example_7_1.yaml"
 
 
 def loop_params(controller=None, compensator=None, config=EXAMPLE_7_1):
-    """Validated parameters of a shipped config with some of its controller/compensator values changed."""
+    """Validated parameters of a shipped config, some controller/compensator values changed."""
     raw = load_parameter_file(config)
     raw["gnnc_controller"].update(controller or {})
     raw["drnn_compensator"].update(compensator or {})
@@ -46,9 +47,10 @@ def test_the_shipped_example_fits_the_thesis_lattice():
 
 def test_a_reference_beyond_the_lattice_is_refused_naming_the_parameters():
     p = loop_params({"reference.amplitude": 1.4, "safety.envelope": "refuse"})["gnnc_controller"]
-    with pytest.raises(ValueError, match=r"reference\.amplitude.*gnnc\.region_nodes to \[15, 15\]"):
+    with pytest.raises(ValueError,
+                       match=r"reference\.amplitude.*gnnc\.region_nodes to \[15, 15\]"):
         build.fit_reference(p)
-    # The suggested lattice holds it: 15 · 0.125 / 1.2 = 1.5625 >= 1.4 (and 14 would hold only 1.46).
+    # The suggested lattice holds it: 15 · 0.125 / 1.2 = 1.5625 >= 1.4 (14 would hold only 1.46).
     held = {**p, "gnnc.region_nodes": (15.0,)}
     assert build.fit_reference(held)[2] == ""
 
@@ -63,7 +65,7 @@ def test_resize_grows_only_the_axes_the_reference_leaves_and_says_so():
         build.fit_reference(p, live=True)   # a running lattice cannot grow
 
 
-# -- the supervised controller, in isolation --------------------------------------------------------
+# -- the supervised controller, in isolation ---------------------------------------------
 class Ramp:
     """A controller whose w rises by 1 per step, recording the adapt flags it was given."""
 
@@ -84,7 +86,8 @@ def test_at_a_limit_adaptation_pauses_and_w_does_not_grow_towards_it():
     ctrl = safety.SupervisedController(ramp)
     saturation = [0.0, 0.0, 1.0, 3.0, 0.0, -1.0]
     w = [ctrl.step(0.0, 0.0, s) for s in saturation]
-    # Steps 3-4 at the upper limit: w held at 2; free again at step 5 (5), at the lower limit it may rise.
+    # Steps 3-4 at the upper limit: w held at 2; free again at step 5 (5); at the lower limit
+    # it may rise.
     assert w == [1.0, 2.0, 2.0, 2.0, 5.0, 6.0]
     assert ramp.adapted == [True, True, False, False, True, False]
     assert ctrl.saturated_share == pytest.approx(3 / 6)
@@ -93,7 +96,8 @@ def test_at_a_limit_adaptation_pauses_and_w_does_not_grow_towards_it():
 def test_the_safe_state_latches_once_with_its_record():
     entered = []
     ramp = Ramp()
-    ctrl = safety.SupervisedController(ramp, tracking_bound=0.5, ts=1e-3, on_safe_state=entered.append)
+    ctrl = safety.SupervisedController(ramp, tracking_bound=0.5, ts=1e-3,
+                                       on_safe_state=entered.append)
     for y in (0.1, 0.4, -0.7, 0.0, 0.9):
         ctrl.step(0.0, y)
     assert ramp.adapted == [True, True, False, False, False]
@@ -103,9 +107,9 @@ def test_the_safe_state_latches_once_with_its_record():
     assert "tracking bound 0.5" in ctrl.diagnostics()["safe_state"]
 
 
-# -- the closed loop --------------------------------------------------------------------------------
+# -- the closed loop -------------------------------------------------------------------------
 @pytest.mark.parametrize("compensator", ["drnn", "none"])
-def test_a_fast_reference_on_example_7_1_saturates_and_ends_bounded_and_reported(compensator, tmp_path):
+def test_a_fast_reference_on_example_7_1_ends_bounded_and_reported(compensator, tmp_path):
     # A chirp to 0.6 Hz asks for more than the ±10 command can give; before anti-windup the
     # compensated loop ran away to 1e6 (w to 2.8e9) and the uncompensated one wound w up to 5e3.
     params = loop_params({"reference.kind": "chirp", "reference.f1": 0.6},
@@ -119,7 +123,8 @@ def test_a_fast_reference_on_example_7_1_saturates_and_ends_bounded_and_reported
     # the run's bag counts the same share.
     assert np.count_nonzero(traj["saturation"]) == round(traj.saturated_share * traj.steps)
     events = {name: traj[name] for name in ("saturation", "safe_state")}   # a small bag: only these
-    metrics = loop_metrics(read_bag(write_trajectory(tmp_path / "bag", events, traj.ts, {})), traj.ts)
+    bag = write_trajectory(tmp_path / "bag", events, traj.ts, {})
+    metrics = loop_metrics(read_bag(bag), traj.ts)
     assert metrics["saturated_share"] == pytest.approx(traj.saturated_share)
     assert metrics["safe_state"] is (traj.safe_state is not None)
 
