@@ -90,12 +90,11 @@ def run(args: argparse.Namespace) -> int:
                 procs[node.executable] = _start(node.executable,
                                                 ros_arguments(node, [str(args.config)], args.extra), env)
             else:  # the recorder: the run's description and topics come in a file of their own
-                recording = _Recording(node, args, run_name, params, env)
-                procs[node.executable] = recording.process
+                recording = procs[node.executable] = _Recording(node, args, run_name, params, env)
                 time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
             if node.owns_time:
                 plant = procs[node.executable]
-        stats = _supervise(plant, procs, args.duration, recording)
+        stats = _supervise(plant, procs, args.duration)
     except (KeyboardInterrupt, _shutdown_exception()):
         stats = None
         print("\ninterrupted: stopping the loop", file=sys.stderr)
@@ -109,6 +108,9 @@ def run(args: argparse.Namespace) -> int:
 class _Recording:
     """The run's recorder; when it dies (``--on-recorder-exit split``) a new one records the
     rest of the run into the next bag of the split, ``<run>_1``, ``<run>_2``, …
+
+    It stands for the current recorder process where bringup keeps its processes
+    (``poll``, ``send_signal``, ``wait``, ``returncode``).
 
     Parameters
     ----------
@@ -139,14 +141,29 @@ class _Recording:
         params_file = _recorder_params(self.args, name, self.params, split={"run": self.run_name, "part": part})
         return _start(node.executable, ros_arguments(node, [str(params_file)]), self.env)
 
-    def restart_if_dead(self) -> bool:
-        """Start the next recorder of the split if this one has exited; False when it has
-        exited and the run should stop instead (``--on-recorder-exit stop``)."""
+    def poll(self) -> int | None:
+        """The current recorder's exit status, None while it runs."""
+        return self.process.poll()
+
+    def send_signal(self, signum: int) -> None:
+        """Signal the current recorder."""
+        self.process.send_signal(signum)
+
+    def wait(self, timeout: float | None = None) -> int:
+        """Wait for the current recorder to exit."""
+        return self.process.wait(timeout=timeout)
+
+    @property
+    def returncode(self) -> int | None:
+        """The current recorder's exit status, once it has exited."""
+        return self.process.returncode
+
+    def restart_if_dead(self) -> None:
+        """Start the next recorder of the split if this one has exited (unless
+        ``--on-recorder-exit stop``: its exit then ends the run)."""
         code = self.process.poll()
-        if code is None:
-            return True
-        if self.args.on_recorder_exit == "stop":
-            return False
+        if code is None or self.args.on_recorder_exit == "stop":
+            return
         self.exits.append(code)
         dead = self.bags[-1]
         self.process = self._start()
@@ -154,7 +171,6 @@ class _Recording:
               f"recording continues in {self.bags[-1]} (a split of run {self.run_name}); "
               f"{dead} is kept as it is (repair a killed one with: hysteresis-control repair {dead})",
               file=sys.stderr)
-        return True
 
 
 def _recorder_params(args: argparse.Namespace, run_name: str, params: dict,
@@ -168,8 +184,8 @@ def _recorder_params(args: argparse.Namespace, run_name: str, params: dict,
             "duration_s": args.duration, "composed": args.composed, "extra_ros_args": args.extra,
             "parameters": {node: {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
                            for node, values in params.items()}}
-    from hysteresis_control.topics import APPLIED_TOPIC, CLOCK_TOPIC
     from hysteresis_control.nodes.bag_recorder import DEFAULT_TOPICS
+    from hysteresis_control.topics import APPLIED_TOPIC, CLOCK_TOPIC
 
     # Only what the mode publishes: /clock exists in lock-step, u_applied in real time.
     absent = APPLIED_TOPIC if args.mode == "lockstep" else CLOCK_TOPIC
@@ -191,8 +207,7 @@ def _start(executable: str, ros_args: list[str], env: dict[str, str]) -> subproc
     return subprocess.Popen(node_command(executable, ros_args), env=env, start_new_session=True)
 
 
-def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], duration: float,
-               recording: _Recording | None) -> dict | None:
+def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], duration: float) -> dict | None:
     """Wait for the plant to finish (or a node to die), showing progress from ``loop_stats``;
     a dead recorder is replaced (see :class:`_Recording`)."""
     import rclpy
@@ -218,8 +233,8 @@ def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], dura
     try:
         while plant.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.2)
-            if recording is not None and recording.restart_if_dead():
-                procs["bag_recorder"] = recording.process
+            for recording in (p for p in procs.values() if isinstance(p, _Recording)):
+                recording.restart_if_dead()
             dead = [n for n, p in procs.items() if p is not plant and p.poll() is not None]
             if dead:
                 print(f"\nerror: {', '.join(dead)} exited early (status "
