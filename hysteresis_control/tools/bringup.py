@@ -47,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the three nodes in one process on one executor (faster)")
     parser.add_argument("--no-record", dest="record", action="store_false",
                         help="do not start the bag recorder")
+    parser.add_argument("--view", action="store_true",
+                        help="also start live_view: watch the loop in Foxglove at ws://127.0.0.1:8765 "
+                             "(docs/foxglove.md); the loop does not wait for it")
     parser.add_argument("--rt-priority", type=int, default=None, metavar="P",
                         help="SCHED_FIFO priority 1-99 of the loop processes (realtime_priority; needs root or "
                              "CAP_SYS_NICE). 50 kept a recorded composed real-time run within every target here; "
@@ -85,6 +88,8 @@ def run(args: argparse.Namespace) -> int:
     procs: dict[str, subprocess.Popen] = {}
     recording = None
     try:
+        if args.view:   # before the loop, so a viewer already connected sees it from the start
+            procs["live_view"] = _start("live_view", [], env)
         for node in nodes:
             if node.uses_config:
                 procs[node.executable] = _start(node.executable,
@@ -103,6 +108,11 @@ def run(args: argparse.Namespace) -> int:
     failed = {name: code for name, code in codes.items() if code not in (0, -signal.SIGINT)}
     _print_summary(stats, recording.bags if recording else [], failed, params["actuator_plant"]["ts"])
     return 1 if failed else 0
+
+
+MAX_SPLITS = 10
+"""A recorder that keeps dying (a full disk, say) is replaced this many times; its next exit
+ends the run as with ``--on-recorder-exit stop``."""
 
 
 class _Recording:
@@ -160,9 +170,9 @@ class _Recording:
 
     def restart_if_dead(self) -> None:
         """Start the next recorder of the split if this one has exited (unless
-        ``--on-recorder-exit stop``: its exit then ends the run)."""
+        ``--on-recorder-exit stop`` or after :data:`MAX_SPLITS`: its exit then ends the run)."""
         code = self.process.poll()
-        if code is None or self.args.on_recorder_exit == "stop":
+        if code is None or self.args.on_recorder_exit == "stop" or len(self.bags) > MAX_SPLITS:
             return
         self.exits.append(code)
         dead = self.bags[-1]
