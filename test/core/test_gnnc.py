@@ -152,6 +152,21 @@ def test_h_hat_converges_to_the_true_inverse_gain():
     assert ctrl.h_hat == pytest.approx(0.5, abs=0.01)
 
 
+def test_paused_adaptation_gives_the_same_w_and_leaves_c_hat_and_h_hat():
+    # Outside the dead zone and with a_r != 0 both laws would move (see the two tests above).
+    x_d, y = [0.0, 0.001, 0.003], [0.02, 0.02, 0.02]
+    adapting, paused = GaussianNetworkController(order=2), GaussianNetworkController(order=2)
+    w_adapting = _feed(adapting, x_d, y)
+    w_paused = [paused.step(a, b, adapt=False) for a, b in zip(x_d, y)][-1]
+    assert np.any(adapting.lattice.weights != 0.0) and adapting.h_hat != 1.0
+    assert np.all(paused.lattice.weights == 0.0) and paused.h_hat == 1.0
+    assert w_paused != w_adapting   # the adapted ĉ, ĥ already act on the third step
+    # u_ad uses the weights from before the update (step 6 precedes step 10), so from the
+    # same ĉ, ĥ a paused step returns the adapting step's w.
+    fresh = GaussianNetworkController(order=2)
+    assert fresh.step(0.0, 0.02, adapt=False) == GaussianNetworkController(order=2).step(0.0, 0.02)
+
+
 def test_non_finite_input_holds_last_w_and_does_not_adapt():
     ctrl = GaussianNetworkController(order=2)
     w = _feed(ctrl, [0.0, 0.001, 0.002], [0.0, 0.0, 0.0])

@@ -11,6 +11,8 @@ from hysteresis_control.bag.loop_metrics import loop_metrics
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.bag.writer import write_trajectory
 from hysteresis_control.core import safety
+from hysteresis_control.core.baselines import PIDController
+from hysteresis_control.core.hysteresis import Backlash, DuhemHysteresis, Limits, Saturation
 from hysteresis_control.core.references import Sine
 from hysteresis_control.core.simulator import DivergenceError
 from hysteresis_control.core.supervisor import SupervisedCompensator
@@ -63,6 +65,32 @@ def test_resize_grows_only_the_axes_the_reference_leaves_and_says_so():
     assert "gnnc.region_nodes sized to [11, 16]" in note
     with pytest.raises(ValueError, match="gnnc.region_nodes"):
         build.fit_reference(p, live=True)   # a running lattice cannot grow
+
+
+# -- what the actuator reports, what the controllers pause ------------------------------------
+def test_the_guard_reports_which_limit_acted_and_on_which_side():
+    act = DuhemHysteresis(command_limits=Limits(-1.0, 1.0), slew_limit=0.5)
+    reports = []
+    for u in (0.3, 0.9, 2.0, -3.0):
+        act.step(u)
+        reports.append((act.u_applied, act.saturated, act.saturation))
+    assert reports == [(0.3, Saturation(0), 0.0),
+                       (0.8, Saturation.SLEW, 2.0),          # 0.9 − 0.3 > 0.5, rising
+                       (1.0, Saturation.COMMAND, 1.0),       # 2 > 1, then 0.2 within the slew
+                       (0.5, Saturation.COMMAND | Saturation.SLEW, -3.0)]   # −3 → −1 → 1 − 0.5
+    play = Backlash(width=0.0, output_limits=Limits(-0.5, 0.5))
+    assert play.step(2.0) == 0.5 and play.saturated == Saturation.OUTPUT and play.saturation == 4.0
+    assert play.step(-2.0) == -0.5 and play.saturation == -4.0
+    play.reset()
+    assert play.saturation == 0.0
+
+
+def test_the_pid_holds_its_integrator_while_adaptation_pauses():
+    pid = PIDController(k_p=1.0, k_i=10.0)
+    pid.step(1.0, 0.0, adapt=False)
+    assert pid.integral == 0.0
+    pid.step(1.0, 0.0)
+    assert pid.integral == pytest.approx(1e-3 * 10.0)
 
 
 # -- the supervised controller, in isolation ---------------------------------------------
