@@ -84,9 +84,11 @@ class Compensator(abc.ABC):
         """u(k) for the desired actuator output w(k)."""
 
     @abc.abstractmethod
-    def learn(self, v: float, u: float | None = None) -> None:
+    def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:
         """Adapt from the actuator output v(k); ``u``: the command that produced it, if it
-        may differ from the last step()'s (None: that one)."""
+        may differ from the last step()'s (None: that one). ``adapt=False`` records v and u
+        as the step memory but changes no weight or estimate (a saturated actuator, a stale
+        real-time tick, the loop's safe state)."""
 
     @abc.abstractmethod
     def reset(self) -> None:
@@ -555,8 +557,10 @@ class DRNNCompensator(Compensator):
         net.output = o
         return u
 
-    def learn(self, v: float, u: float | None = None) -> None:
+    def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:
         """Take v(k): residual e(k) = w(k) − v(k), thesis update (5.34), run-away check.
+
+        ``adapt=False``: v and u become the step memory, no weight or slope estimate moves.
 
         With ``u`` (the command the actuator applied, which produced v) the step memory
         becomes (u(k−1), u(k)) = (the previously applied command, u): the slope estimate
@@ -570,6 +574,10 @@ class DRNNCompensator(Compensator):
         has_u = u is not None and math.isfinite(u)
         u = float(u) if has_u else 0.0
         st = self._st
+        if not adapt:
+            _take_v(st, v, u, has_u)
+            st[_S_FRESH] = 0.0   # no slope sample for the next step's estimator
+            return
         if self.learning_rule != "thesis":
             code = _normalised_learn(st, self._par, v, u, has_u)
         elif _take_v(st, v, u, has_u):
