@@ -53,7 +53,7 @@ class DRNNCompensatorNode(LoopNode):
         self.w_last = 0.0
         self.v_last = 0.0
         self.fallbacks_seen = 0
-        self.held = False   # the next v is from a tick that applied no fresh command
+        self.held = 0   # stale_tick samples not yet paired with their v
         self.saturated = False   # the next v is from a step at an actuator limit
         self.catch_up = None if self.lockstep else CatchUp(p["ts"], p["stall_gap"])
         self.in_fallback = False
@@ -92,7 +92,9 @@ class DRNNCompensatorNode(LoopNode):
         self._drain()
 
     def _on_stale_tick(self, data: bytes) -> None:
-        self.held = True
+        # Counted, not flagged: behind a stall the executor may take several stale_tick
+        # samples before the v they precede.
+        self.held += 1
 
     def _on_saturation(self, data: bytes) -> None:
         self.saturated = True
@@ -120,13 +122,15 @@ class DRNNCompensatorNode(LoopNode):
 
     def _learn(self, v: float) -> None:
         self.v_last = v
-        if self.held:
+        held = self.held > 0
+        self.held -= held
+        if held:
             self.health.figures["v_without_learning"] += 1
         # At an actuator limit v says nothing about the inverse (anti-windup).
         adapt = not self.saturated
         # TODO(stale): and not self.held once DRNN has it
         self.compensator.learn(v, self.u_applied, adapt=adapt)
-        self.held = self.saturated = False
+        self.saturated = False
         self.learned += 1
         if self.listened["compensation_error"]:
             self.pub_e.publish(topics.encode(self.w_last - v))

@@ -65,7 +65,7 @@ class GNNCController(LoopNode):
         self.k: int | None = None
         self.clock_k = 0
         self.x_d_external = 0.0
-        self.held = False   # the next y is from a tick that applied no fresh command
+        self.held = 0   # stale_tick samples not yet paired with their y
         self.catch_up = None if p["mode"] == "lockstep" else CatchUp(self.ts, p["stall_gap"])
         self.health = Health(self)
         self.health.figures["steps_without_adaptation"] = 0
@@ -102,7 +102,9 @@ class GNNCController(LoopNode):
         self.create_loop_subscription("y", self._on_y, LOOP_QOS.to_rclpy())
 
     def _on_stale_tick(self, data: bytes) -> None:
-        self.held = True
+        # Counted, not flagged: behind a stall the executor may take several stale_tick
+        # samples before the y they precede.
+        self.held += 1
 
     def _on_saturation(self, data: bytes) -> None:
         self.saturation = topics.decode(data)
@@ -158,8 +160,9 @@ class GNNCController(LoopNode):
                 self._publish(name, self._last[name])
             return
         answer = self.catch_up is None or self.catch_up.answer(time.monotonic())
-        adapt = answer and not self.held
-        self.held = False
+        held = self.held > 0
+        self.held -= held
+        adapt = answer and not held
         if not adapt:
             self.health.figures["steps_without_adaptation"] += 1
         w = self.supervisor.step(x_d, y, self.saturation, adapt=adapt)

@@ -54,6 +54,8 @@ class LoopTiming:
         Consecutive stale ticks up to the latest one.
     stalls, missed : int
         Stalls of the plant, and the periods they skipped.
+    commands : int
+        Commands received.
     largest_burst : int
         The most commands received between two ticks (a catch-up burst of an upstream node).
     longest_stall : float
@@ -69,6 +71,7 @@ class LoopTiming:
         self.stalls = 0
         self.missed = 0
         self.longest_stall = 0.0
+        self.commands = 0
         self.largest_burst = 0
         self._commands = 0   # received since the latest tick
         self._sent: float | None = None
@@ -89,6 +92,7 @@ class LoopTiming:
 
     def command_received(self, now: float) -> None:
         self._commands += 1
+        self.commands += 1
         if self._sent is not None:
             self._rtt.push(now - self._sent)
             self._sent = None
@@ -130,14 +134,14 @@ class LoopTiming:
                        ticks=self._period_error.n + 1, stale_commands=self.stale,
                        stale_fraction=self.stale / self._period_error.n, stalls=self.stalls,
                        stall_missed_steps=self.missed, longest_stall_ms=self.longest_stall * 1e3,
-                       largest_burst=self.largest_burst)
+                       commands_received=self.commands, largest_burst=self.largest_burst)
         return out
 
 
 def health_figures(summary: dict) -> dict[str, int]:
     """The loop's own health for ``/diagnostics``, as whole numbers, from :meth:`LoopTiming.summary`."""
-    keys = ("stale_commands", "stalls", "stall_missed_steps", "longest_stall_ms", "largest_burst",
-            "jitter_p99_us", "round_trip_p99_us")
+    keys = ("ticks", "commands_received", "stale_commands", "stalls", "stall_missed_steps", "longest_stall_ms",
+            "largest_burst", "jitter_p99_us", "round_trip_p99_us")
     return {k: round(summary[k]) for k in keys if k in summary}
 
 

@@ -32,5 +32,6 @@ def test_thirty_seconds_recorded_realtime_loop(tmp_path):
     # What the plant published at each tick is all in the bag, however late the loop ran.
     counts = figures["bag_counts"]
     assert counts["/y"] >= steps and counts["/v"] == steps and counts["/u_applied"] == steps, (steps, counts)
+    assert figures["stalls"]["stale_commands"] is not None and figures["stalls"]["stalls"] is not None
     for name, p in figures["processes"].items():
         assert p["rss_growth_mb"] < 10.0, (name, figures["processes"])

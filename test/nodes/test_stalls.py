@@ -27,19 +27,25 @@ def _final_stats(output):
     return json.loads(line.split("loop stopped: ", 1)[1])
 
 
+def _steps(probe):
+    """Plant ticks so far, from its /diagnostics (a probe taking every sample would lag and,
+    10 000 behind on a loaded machine, lose some)."""
+    return probe.counters(PLANT).get("ticks", 0)
+
+
 def _stalled_run(node, seconds, *params):
     """The real-time loop for 4 s, ``node`` frozen for ``seconds``, 3 s more; (probe, the
     plant's final stats)."""
     args = ("-p", "mode:=realtime", *params)
     procs = {name: start(name, *args) for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")}
-    probe = Probe(["u", "v"])
+    probe = Probe([])
     with probe:
         try:
-            started = wait_until(lambda: len(probe.samples["v"]) > 4000, 90)
+            started = wait_until(lambda: _steps(probe) > 4000, 90)
             if started:
                 _freeze(procs[node], seconds)
-                n = len(probe.samples["v"])
-                resumed = wait_until(lambda: len(probe.samples["v"]) > n + 2000, 60)
+                n = _steps(probe)
+                resumed = wait_until(lambda: _steps(probe) > n + 2000, 60)
                 time.sleep(1.5)   # the last /diagnostics
         finally:
             outputs = stop(*procs.values())
@@ -51,7 +57,7 @@ def _stalled_run(node, seconds, *params):
 def test_a_stalled_controller_catches_up_without_a_burst_of_old_commands(catch_up):
     # stall_gap 10 s: no gap counts as a stall, every queued sample is answered (today's fault).
     probe, stats = _stalled_run("gnnc_controller", 0.5, *(() if catch_up else ("-p", "stall_gap:=10.0")))
-    unanswered = len(probe.samples["v"]) - len(probe.samples["u"])
+    unanswered = stats["ticks"] - stats["commands_received"]
     controller, compensator = probe.counters(CONTROLLER), probe.counters(COMPENSATOR)
     if catch_up:
         # The y queued behind the stall (one a tick; fewer than 500 on a loaded machine) got
@@ -59,7 +65,8 @@ def test_a_stalled_controller_catches_up_without_a_burst_of_old_commands(catch_u
         assert controller.get("backlog_passed", 0) >= 100, controller
         assert unanswered >= controller["backlog_passed"] - 20, (unanswered, controller, stats)
     else:
-        assert "backlog_passed" not in controller and unanswered < 50, (unanswered, controller)
+        # Every queued y was answered: the plant took the commands in bursts.
+        assert "backlog_passed" not in controller and stats["largest_burst"] >= 10, (controller, stats)
     # The ticks held through the stall taught nothing, either way: one sample of each node per
     # stale tick (less the last second's, not yet reported).
     stale = stats["stale_commands"]
@@ -69,9 +76,9 @@ def test_a_stalled_controller_catches_up_without_a_burst_of_old_commands(catch_u
 
 
 def test_a_stalled_plant_skips_the_periods_it_missed_and_applies_no_safe_command():
-    # Frozen 1.5 s, longer than command_timeout: its peers were not silent, it was.
-    probe, stats = _stalled_run("actuator_plant", 1.5, "-p", "command_timeout:=1.0")
-    assert stats["stalls"] >= 1 and stats["longest_stall_ms"] >= 1400, stats
-    assert stats["stall_missed_steps"] >= 1400, stats
+    # Frozen 6 s, longer than command_timeout: its peers were not silent, it was.
+    probe, stats = _stalled_run("actuator_plant", 6.0, "-p", "command_timeout:=5.0")
+    assert stats["stalls"] >= 1 and stats["longest_stall_ms"] >= 5900, stats
+    assert stats["stall_missed_steps"] >= 5800, stats
     assert "command_timeout" not in probe.counters(PLANT), probe.counters(PLANT)
     assert probe.counters(PLANT)["stalls"] >= 1

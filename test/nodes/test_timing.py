@@ -17,7 +17,7 @@ def test_round_trip_jitter_and_stale_commands_from_a_known_schedule():
     assert s["round_trip_p50_us"] == pytest.approx(300.0)
     assert s["jitter_max_us"] == pytest.approx(200.0, abs=1e-6)
     assert s["jitter_p50_us"] == pytest.approx(0.0, abs=1e-6)
-    assert s["stale_commands"] == 29 and s["ticks"] == 3000
+    assert s["stale_commands"] == 29 and s["ticks"] == 3000 and s["commands_received"] == 3000
     assert s["steady_x_real_time"] == pytest.approx(1.0, rel=1e-3)
 
 
