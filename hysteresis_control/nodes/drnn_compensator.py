@@ -126,9 +126,9 @@ class DRNNCompensatorNode(LoopNode):
         self.held -= held
         if held:
             self.health.figures["v_without_learning"] += 1
-        # At an actuator limit v says nothing about the inverse (anti-windup).
-        adapt = not self.saturated
-        # TODO(stale): and not self.held once DRNN has it
+        # At an actuator limit v says nothing about the inverse (anti-windup); after a held
+        # command, v is not the answer to the u sent.
+        adapt = not (self.saturated or held)
         self.compensator.learn(v, self.u_applied, adapt=adapt)
         self.saturated = False
         self.learned += 1
