@@ -4,13 +4,14 @@ Open Foxglove, connect to ``ws://127.0.0.1:8765`` (Open connection → Foxglove 
 and import ``config/foxglove/loop_layout.json`` (docs/foxglove.md describes its panels).
 
 Every topic becomes a channel with its ROS 2 schema; samples go out as the CDR bytes DDS
-delivered. The loop never waits for the viewer: the subscriptions are best effort with a
-depth of one (a reliable writer keeps nothing for them and expects no acknowledgement),
-and ``rate`` times a second the node takes the newest sample of each topic and forwards
-it; the samples in between are dropped. All topics are taken at the same instants, so the
-k-th forwarded ``u`` and ``v`` belong together, as the layout's XY plots pair them. Every
-thread runs under SCHED_BATCH, as the recorder's do. The server binds to ``host``
-(127.0.0.1 by default: this machine only) and says where at start.
+delivered. The loop never waits for the viewer: the subscriptions are best effort (a
+reliable writer keeps nothing for them and expects no acknowledgement). Every
+:data:`POLL_PERIOD_S` the node takes what arrived, as the recorder does, and forwards the
+first sample of each topic in every 1/``rate`` period of a time grid shared by all topics
+(:class:`~hysteresis_control.view.decimation.Decimator`), so the k-th forwarded ``u`` and
+``v`` belong together, as the layout's XY plots pair them. Every thread runs under
+SCHED_BATCH, as the recorder's do. The server binds to ``host`` (127.0.0.1 by default:
+this machine only) and says where at start.
 
 Parameters: :data:`~hysteresis_control.params.LIVE_VIEW_PARAMETERS`.
 """
@@ -19,7 +20,6 @@ from __future__ import annotations
 
 import importlib
 import sys
-import time
 from typing import Any
 
 import foxglove
@@ -34,13 +34,17 @@ from hysteresis_control.nodes.executor import freeze_startup_heap, set_batch_sch
 from hysteresis_control.nodes.shutdown import stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import LIVE_VIEW_PARAMETERS
+from hysteresis_control.view.decimation import Decimator
 from hysteresis_control.view.schemas import MESSAGE_ENCODING, channel_schema, viewer_type
 
-__all__ = ["LiveView", "main"]
+__all__ = ["LiveView", "POLL_PERIOD_S", "VIEWER_QOS", "main"]
 
-VIEWER_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=1,
+POLL_PERIOD_S = 0.02
+"""The node takes its subscriptions' samples this often (a wake-up each, not one a sample)."""
+VIEWER_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=200,
                         reliability=qos_profile_sensor_data.reliability)
-"""Best effort, volatile, keep-last 1: only the newest sample waits, and no writer waits."""
+"""Best effort, volatile, keep-last 200 (0.2 s of a 1 kHz topic): no writer waits for the
+viewer, and a viewer descheduled for ten polls loses nothing."""
 
 
 class LiveView(Node):
@@ -57,7 +61,6 @@ class LiveView(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(self.NAME, **kwargs)
         values = {spec.name: declare_spec(self, spec) for spec in LIVE_VIEW_PARAMETERS}
-        self.period_s = 1.0 / values["rate"]
         self.server = foxglove.start_server(name="hysteresis_control", host=values["host"],
                                             port=values["port"])
         self._forward = []
@@ -70,25 +73,27 @@ class LiveView(Node):
             message = getattr(importlib.import_module(f"{package}.msg"), name)
             subscription = self.create_subscription(message, topic, print, VIEWER_QOS, raw=True)
             self._forward.append((subscription.handle, subscription.msg_type, channel))
+        self._decimator = Decimator(values["rate"], len(self._forward))
         where = "this machine only" if values["host"].startswith("127.") else "other machines too"
         self.get_logger().info(f"Foxglove WebSocket server on ws://{values['host']}:{self.server.port} "
                                f"({where}), {len(self._forward)} topics at {values['rate']:g} Hz")
 
     def forward(self) -> int:
-        """Send each topic's newest sample, if one came since the last call.
+        """Take every sample that arrived and send those the decimation keeps.
 
         Returns
         -------
         int
             Samples sent.
         """
-        sent = 0
-        for handle, msgtype, channel in self._forward:
+        sent, keep = 0, self._decimator.keep
+        for index, (handle, msgtype, channel) in enumerate(self._forward):
             with handle:
-                newest = handle.take_message(msgtype, True)
-            if newest is not None:
-                channel.log(newest[0], log_time=newest[1]["received_timestamp"])
-                sent += 1
+                while (message := handle.take_message(msgtype, True)) is not None:
+                    stamp = message[1]["received_timestamp"]
+                    if keep(index, stamp):
+                        channel.log(message[0], log_time=stamp)
+                        sent += 1
         return sent
 
     def close(self) -> None:
@@ -119,10 +124,7 @@ def main(args: list[str] | None = None) -> int:
             node = LiveView()
             set_batch_scheduling()
             freeze_startup_heap()
-            due = time.monotonic()
-            while not stop.is_set():
-                due = max(due + node.period_s, time.monotonic())   # behind: no burst to catch up
-                stop.wait(due - time.monotonic())
+            while not stop.wait(POLL_PERIOD_S):
                 node.forward()
             return 0
         except (ValueError, ParameterException, RuntimeError) as exc:

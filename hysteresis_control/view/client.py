@@ -16,6 +16,7 @@ import json
 import os
 import socket
 import struct
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -64,7 +65,8 @@ class FoxgloveClient:
 
     def __init__(self, host: str, port: int, timeout: float = 10.0) -> None:
         self._sock = socket.create_connection((host, port), timeout=timeout)
-        self._buffer = b""
+        self._buffer = bytearray()
+        self._offset = 0   # of the first byte not yet read
         key = base64.b64encode(os.urandom(16)).decode()
         self._sock.sendall((f"GET / HTTP/1.1\r\nHost: {host}:{port}\r\nUpgrade: websocket\r\n"
                             f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
@@ -79,6 +81,38 @@ class FoxgloveClient:
         self.channels: dict[int, dict[str, Any]] = {}
         """Advertised channels by id (``topic``, ``encoding``, ``schemaName``, ``schema``, …)."""
         self.server_info: dict[str, Any] = {}
+
+    @classmethod
+    def when_up(cls, host: str, port: int, wait_s: float = 60.0) -> FoxgloveClient:
+        """Connect as soon as a server listens (it may still be starting), for ``wait_s`` at most.
+
+        Raises
+        ------
+        ConnectionRefusedError
+            Nothing listened within ``wait_s``.
+        """
+        deadline = time.monotonic() + wait_s
+        while True:
+            try:
+                return cls(host, port)
+            except ConnectionRefusedError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.2)
+
+    def subscribe_all(self, channels: int) -> dict[str, int]:
+        """Wait until ``channels`` channels are advertised, then subscribe to each.
+
+        Returns
+        -------
+        dict of str to int
+            Subscription id of each topic (as :class:`MessageData` names it).
+        """
+        while len(self.channels) < channels:
+            self.receive()
+        ids = {channel["topic"]: number for number, channel in enumerate(self.channels.values())}
+        self.subscribe(dict(enumerate(self.channels)))
+        return ids
 
     def receive(self) -> dict[str, Any] | MessageData | None:
         """The next message: a JSON operation (``advertise`` is also applied to :attr:`channels`),
@@ -159,19 +193,22 @@ class FoxgloveClient:
                     return opcode, message
 
     def _read(self, size: int) -> bytes:
-        while len(self._buffer) < size:
+        while len(self._buffer) - self._offset < size:
             self._fill()
-        data, self._buffer = self._buffer[:size], self._buffer[size:]
-        return data
+        start = self._offset
+        self._offset += size
+        return bytes(self._buffer[start:self._offset])
 
     def _read_until(self, marker: bytes) -> bytes:
-        while marker not in self._buffer:
+        while (end := self._buffer.find(marker, self._offset)) < 0:
             self._fill()
-        head, self._buffer = self._buffer.split(marker, 1)
-        return head
+        return self._read(end - self._offset + len(marker))[:-len(marker)]
 
     def _fill(self) -> None:
+        """Append what the socket has; what was read goes first (copied once, not per frame)."""
         chunk = self._sock.recv(65536)
         if not chunk:
             raise ConnectionError("the server closed the connection")
+        del self._buffer[:self._offset]
+        self._offset = 0
         self._buffer += chunk
