@@ -1,6 +1,7 @@
-"""Issue 5.3, divergence: with any parameter values the tables allow, the in-process loop
-stays finite, the GNNC and DRNN weights stay inside their projection bounds, and a
-run-away DRNN falls back to pass-through, says so, and relearns.
+"""Divergence: with any parameter values the tables allow, for the controller, the
+compensator, the actuator and the plant, the in-process loop stays finite, the GNNC and
+DRNN weights stay inside their projection bounds, and a run-away DRNN falls back to
+pass-through, says so, and relearns.
 
 Boundedness, as documented in the core: the GNNC projects each ĉ_i onto [−c_max, c_max]
 and ĥ onto [h_min, h_max] (gnnc.py); the DRNN projects every weight onto
@@ -11,7 +12,7 @@ and ĥ onto [h_min, h_max] (gnnc.py); the DRNN projects every weight onto
 import math
 
 import numpy as np
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from hysteresis_control import build
@@ -20,7 +21,10 @@ from hysteresis_control.core.simulator import DivergenceError
 from hysteresis_control.core.supervisor import SupervisedCompensator
 from hysteresis_control.params import node_parameters, spec_for, validate
 
-STEPS = 400
+#: Long enough for a run-away test of up to DIVERGE_STEPS steps to fire and the hold-off
+#: (up to 0.2 s) to end within one run.
+STEPS = 2000
+DIVERGE_STEPS = 500
 
 
 def _in_range(node, name, log=False):
@@ -73,6 +77,9 @@ CONTROLLER = {
     "reference.fade_in": st.floats(0.0, 1.0),
     "gnnc.truncation": st.integers(1, 5),
     "gnnc.region_nodes": st.tuples(st.integers(1, 8).map(float)),
+    # A reference beyond the lattice's region is refused at start: with "resize" the lattice
+    # would grow to hold amplitudes up to 100 and speeds up to 1e3 rad/s (gigabytes).
+    "safety.envelope": st.just("refuse"),
 }
 COMPENSATOR = {
     **{
@@ -91,9 +98,36 @@ COMPENSATOR = {
     "drnn.anticipate": st.booleans(),
     "drnn.n_hidden": st.integers(1, 20),
     "drnn.omega": _in_range("drnn_compensator", "drnn.omega"),
-    "drnn.diverge_steps": st.integers(1, 10**4),
+    "drnn.diverge_steps": st.integers(1, DIVERGE_STEPS),
     "fallback.holdoff": st.floats(1e-3, 0.2),
 }
+
+
+def _stable_or_marginal_denominator(poles):
+    """1, a_1, a_2 of A(z⁻¹) with the poles r·e^{±iφ} (r up to 1.01: slightly unstable too)."""
+    r, phi = poles
+    return (1.0, -2.0 * r * math.cos(phi), r * r)
+
+
+# The actuator and the plant, over the ranges a user may set. Duhem's (4.2) is stable only
+# for α·|Δu| < 2 (the slew limit's description says so): α and the slew limit are drawn
+# together within that, everything else over its range.
+ACTUATOR = {
+    "actuator.model": st.sampled_from(("duhem", "backlash", "prandtl_ishlinskii")),
+    "actuator.c": st.floats(-10.0, 10.0),
+    "actuator.b1": st.floats(-10.0, 10.0),
+    "actuator.backlash_width": st.floats(0.0, 2.0),
+    "actuator.backlash_slope": _in_range("actuator_plant", "actuator.backlash_slope", True),
+    "actuator.initial_contact": st.sampled_from(("centre", "upper", "lower")),
+    "actuator.command_max": st.floats(1e-2, 100.0),
+    "plant.numerator": st.tuples(st.floats(-10.0, 10.0), st.floats(-10.0, 10.0)),
+    "plant.denominator": st.tuples(st.floats(0.0, 1.01), st.floats(0.0, math.pi)).map(
+        _stable_or_marginal_denominator),
+    "plant.delay": st.integers(1, 5),
+    "plant.gain": st.floats(-9.0, 0.0).map(lambda e: 10.0**e),
+}
+DUHEM_RATE = st.tuples(st.floats(0.0, 10.0), st.floats(1e-3, 1.0)).filter(
+    lambda a_s: a_s[0] * a_s[1] < 2.0)
 
 
 def _assert_finite(values, what):
@@ -101,18 +135,39 @@ def _assert_finite(values, what):
     assert np.all(np.isfinite(values)), f"{what}: {values[~np.isfinite(values)][:5]}"
 
 
-@settings(
-    max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
-)
-@given(controller=st.fixed_dictionaries(CONTROLLER), compensator=st.fixed_dictionaries(COMPENSATOR))
-def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator):
-    # The table lets |init_weight| exceed weight_limit, and the network starts outside its
-    # own projection box then (reported); the property holds from a start inside it.
-    assume(abs(compensator["drnn.init_weight"]) <= compensator["drnn.weight_limit"])
+def _loop(controller, compensator, actuator=None, rate=None):
     params = node_parameters(None)
     params["gnnc_controller"] = validate("gnnc_controller", controller)
     params["drnn_compensator"] = validate("drnn_compensator", compensator)
-    loop = build.build_loop(params)
+    if actuator is not None:
+        alpha, slew = rate
+        plant = {**actuator, "actuator.alpha": alpha, "actuator.slew_limit": slew,
+                 "actuator.command_min": -actuator["actuator.command_max"]}
+        params["actuator_plant"] = validate("actuator_plant", plant)
+    return params, build.build_loop(params)
+
+
+def _inside_the_box(compensator):
+    # The table lets |init_weight| exceed weight_limit, and the network starts outside its
+    # own projection box then (reported); the property holds from a start inside it.
+    limit = compensator["drnn.weight_limit"]
+    start = max(-limit, min(limit, compensator["drnn.init_weight"]))
+    return {**compensator, "drnn.init_weight": start}
+
+
+@settings(
+    max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+@given(controller=st.fixed_dictionaries(CONTROLLER),
+       compensator=st.fixed_dictionaries(COMPENSATOR).map(_inside_the_box),
+       actuator=st.fixed_dictionaries(ACTUATOR), rate=DUHEM_RATE)
+def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator, actuator, rate):
+    try:
+        params, loop = _loop(controller, compensator, actuator, rate)
+    except ValueError as exc:  # refused at start, with the parameters to change: no run
+        assert "reference leaves the GNNC lattice" in str(exc), str(exc)
+        event("refused: reference beyond the lattice")
+        return
     try:
         trajectory = loop.run(steps=STEPS)
     except DivergenceError as exc:
@@ -142,6 +197,26 @@ def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator):
     for key in ("W_I", "W_o"):
         _assert_finite(weights[key], key)
         assert np.all(np.abs(weights[key]) <= p_d["drnn.weight_limit"]), key
+    event(f"fallbacks: {'some' if loop.compensator.fallbacks else 'none'}")
+
+
+def test_a_drawn_loop_that_runs_away_falls_back_and_stays_finite():
+    # The property's hardest corner, fixed: the most sensitive run-away test the table
+    # allows (residual above its lowest fraction for one step) fires within the run, so the
+    # loop goes through fallback, hold-off and relearning, and nothing becomes NaN.
+    controller = {"gnnc.k_d": 100.0, "gnnc.region_nodes": (4.0,)}
+    lowest = spec_for("drnn_compensator", "drnn.diverge_residual").low
+    compensator = {"drnn.diverge_residual": lowest, "drnn.diverge_steps": 1,
+                   "fallback.holdoff": 0.01}
+    params, loop = _loop(controller, compensator)
+    try:
+        trajectory = loop.run(steps=STEPS)
+    except DivergenceError as exc:
+        assert math.isfinite(exc.value), str(exc)
+        trajectory = exc.trajectory
+    assert loop.compensator.fallbacks >= 1
+    for name in ("y", "w", "u", "v", "compensation_error"):
+        _assert_finite(trajectory[name], name)
 
 
 def test_runaway_falls_back_to_pass_through_and_relearns():
