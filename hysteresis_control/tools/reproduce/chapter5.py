@@ -1,11 +1,12 @@
 """Chapter 5 reproduction: on-line hysteresis inverse learning without identifier (figs 5.4–5.11).
 
 w(k) = A sin(k ts) or A[0.6 sin(k ts) + 0.6 sin(k ts/3)], ts = 1 ms, A = 1..4, v(0) = 0, Duhem
-actuator with the thesis's parameters, loop order of DESIGN.md: u = comp.step(w), v = H(u),
-comp.learn(v). Residual = max |w − v| over the last reference period as % of the range of v
-there (target <= 0.5 %). Methods: the thesis rule (5.33/5.34), our normalised rule, the exact
-model inverse (upper bound) and no compensator (u = w). The thesis gives no numbers for
-chapter 5 ("small and bounded"), only figures.
+actuator with the thesis's parameters, in the loop order of section 6.4 (docs/design.md, "One
+step of the loop"): u = comp.step(w), v = H(u), comp.learn(v). Residual = max |w − v| over
+the last reference period as % of the range of v there (target <= 0.5 %). Methods: the thesis
+rule (5.33/5.34), our normalised rule, the exact model inverse (upper bound) and no
+compensator (u = w). The thesis gives no numbers for chapter 5 ("small and bounded"), only
+figures.
 """
 
 from __future__ import annotations
