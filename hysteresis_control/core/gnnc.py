@@ -414,6 +414,13 @@ class GaussianNetworkController:
         self._st[:] = 0.0
         self._st[_S_HHAT] = self.h_hat0
 
+    def hold_reference(self, x_d: float) -> None:
+        """Restart the difference history of x_d at the constant ``x_d``: from the next step on
+        its derivatives are 0, without the impulse x_d^(n) ≈ −ẋ_d/t_s^(n−1) that holding a
+        moving reference would put into a_r (the safe state's hold: from 3.8 rad/s, a one-step
+        w of 3e3 on example 7.1)."""
+        self._st[_S_DHIST:_S_DHIST + 4] = float(x_d)
+
     def step(self, x_d: float, y: float, adapt: bool = True) -> float:
         """One step of section 6.4: return w(k) and, if ``adapt``, adapt ĉ, ĥ for step k + 1."""
         return _gnnc_step(self._p, self.lattice.geometry, self._st, self.lattice.weights,

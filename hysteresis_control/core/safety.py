@@ -21,9 +21,12 @@ Three guards around the controller of chapter 6 (any controller with
   slewed reversal, and a clip there locks the loop away from its own actuator.)
 * **Safe state, during the run.** A tracking error :math:`|y - x_d|` beyond a bound
   (default: 5 % of the reference's range, :func:`default_tracking_bound`) latches the safe
-  state: adaptation frozen, the compensator told to go to pass-through, a
-  :class:`SafeState` record kept — the loop ends bounded and says why, instead of growing
-  to 10⁶.
+  state: adaptation frozen, the compensator told to go to pass-through, the reference held
+  at its value of that step, a :class:`SafeState` record kept — the loop ends bounded and
+  says why, instead of growing to 10⁶. Holding the reference matters for a reference the
+  actuator cannot follow on an open-loop unstable plant (example 7.1 on a chirp to 0.6 Hz):
+  still following it, the loop with the exact Duhem inverse left for 10⁶ 7 s after entering
+  the safe state; holding, y comes to rest (40 s: max |y| 1.02, the actuator free again).
 """
 
 from __future__ import annotations
@@ -155,11 +158,13 @@ class SafeState:
     """y(k) − x_d(k)."""
     bound: float
     """The tracking bound it exceeded."""
+    held_reference: float
+    """x_d(k), which the controller follows from then on."""
 
     def __str__(self) -> str:
         return (f"safe state at step {self.step} (t = {self.time:.6g} s): |y - x_d| = "
                 f"{abs(self.error):.3g} > tracking bound {self.bound:.3g}; adaptation frozen, "
-                f"compensator in pass-through")
+                f"compensator in pass-through, reference held at {self.held_reference:.6g}")
 
 
 class SupervisedController:
@@ -168,6 +173,7 @@ class SupervisedController:
     One step k, given the actuator's saturation report of step k − 1::
 
         adapt = not saturated and not safe
+        x_d = x_d of the step the safe state was entered on, if safe
         w = inner.step(x_d, y, adapt)
         w = min(w, w(k−1)) if saturated at the upper limit, max(…) at the lower one
 
@@ -212,10 +218,17 @@ class SupervisedController:
         (signed: + the upper limit acted); ``adapt=False`` pauses adaptation for other
         reasons too (a stale real-time tick)."""
         error = y - x_d
-        if abs(error) > self.tracking_bound and self.safe_state is None:
-            self.safe_state = SafeState(self.k, self.k * self.ts, error, self.tracking_bound)
-            if self.on_safe_state is not None:
-                self.on_safe_state(self.safe_state)
+        if self.safe_state is None:
+            if abs(error) > self.tracking_bound:
+                self.safe_state = SafeState(self.k, self.k * self.ts, error, self.tracking_bound,
+                                            x_d)
+                hold = getattr(self.inner, "hold_reference", None)   # the PID differences y only
+                if hold is not None:
+                    hold(x_d)
+                if self.on_safe_state is not None:
+                    self.on_safe_state(self.safe_state)
+        else:
+            x_d = self.safe_state.held_reference
         w = self._inner_step(x_d, y, adapt and not saturation and self.safe_state is None)
         if saturation:
             self.saturated_steps += 1

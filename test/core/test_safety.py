@@ -131,6 +131,7 @@ def test_the_safe_state_latches_once_with_its_record():
     assert ramp.adapted == [True, True, False, False, False]
     assert len(entered) == 1 and entered[0] == ctrl.safe_state
     assert (ctrl.safe_state.step, ctrl.safe_state.error, ctrl.safe_state.bound) == (2, -0.7, 0.5)
+    assert ctrl.safe_state.held_reference == 0.0
     assert ctrl.safe_state.time == pytest.approx(2e-3)
     assert "tracking bound 0.5" in ctrl.diagnostics()["safe_state"]
 
@@ -144,9 +145,16 @@ def test_a_fast_reference_on_example_7_1_ends_bounded_and_reported(compensator, 
                          {"compensator.kind": compensator})
     loop = build.build_loop(params)
     traj = loop.run(duration=40.0)
-    assert traj.saturated_share > 0.1
-    assert np.max(np.abs(traj["tracking_error"])) < 5.0
-    assert np.max(np.abs(traj["w"])) < 1e3
+    saturated = np.flatnonzero(traj["saturation"])
+    assert traj.saturated_share > 0.01
+    # It saturates first; once the error passes the bound the safe state holds the reference
+    # and the unstable plant comes to rest instead of leaving for 1e6.
+    record = traj.safe_state
+    assert record is not None and saturated[0] < record.step
+    assert np.max(np.abs(traj["y"])) < 1.5
+    at_rest = traj["y"][-5000:]
+    assert np.ptp(at_rest) < 1e-6 and np.max(np.abs(at_rest - record.held_reference)) < 0.005
+    assert np.max(np.abs(traj["w"])) < 100.0
     # The saturated steps are the ones the actuator's guard reported, and the loop summary of
     # the run's bag counts the same share.
     assert np.count_nonzero(traj["saturation"]) == round(traj.saturated_share * traj.steps)
@@ -199,9 +207,10 @@ def test_a_forced_run_away_enters_the_safe_state_and_ends_bounded():
     assert record.bound == pytest.approx(0.1, rel=1e-6)   # the default, 5 % of the range of sin t
     assert traj["safe_state"][record.step] == 1.0 and traj["safe_state"][record.step - 1] == 0.0
     assert loop.compensator.safe_state and loop.compensator.in_fallback
-    # Caught early, the unstable plant is brought back: the uncompensated loop's accuracy.
-    assert np.max(np.abs(traj["tracking_error"][record.step:])) < 10.0 * record.bound
-    assert np.max(np.abs(traj["tracking_error"][-5000:])) < 0.01
+    # Caught early, the unstable plant is brought back and held at x_d of that step.
+    assert record.held_reference == traj["reference"][record.step]
+    assert np.max(np.abs(traj["y"][record.step:] - record.held_reference)) < 10.0 * record.bound
+    assert np.max(np.abs(traj["y"][-5000:] - record.held_reference)) < 1e-3
 
 
 def test_no_weight_or_estimate_drifts_over_60_s_of_a_reference_at_rest():
