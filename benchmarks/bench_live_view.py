@@ -1,0 +1,116 @@
+"""The loop's figures with live_view connected and subscribed, against the same run without it.
+
+Run: ``.venv/bin/python benchmarks/bench_live_view.py [--pairs 5] [--duration 20]``. Each
+pair runs the three-process loop twice, once beside a live_view whose every channel a
+Foxglove protocol client (:mod:`hysteresis_control.view.client`) has subscribed, once
+without; which goes first alternates, so a machine that gets busier or quieter moves both
+alike. Per pair: lock-step speed (steps/s) and real-time jitter p99 and stale-tick fraction
+(``hysteresis-control bench``'s figures), the viewer's messages per second, and the
+viewer's CPU. Prints one JSON object; the medians and ratios go to docs/benchmarks.md.
+Everything stays on this machine (localhost discovery, a ROS domain of its own, the
+server on 127.0.0.1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from hysteresis_control.params import DEFAULT_CONFIG, config_dir
+from hysteresis_control.tools.bench import bench_ros
+from hysteresis_control.view.client import FoxgloveClient, MessageData
+
+DOMAIN = 150 + os.getpid() % 80
+PORT = 18000 + os.getpid() % 1000
+CLK_TCK = os.sysconf("SC_CLK_TCK")
+
+
+class Viewer:
+    """live_view plus a client subscribed to all its channels, counting what arrives."""
+
+    def __init__(self) -> None:
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(DOMAIN))
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "hysteresis_control.nodes.live_view", "--ros-args",
+             "-p", f"port:={PORT}"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.client = FoxgloveClient.when_up("127.0.0.1", PORT)
+        self.client.subscribe_all(10)
+        self.received = 0
+        self._stop = False
+        self._thread = threading.Thread(target=self._count)
+        self._thread.start()
+        self.started, self.cpu0 = time.monotonic(), self.cpu_seconds()
+        self.topics = len(self.client.channels)
+
+    def _count(self) -> None:
+        while not self._stop:
+            try:
+                self.received += isinstance(self.client.receive(), MessageData)
+            except TimeoutError:
+                continue
+            except OSError:
+                return
+
+    def cpu_seconds(self) -> float:
+        fields = Path(f"/proc/{self.process.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / CLK_TCK
+
+    def close(self, loop_wall_s: float) -> dict:
+        """Stop; the viewer's figures over its life (CPU) and over the loop's run (messages)."""
+        wall, cpu = time.monotonic() - self.started, self.cpu_seconds() - self.cpu0
+        self._stop = True
+        self.client.close()
+        self._thread.join()
+        self.process.send_signal(2)
+        self.process.wait(timeout=30)
+        return {"viewer_messages": self.received,
+                "viewer_hz_per_topic": self.received / self.topics / loop_wall_s,
+                "viewer_cpu_percent": 100 * cpu / wall}
+
+
+def run_case(config: Path, mode: str, duration: float, viewed: bool) -> dict:
+    viewer = Viewer() if viewed else None
+    row: dict = {}
+    try:
+        row = bench_ros(config, mode, False, duration, domain_id=DOMAIN)
+    finally:
+        extra = viewer.close(row.get("wall_time_s") or duration) if viewer else {}
+    return {"mode": mode, "viewer": viewed, "x_real_time": row.get("x_real_time"),
+            "steps_per_s": 1000 * row.get("x_real_time", 0.0), "jitter_p99_us": row.get("jitter_p99_us"),
+            "stale_fraction": row.get("stale_fraction"), **extra}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--pairs", type=int, default=5)
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
+    parser.add_argument("--config", type=Path, default=config_dir() / DEFAULT_CONFIG)
+    args = parser.parse_args()
+    runs = []
+    for pair in range(args.pairs):
+        for mode in ("lockstep", "realtime"):
+            for viewed in ((True, False) if pair % 2 == 0 else (False, True)):
+                runs.append({"pair": pair, "load": os.getloadavg()[0],
+                             **run_case(args.config, mode, args.duration, viewed)})
+                print(json.dumps(runs[-1]), file=sys.stderr)
+    summary = {}
+    for mode, figure in (("lockstep", "steps_per_s"), ("realtime", "jitter_p99_us"),
+                         ("realtime", "stale_fraction")):
+        with_view = [r[figure] for r in runs if r["mode"] == mode and r["viewer"]]
+        without = [r[figure] for r in runs if r["mode"] == mode and not r["viewer"]]
+        summary[f"{mode} {figure}"] = {"with_viewer_median": statistics.median(with_view),
+                                       "without_median": statistics.median(without),
+                                       "with_viewer": with_view, "without": without}
+    print(json.dumps({"pairs": args.pairs, "duration_s": args.duration, "summary": summary,
+                      "runs": runs}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
