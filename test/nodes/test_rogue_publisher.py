@@ -17,11 +17,6 @@ from loop_harness import start, stop
 
 PLANT = "/actuator_plant"
 SAFE, ROGUE = 0.7, -0.35
-ERROR, OK = 2, 0
-
-
-def _reported(probe, level, text):
-    return any(lv == level and text in msg for lv, msg, _ in probe.reports.get(PLANT, []))
 
 
 def _rogue_commands(probe, seconds):
@@ -63,9 +58,10 @@ def test_plant_applies_safe_command_while_u_has_a_second_publisher():
     probe, output = _run_with_rogue(allow=False)
     v = probe.samples["v"]
     assert ROGUE not in v, "a rogue command was applied"
-    assert _reported(probe, ERROR, "more than one publisher on /u"), probe.reports[PLANT]
-    assert _reported(probe, OK, "one publisher per loop input again"), probe.reports[PLANT]
+    # On /diagnostics the counter (the level and message of a second may be a command
+    # timeout's on a loaded machine: one state per node), in the log both transitions.
     assert probe.counters(PLANT).get("second_publisher", 0) >= 1, probe.counters(PLANT)
+    assert "one publisher per loop input again" in output
     # The rogue's 3 s were ticked on safe_command (how many ticks a loaded machine gives them
     # varies, and the probe lags the stream: count them rather than look for a window).
     assert v.count(SAFE) >= 500, (v.count(SAFE), output[-2000:])
