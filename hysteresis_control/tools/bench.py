@@ -49,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=0,
         help="SCHED_FIFO priority of the node processes (0, the default: normal scheduling, "
-        "which gave the better real-time figures on the 2-core VM; see README)",
+        "which gives three processes on two cores the better real-time figures; "
+        "docs/benchmarks.md)",
     )
     parser.add_argument("--domain-id", type=int, default=None,
                         help="ROS_DOMAIN_ID of the ROS cases (default: one of its own, 150-229)")

@@ -52,8 +52,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(docs/foxglove.md); the loop does not wait for it")
     parser.add_argument("--rt-priority", type=int, default=None, metavar="P",
                         help="SCHED_FIFO priority 1-99 of the loop processes (realtime_priority; needs root or "
-                             "CAP_SYS_NICE). 50 kept a recorded composed real-time run within every target here; "
-                             "three processes on two cores did worse with it (see README)")
+                             "CAP_SYS_NICE). What a recorded composed real-time run needs on a small machine; "
+                             "three processes sharing two cores do worse with it (docs/benchmarks.md)")
     parser.add_argument("--bag-dir", type=Path, default=Path("bags"), help="folder for recorded bags")
     parser.add_argument("--on-recorder-exit", choices=("split", "stop"), default="split",
                         help="when the recorder dies: split (default) keeps the loop running and "
