@@ -15,8 +15,6 @@ from typing import Any, Mapping, Sequence, Union
 
 import yaml
 
-from hysteresis_control.topics import LOOP_TOPICS
-
 DEFAULT_CONFIG = "example_7_1.yaml"
 """The default example of every command (thesis example 7.1)."""
 
@@ -313,10 +311,10 @@ LIVE_VIEW_PARAMETERS = (
       "only; 0.0.0.0 (or one interface's address) lets other machines connect"),
     P("port", 8765, "TCP port of the Foxglove WebSocket server (Foxglove's default; 0: any free port)", "",
       0, 65535),
-    P("rate", 100.0, "viewer rate: of every topic, the first sample in each 1/rate period is forwarded "
-      "(the periods of one time grid for all topics), so a slow link never backs up the 1 kHz loop",
-      "Hz", 0.1, 1000.0),
-    P("topics", (*LOOP_TOPICS, "/diagnostics"),
+    P("rate", 100.0, "viewer rate: every topic is forwarded at most this often (its newest sample), so "
+      "a slow link never backs up the 1 kHz loop", "Hz", 0.1, 1000.0),
+    P("topics", ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error",
+                 "sliding_surface", "modulation", "/diagnostics"),
       "topics to serve (relative names resolve in the node's namespace): the loop topics and the nodes' "
       "/diagnostics", item=str),
 )
@@ -368,8 +366,11 @@ def _flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def config_dir() -> Path:
     """The folder of the shipped parameter files: ``./config`` in the source tree (where
-    ``make run`` works), else the installed ``share/hysteresis_control/config``, else the one
-    beside this package (an editable install run from elsewhere)."""
+    ``make run`` works), else the installed ``share/hysteresis_control/config`` (found through
+    the ament index in a ROS workspace, under the interpreter's prefix after ``pip install .``),
+    else the one beside this package (an editable install run from elsewhere)."""
+    import sys
+
     local = Path("config")
     if (local / DEFAULT_CONFIG).exists():
         return local
@@ -377,7 +378,11 @@ def config_dir() -> Path:
         from ament_index_python.packages import get_package_share_directory
         return Path(get_package_share_directory("hysteresis_control")) / "config"
     except Exception:  # noqa: BLE001 - not installed through ament
-        return Path(__file__).resolve().parents[1] / "config"
+        pass
+    installed = Path(sys.prefix) / "share" / "hysteresis_control" / "config"
+    if (installed / DEFAULT_CONFIG).exists():
+        return installed
+    return Path(__file__).resolve().parents[1] / "config"
 
 
 def load_parameter_file(path: str | Path) -> dict[str, dict[str, Any]]:
