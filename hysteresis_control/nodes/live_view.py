@@ -3,15 +3,11 @@
 Open Foxglove, connect to ``ws://127.0.0.1:8765`` (Open connection → Foxglove WebSocket)
 and import ``config/foxglove/loop_layout.json`` (docs/foxglove.md describes its panels).
 
-Every topic becomes a channel with its ROS 2 schema; samples go out as the CDR bytes DDS
-delivered. The loop never waits for the viewer: the subscriptions are best effort (a
-reliable writer keeps nothing for them and expects no acknowledgement). Every
-:data:`POLL_PERIOD_S` the node takes what arrived, as the recorder does, and forwards the
-first sample of each topic in every 1/``rate`` period of a time grid shared by all topics
-(:class:`~hysteresis_control.view.decimation.Decimator`), so the k-th forwarded ``u`` and
-``v`` belong together, as the layout's XY plots pair them. Every thread runs under
-SCHED_BATCH, as the recorder's do. The server binds to ``host`` (127.0.0.1 by default:
-this machine only) and says where at start.
+Every topic is a channel with its ROS 2 schema, its samples the CDR bytes DDS delivered,
+decimated to ``rate`` (:mod:`hysteresis_control.view.decimation`). The loop never waits
+for the viewer: best-effort subscriptions (no writer keeps anything for them), taken every
+:data:`POLL_PERIOD_S` as the recorder takes its own, every thread under SCHED_BATCH. The
+server binds to ``host`` (127.0.0.1 by default: this machine only) and says where at start.
 
 Parameters: :data:`~hysteresis_control.params.LIVE_VIEW_PARAMETERS`.
 """
@@ -48,7 +44,7 @@ viewer, and a viewer descheduled for ten polls loses nothing."""
 
 
 class LiveView(Node):
-    """Node forwarding the newest sample of each topic to a Foxglove WebSocket server.
+    """Node forwarding its topics, decimated, to a Foxglove WebSocket server.
 
     Parameters
     ----------
