@@ -15,6 +15,8 @@ from typing import Any, Mapping, Sequence, Union
 
 import yaml
 
+from hysteresis_control.topics import LOOP_TOPICS
+
 DEFAULT_CONFIG = "example_7_1.yaml"
 """The default example of every command (thesis example 7.1)."""
 
@@ -311,10 +313,10 @@ LIVE_VIEW_PARAMETERS = (
       "only; 0.0.0.0 (or one interface's address) lets other machines connect"),
     P("port", 8765, "TCP port of the Foxglove WebSocket server (Foxglove's default; 0: any free port)", "",
       0, 65535),
-    P("rate", 100.0, "viewer rate: every topic is forwarded at most this often (its newest sample), so "
-      "a slow link never backs up the 1 kHz loop", "Hz", 0.1, 1000.0),
-    P("topics", ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error",
-                 "sliding_surface", "modulation", "/diagnostics"),
+    P("rate", 100.0, "viewer rate: of every topic, the first sample in each 1/rate period is forwarded "
+      "(the periods of one time grid for all topics), so a slow link never backs up the 1 kHz loop",
+      "Hz", 0.1, 1000.0),
+    P("topics", (*LOOP_TOPICS, "/diagnostics"),
       "topics to serve (relative names resolve in the node's namespace): the loop topics and the nodes' "
       "/diagnostics", item=str),
 )
