@@ -86,9 +86,12 @@ def test_clean_stop_keeps_every_message(tmp_path, ros_context, signum):
     with Reader(tmp_path / "run") as reader:  # independent reader: metadata.yaml counts
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert {t: counts["/" + t] for t in TOPICS} == {t: 400 for t in TOPICS}
-    # Taken in 5 ms batches, stamped when DDS received them: ~0.5 ms apart, not clumped.
+    # Taken in 5 ms batches, but stamped when DDS received them: the publisher sleeps 0.5 ms
+    # between samples, so receipt stamps lie about that far apart, while stamps of the take
+    # would clump ~10 to a batch. (Only the lower bound is the claim; how much later a loaded
+    # machine delivers is a timing figure.)
     spacing = np.diff(bag.topics["/y"].log_time_ns) * 1e-6
-    assert 0.3 < np.median(spacing) < 3.0, np.percentile(spacing, [1, 50, 99])
+    assert np.median(spacing) > 0.3, np.percentile(spacing, [1, 50, 99])
     with open(next((tmp_path / "run").glob("*.mcap")), "rb") as f:   # written in order of receipt
         in_file = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
     assert in_file == sorted(in_file)
