@@ -66,8 +66,23 @@ class Case:
         return f"{self.mode}/{self.row}/{self.column}"
 
 
+#: Every actuator may deliver what the thesis's does: |v| up to c·10 = 31.635 on its large
+#: loops. Its command limits are ±OUTPUT_REACH / k, k its mean slope: an actuator of a
+#: flatter loop (smaller c, backlash of slope 1) gets a wider command range instead of
+#: leaving the unstable plant of example 7.1 without authority (at ±10, backlash reaches
+#: |v| = 10 and every compensator's loop, the exact inverse's too, diverges).
+OUTPUT_REACH = 31.635
+
+
 def _actuator(name: str, description: str, **params: Any) -> Spec:
-    return Spec(name, {f"actuator.{k}": v for k, v in params.items()}, description)
+    from hysteresis_control import build
+    from hysteresis_control.core.actuator_baselines import mean_slope
+    from hysteresis_control.params import validate
+
+    p = {f"actuator.{k}": v for k, v in params.items()}
+    reach = OUTPUT_REACH / mean_slope(build.build_actuator(validate("actuator_plant", p)))
+    return Spec(name, {**p, "actuator.command_min": -reach, "actuator.command_max": reach},
+                description)
 
 
 def _reference(name: str, description: str, **params: Any) -> Spec:
@@ -75,7 +90,9 @@ def _reference(name: str, description: str, **params: Any) -> Spec:
 
 
 def _duhem(name: str, alpha: float, c: float, b1: float, description: str) -> Spec:
-    return _actuator(name, description, model="duhem", alpha=alpha, c=c, b1=b1)
+    # (4.2) is stable for α|Δu| < 2: the slew limit (1 per sample by default) keeps α·slew <= 1.5.
+    return _actuator(name, description, model="duhem", alpha=alpha, c=c, b1=b1,
+                     slew_limit=min(1.0, 1.5 / alpha))
 
 
 def _pi(name: str, thresholds: tuple, weights: tuple, description: str) -> Spec:

@@ -182,22 +182,32 @@ def markdown(report: Report) -> str:
 
 
 # ----------------------------------------------------------------------------- heat maps
-def _matrix(cells: list[CellResult], label: str, scale) -> tuple[list[str], list[str],
-                                                                  np.ndarray]:
-    rows = list(dict.fromkeys(c.case.row for c in cells))
-    cols = list(dict.fromkeys(c.case.column for c in cells))
+def _axes(cells: list[CellResult]) -> tuple[list[str], list[str]]:
+    """The heat map's row and column labels, in the order of the cells."""
+    return (list(dict.fromkeys(c.case.row for c in cells)),
+            list(dict.fromkeys(c.case.column for c in cells)))
+
+
+def _matrix(cells: list[CellResult], label: str, scale) -> tuple[np.ndarray, np.ndarray]:
+    """``scale(cell, error)`` of ``label``'s runs on the (rows × columns) grid, NaN where it
+    has none, and the mask of its diverged runs."""
+    rows, cols = _axes(cells)
     values = np.full((len(rows), len(cols)), np.nan)
+    diverged = np.zeros(values.shape, dtype=bool)
     for c in cells:
         r = c.runs.get(label)
-        if r is not None and r.status in ("ok", "diverged"):
-            values[rows.index(c.case.row), cols.index(c.case.column)] = scale(c, r.error)
-    return rows, cols, values
+        at = rows.index(c.case.row), cols.index(c.case.column)
+        if r is not None and r.status == "ok":
+            values[at] = scale(c, r.error)
+        diverged[at] = r is not None and r.diverged
+    return values, diverged
 
 
 def heatmap(path: Path, cells: list[CellResult], labels: list[str], title: str, scale,
             colour_label: str, threshold: float) -> None:
     """One panel per compensator: rows × columns of the cells, colour log10 of ``scale(cell,
-    error)``; a dot marks cells at or below ``threshold``, black cells diverged, grey n/a."""
+    error)`` (darkest red beyond the scale); a white dot marks cells at or below ``threshold``,
+    a black × diverged runs, grey no figure."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -206,25 +216,26 @@ def heatmap(path: Path, cells: list[CellResult], labels: list[str], title: str, 
     n = len(labels)
     ncols = min(n, 2)
     nrows = math.ceil(n / ncols)
-    rows, cols, _ = _matrix(cells, labels[0], scale)
+    rows, cols = _axes(cells)
     panel = (max(2.5, 0.3 * len(cols)), max(1.2, 0.3 * len(rows)))
     fig, axes = plt.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True,
                              layout="constrained",
                              figsize=(panel[0] * ncols + 2.5, (panel[1] + 0.4) * nrows + 1.5))
-    cmap = matplotlib.colormaps["RdYlGn_r"].with_extremes(bad="lightgrey", over="black")
+    cmap = matplotlib.colormaps["RdYlGn_r"].with_extremes(bad="lightgrey")
     norm = matplotlib.colors.TwoSlopeNorm(vmin=math.log10(threshold) - 2,
                                           vcenter=math.log10(threshold),
                                           vmax=math.log10(threshold) + 2)
     image = None
     for ax, label in zip(axes.flat, labels):
-        _, _, values = _matrix(cells, label, scale)
+        values, diverged = _matrix(cells, label, scale)
         with np.errstate(divide="ignore"):
             logged = np.log10(np.maximum(values, 1e-300))
-        logged[np.isinf(values)] = np.inf
-        shown = np.where(np.isposinf(logged), norm.vmax + 1, logged)
-        image = ax.imshow(np.ma.masked_invalid(shown), cmap=cmap, norm=norm, aspect="auto")
+        image = ax.imshow(np.ma.masked_invalid(np.where(diverged, norm.vmax, logged)),
+                          cmap=cmap, norm=norm, aspect="auto")
         met = np.argwhere(values <= threshold)
         ax.scatter(met[:, 1], met[:, 0], s=6, c="white", marker="o")
+        lost = np.argwhere(diverged)
+        ax.scatter(lost[:, 1], lost[:, 0], s=14, c="black", marker="x")
         ax.set_title(label, fontsize=9)
         ax.set_xticks(range(len(cols)), cols, rotation=90, fontsize=6)
         ax.set_yticks(range(len(rows)), rows, fontsize=6)
@@ -238,8 +249,10 @@ def heatmap(path: Path, cells: list[CellResult], labels: list[str], title: str, 
 
 
 def _closed_scale(cell: CellResult, error: float) -> float:
-    """e / e(gain_matched) (NaN without a finite baseline)."""
+    """e / e(gain_matched): 0 against a diverged baseline, NaN without one."""
     base = cell.runs.get("gain_matched")
+    if base is not None and base.diverged:
+        return 0.0
     if base is None or base.status != "ok" or not base.error > 0.0:
         return math.nan
     return error / base.error
@@ -254,11 +267,12 @@ def write_report(report: Report, out: Path) -> list[Path]:
     if report.mode("open"):
         paths.append(out / "open_loop.png")
         heatmap(paths[-1], report.mode("open"), report.compensators,
-                "open loop: max |w − v| (last 40 %), % of range of w; dot: <= 0.5 %",
+                "open loop: max |w − v| (last 40 %), % of range of w; dot: <= 0.5 %; "
+                "×: diverged",
                 lambda cell, e: e, "log10 % of range", tg.OPEN_PERCENT)
     if report.mode("closed"):
         paths.append(out / "closed_loop.png")
         heatmap(paths[-1], report.mode("closed"), report.compensators,
-                "closed loop: max |x − x_d| / gain_matched's; dot: <= 1.1; black: diverged",
+                "closed loop: max |x − x_d| / gain_matched's; dot: <= 1.1; ×: diverged",
                 _closed_scale, "log10 e / e(gain_matched)", tg.VS_GAIN_MATCHED)
     return paths
