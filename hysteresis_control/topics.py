@@ -57,8 +57,8 @@ diagnostics."""
 AFTER_THE_STEP = ("v", "compensation_error")
 """Loop topics whose sample k a lock-step run publishes only once u(k) has moved /clock to
 k + 1 (the plant applies u(k) and then publishes v(k); the compensator's residual needs v(k)):
-a recorded bag stamps them (k + 1)·ts (the run's last one, after which no clock comes, with the
-last clock), the others k·ts, and ``simulate --bag`` does the same."""
+a recorded bag stamps them (k + 1)·ts (the run's last one too, though no clock comes after it),
+the others k·ts, and ``simulate --bag`` does the same."""
 APPLIED_TOPIC = "u_applied"
 """Float64 command the actuator applied at each real-time tick (absent in lock-step)."""
 CLOCK_TOPIC = "/clock"

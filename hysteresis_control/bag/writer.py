@@ -244,7 +244,7 @@ def write_trajectory(
 
     Each key except ``"t"`` becomes the Float64 topic ``/<key>``; ``/clock`` carries the
     step time. Message k is stamped ``k * ts`` (ns), or ``(k + 1) * ts`` on the topics of
-    :data:`~hysteresis_control.bag.msgtypes.AFTER_THE_STEP`, as a recorded lock-step run
+    :data:`~hysteresis_control.topics.AFTER_THE_STEP`, as a recorded lock-step run
     stamps them. Step by step the order is ``/clock`` then the topics in the mapping's
     order.
 

@@ -10,7 +10,7 @@ With ``use_sim_time:=true`` (a lock-step run) a message is stamped with the step
 belongs to: the last ``/clock`` published before it, looked up by the message's own
 publication time and only once a later ``/clock`` has arrived, so neither the recorder's
 lag nor the order in which topics arrive moves a stamp. The topics of
-:data:`~hysteresis_control.bag.msgtypes.AFTER_THE_STEP` answer the step before theirs and
+:data:`~hysteresis_control.topics.AFTER_THE_STEP` answer the step before theirs and
 are stamped one ``ts`` after their predecessor at least, so the run's last ``v``, after
 which no clock comes, is at ``steps * ts`` as in ``simulate --bag``.
 
