@@ -137,6 +137,7 @@ def soak(minutes: float, mode: str, bag_dir: Path, composed: bool = False, confi
             "stalls": _stall_figures(stats, output) if mode == "realtime" else None,
             "max_abs_tracking_error_whole_run": None if whole_run is None else whole_run["max_abs"],
             "safe_state_logged": "safe state at step" in output,
+            "halted_on_safe_state": stats.get("halted_on_safe_state"),
             "loop_metrics": loop_metrics(bag, 1e-3, settle=settle),
             "loop_stats": stats, "bag_damage": bag.damage,
             "bag_counts": {t: len(s.log_time_ns) for t, s in bag.topics.items()}, "output_tail": output[-2000:]}

@@ -203,6 +203,9 @@ _ACTUATOR_PLANT = (
       live=True),
     P("safe_command", 0.0, "command applied when the command stream times out", "command units", -1e6, 1e6,
       live=True),
+    P("halt_on_safe_state", True, "real time: when the controller reports the loop's safe state (tracking "
+      "error beyond safety.tracking_bound), apply safe_command and stop stepping, so the run ends bounded "
+      "and reported; off: keep stepping with the safe state's commands"),
 )
 
 _CHECKPOINT = (

@@ -15,7 +15,10 @@ real-time: a 1 kHz wall-clock tick applies the latest command (or holds the last
 counting late/missing commands, stalls, period jitter and the y→u round trip; after
 ``command_timeout`` of its own periods without a command it applies ``safe_command``.
 While ``u`` has a second publisher (:mod:`~hysteresis_control.nodes.graph_guard`) it applies
-``safe_command`` in either mode.
+``safe_command`` in either mode. In real time, when the controller reports the loop's safe
+state (``safe_state``, latched) the plant applies ``safe_command`` and stops stepping
+(``halt_on_safe_state``): a loop that lost the plant on a starved machine cannot hold an
+open-loop unstable one at rest either, and the run ends bounded and reported instead.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from typing import Any
 
 from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 
 from hysteresis_control import build
 from hysteresis_control.core.hysteresis import Limits
@@ -76,6 +79,9 @@ class ActuatorPlant(LoopNode):
                                                          LOOP_QOS.to_rclpy())
         self.saturated = 0
         self.create_loop_subscription("u", self._on_u, LOOP_QOS.to_rclpy())
+        self.halted = False
+        if not self.lockstep and p["halt_on_safe_state"]:
+            self.create_subscription(Float64, topics.SAFE_STATE_TOPIC, self._on_safe_state, LATCHED_QOS.to_rclpy())
         self._clock_msg = Clock()
         # Start once the controller and the compensator (and any observer) are matched, so
         # step 0 is not published into the void.
@@ -183,6 +189,18 @@ class ActuatorPlant(LoopNode):
             self.health.count("peer_returned", f"gnnc_controller came back at step {self.k}; re-sending y")
             self._publish_state()
 
+    def _on_safe_state(self, msg: Float64) -> None:
+        """Real time, the loop's safe state: safe_command, and the plant stops stepping."""
+        if not msg.data or not self.started or self.finished or self.halted:
+            return
+        self.halted = True
+        self._tick_timer.cancel()
+        self.command = self.values["safe_command"]
+        self.health.count("safe_state_halt", f"step {self.k}")
+        self.health.set_state(Health.ERROR, f"safe state (gnnc_controller) at step {self.k}: plant halted on "
+                              f"safe_command = {self.command}; restart the loop to leave it")
+        self._report_progress()
+
     def tick(self) -> None:
         """One real-time period: apply the latest command, whether fresh or held; a tick that
         applies no fresh command of the loop says so on ``stale_tick`` before y(k+1)."""
@@ -233,7 +251,8 @@ class ActuatorPlant(LoopNode):
 
     def stats(self, final: bool = True) -> dict[str, Any]:
         return {"final": final, "steps": self.k, "planned_steps": self.steps, "mode": self.values["mode"],
-                "rejected_commands": self.rejected, "saturated_steps": self.saturated,
+                "rejected_commands": self.rejected, "halted_on_safe_state": self.halted,
+                "saturated_steps": self.saturated,
                 "saturated_share": self.saturated / self.k if self.k else 0.0,
                 **self.timing.summary(time.perf_counter())}
 

@@ -1,7 +1,8 @@
 """Issue 14.5, real time through stalls, injected with SIGSTOP/SIGCONT of one node's process:
 a stalled controller's backlog is passed over (no burst of commands computed from old
 states) and nothing learns from the held ticks; a stalled plant skips the periods it missed
-and does not mistake its own stall for a silent peer."""
+and does not mistake its own stall for a silent peer; in the loop's safe state the plant halts
+on safe_command (unless told to keep stepping)."""
 
 import json
 import os
@@ -82,3 +83,30 @@ def test_a_stalled_plant_skips_the_periods_it_missed_and_applies_no_safe_command
     assert stats["stall_missed_steps"] >= 5800, stats
     assert "command_timeout" not in probe.counters(PLANT), probe.counters(PLANT)
     assert probe.counters(PLANT)["stalls"] >= 1
+
+
+@pytest.mark.parametrize("halt", [True, False], ids=["halt", "keep-stepping"])
+def test_the_real_time_plant_halts_bounded_in_the_loops_safe_state(halt):
+    # A tracking bound no loop meets: the controller enters the safe state at once.
+    args = ("-p", "mode:=realtime")
+    procs = [start("drnn_compensator", *args), start("gnnc_controller", *args, "-p", "safety.tracking_bound:=1e-9"),
+             start("actuator_plant", *args, "-p", f"halt_on_safe_state:={str(halt).lower()}")]
+    probe = Probe([])
+    with probe:
+        try:
+            entered = wait_until(lambda: any("safe state" in msg for _, msg, _ in probe.reports.get(CONTROLLER, [])), 90)
+            reported = wait_until(lambda: _steps(probe) > 0, 30)   # the plant's first report
+            time.sleep(1.5)
+            before = _steps(probe)
+            if halt:
+                time.sleep(3.0)
+                went_on = _steps(probe) > before
+            else:
+                went_on = wait_until(lambda: _steps(probe) > before + 1000, 30)
+        finally:
+            outputs = stop(*procs)
+    assert entered and reported, (outputs[1][-2000:], outputs[-1][-2000:])
+    stats = _final_stats(outputs[-1])
+    assert went_on != halt and stats["halted_on_safe_state"] == halt, (before, stats)
+    if halt:
+        assert probe.counters(PLANT).get("safe_state_halt") == 1 and "plant halted" in outputs[-1]
