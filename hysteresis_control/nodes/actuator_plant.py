@@ -71,10 +71,12 @@ class ActuatorPlant(LoopNode):
         self.pub_v = self.create_loop_publisher("v", LOOP_QOS.to_rclpy())
         self.pub_stats = self.create_publisher(String, "loop_stats", LATCHED_QOS.to_rclpy())
         self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS.to_rclpy()) if self.lockstep else None
-        # In lock-step every command is applied as sent; u_applied would only cost a publish.
-        self.pub_applied = None if self.lockstep else self.create_loop_publisher("u_applied", LOOP_QOS.to_rclpy())
+        # In lock-step a command is applied as sent unless a limit acts: u_applied only then.
+        self.pub_applied = self.create_loop_publisher("u_applied", LOOP_QOS.to_rclpy())
         self.pub_stale = None if self.lockstep else self.create_loop_publisher("stale_tick", LOOP_QOS.to_rclpy())
-        # Before y(k+1), on each step at which a limit of the actuator acted (anti-windup).
+        # Before y(k+1), the actuator's saturation report (anti-windup): in lock-step every
+        # step (0: free), which the controller and the compensator pair with y and v by count;
+        # in real time on the steps at which a limit acted.
         self.pub_saturation = self.create_loop_publisher(topics.SATURATION_TOPIC,
                                                          LOOP_QOS.to_rclpy())
         self.saturated = 0
@@ -89,7 +91,7 @@ class ActuatorPlant(LoopNode):
         controller, compensator = p["peers.controller"], p["peers.compensator"]
         self.join_when_matched([(self.pub_y, 1 + observers, controller), (self.pub_v, 1 + observers, compensator)]
                                + ([(self.pub_clock, observers, None)] if self.pub_clock else [])
-                               + ([(self.pub_applied, 1, compensator)] if self.pub_applied else []), self._ready)
+                               + [(self.pub_applied, 1, compensator)], self._ready)
         self._tick_timer = None
         if self.lockstep:
             self.create_timer(0.01, self._watchdog)
@@ -220,9 +222,10 @@ class ActuatorPlant(LoopNode):
         self.fresh = False
         v = self.actuator.step(self.command)
         saturation = self.actuator.saturation
+        if saturation or self.lockstep:
+            self.pub_saturation.publish(topics.encode(saturation))
         if saturation:
             self.saturated += 1
-            self.pub_saturation.publish(topics.encode(saturation))
             self.health.count("saturated", f"{self.actuator.saturated.name.lower()} limit at "
                                            f"step {self.k} (the loop's adaptation pauses)")
         self.plant.step(v)
@@ -230,7 +233,7 @@ class ActuatorPlant(LoopNode):
         done = self.steps is not None and self.k >= self.steps
         if not done:
             self._publish_state()
-        if self.pub_applied is not None:   # before v: the compensator pairs v with the latest one
+        if saturation or not self.lockstep:   # before v: real time pairs v with the latest one
             self.pub_applied.publish(topics.encode(self.actuator.u_applied))
         self.pub_v.publish(topics.encode(v))
         if done:

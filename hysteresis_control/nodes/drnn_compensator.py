@@ -13,8 +13,11 @@ came before it) is recorded without learning, and a backlog of w queued behind a
 of this node is passed over without a command (:class:`~hysteresis_control.nodes.timing.CatchUp`).
 If the network runs away it falls
 back to pass-through (see :mod:`hysteresis_control.core.supervisor`) and reports it
-on ``/diagnostics``. A v of a step at which a limit of the actuator acted (``saturation``
-came before it) is recorded with ``adapt=False`` (anti-windup), and ``safe_state`` from the
+on ``/diagnostics``. A v of a step at which a limit of the actuator acted is recorded with
+``adapt=False`` (anti-windup) and the command the actuator applied: in lock-step v(k) is
+paired by count with the plant's ``saturation`` report of step k (it reports every step)
+and, at a limit, with ``u_applied`` (sent on those steps only), as the simulator learns it;
+in real time a report that came before v counts; and ``safe_state`` from the
 controller puts the compensator in pass-through until restart (WARN on ``/diagnostics``).
 """
 
@@ -54,7 +57,10 @@ class DRNNCompensatorNode(LoopNode):
         self.v_last = 0.0
         self.fallbacks_seen = 0
         self.held = 0   # stale_tick samples not yet paired with their v
-        self.saturated = False   # the next v is from a step at an actuator limit
+        self.saturated = False   # real time: the next v is from a step at an actuator limit
+        self.reports: deque[float] = deque()   # lock-step: the plant's report of every step
+        self.applied: deque[float] = deque()   # lock-step: u_applied of the steps at a limit
+        self.pending_v: float | None = None    # lock-step: a v that waits for its report
         self.catch_up = None if self.lockstep else CatchUp(p["ts"], p["stall_gap"])
         self.in_fallback = False
         self.health = Health(self)
@@ -75,7 +81,7 @@ class DRNNCompensatorNode(LoopNode):
         qos = LOOP_QOS.to_rclpy()
         if not self.lockstep:
             self.create_loop_subscription("stale_tick", self._on_stale_tick, qos)
-            self.create_loop_subscription("u_applied", self._on_u_applied, qos)
+        self.create_loop_subscription("u_applied", self._on_u_applied, qos)
         self.create_loop_subscription(topics.SATURATION_TOPIC, self._on_saturation, qos)
         self.create_loop_subscription("w", self._on_w, qos)
         self.create_loop_subscription("v", self._on_v, qos)
@@ -97,7 +103,11 @@ class DRNNCompensatorNode(LoopNode):
         self.held += 1
 
     def _on_saturation(self, data: bytes) -> None:
-        self.saturated = True
+        if not self.lockstep:
+            self.saturated = True
+        elif self.learned < self.stepped:   # a report of a step of ours
+            self.reports.append(topics.decode(data))
+            self._learn_pending()
 
     def _on_safe_state(self, msg: Float64) -> None:
         enter = getattr(self.compensator, "enter_safe_state", None)
@@ -109,6 +119,19 @@ class DRNNCompensatorNode(LoopNode):
     def _on_u_applied(self, data: bytes) -> None:
         u = topics.decode(data)
         self.u_applied = u if finite(u) else None
+        if self.lockstep:
+            self.applied.append(self.u_applied)
+            self._learn_pending()
+
+    def _learn_pending(self) -> None:
+        """Lock-step: learn the pending v(k) once the report of step k (and, at a limit, the
+        command applied) has come."""
+        if self.pending_v is None or not self.reports or (self.reports[0] and not self.applied):
+            return
+        v, self.pending_v = self.pending_v, None
+        saturated = self.reports.popleft()
+        self._learn(v, saturated, self.applied.popleft() if saturated else None)
+        self._drain()
 
     def _on_v(self, data: bytes) -> None:
         if self.lockstep and self.learned == self.stepped:
@@ -117,10 +140,15 @@ class DRNNCompensatorNode(LoopNode):
         if not finite(v):
             self.health.count("rejected_v", f"v = {v!r}; learning from the last valid v")
             v = self.v_last
-        self._learn(v)
+        if self.lockstep:
+            self.pending_v = v
+            self._learn_pending()
+            return
+        self._learn(v, self.saturated, self.u_applied)
+        self.saturated = False
         self._drain()
 
-    def _learn(self, v: float) -> None:
+    def _learn(self, v: float, saturated: bool, u: float | None) -> None:
         self.v_last = v
         held = self.held > 0
         self.held -= held
@@ -128,9 +156,8 @@ class DRNNCompensatorNode(LoopNode):
             self.health.figures["v_without_learning"] += 1
         # At an actuator limit v says nothing about the inverse (anti-windup); after a held
         # command, v is not the answer to the u sent.
-        adapt = not (self.saturated or held)
-        self.compensator.learn(v, self.u_applied, adapt=adapt)
-        self.saturated = False
+        adapt = not (saturated or held)
+        self.compensator.learn(v, u, adapt=adapt)
         self.learned += 1
         if self.listened["compensation_error"]:
             self.pub_e.publish(topics.encode(self.w_last - v))

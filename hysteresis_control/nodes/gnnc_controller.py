@@ -14,7 +14,9 @@ Safety (:mod:`hysteresis_control.core.safety`, the simulator's code): at start t
 reference's envelope is checked against the lattice (``safety.envelope``: the lattice is
 sized to it and the log says so, or the node refuses to start naming the parameters; a live
 reference change beyond it is refused). A ``saturation`` report of the plant (before y(k+1))
-pauses adaptation and holds w at step k+1. A tracking error beyond ``safety.tracking_bound``
+pauses adaptation and holds w at step k+1: in lock-step the plant reports every step and
+y(k+1) waits for the report of step k, so a saturating run is the simulation sample for
+sample too; in real time the latest report counts. A tracking error beyond ``safety.tracking_bound``
 latches the safe state: adaptation frozen, ``safe_state`` (latched) published for the
 compensator, ERROR on ``/diagnostics`` with the record.
 """
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from typing import Any
 
 from rosgraph_msgs.msg import Clock
@@ -60,7 +63,10 @@ class GNNCController(LoopNode):
         build.build_controller(p).step(0.0, 0.0)  # compile / load the kernels now, not at step 0
         self.supervisor = SupervisedController(self.controller, tracking_bound, self.ts,
                                                on_safe_state=self._on_safe_state)
-        self.saturation = 0.0   # the plant's report for the step whose y comes next
+        self.lockstep = p["mode"] == "lockstep"
+        self.saturation = 0.0   # real time: the plant's latest report, for the next y
+        self.reports: deque[float] = deque()   # lock-step: the plant's report of every step
+        self.pending_y: bytes | None = None    # lock-step: a y that waits for its report
         self.reference = build.build_reference(p)
         self.k: int | None = None
         self.clock_k = 0
@@ -107,7 +113,24 @@ class GNNCController(LoopNode):
         self.held += 1
 
     def _on_saturation(self, data: bytes) -> None:
-        self.saturation = topics.decode(data)
+        if not self.lockstep:
+            self.saturation = topics.decode(data)
+            return
+        self.reports.append(topics.decode(data))
+        if self.pending_y is not None:
+            data, self.pending_y = self.pending_y, None
+            self._on_y(data)
+
+    def _take_saturation(self, first: bool) -> float | None:
+        """The plant's report of the step before this y; None: a lock-step y must wait for it.
+        The first y after joining pairs with none (a fresh run's y(0), or a restart's)."""
+        if not self.lockstep:
+            saturation, self.saturation = self.saturation, 0.0
+            return saturation
+        if first:
+            self.reports.clear()
+            return 0.0
+        return self.reports.popleft() if self.reports else None
 
     def _on_safe_state(self, record: SafeState) -> None:
         self.pub_safe_state.publish(Float64(data=1.0))
@@ -143,6 +166,10 @@ class GNNCController(LoopNode):
                               f"reference = {x_d!r}; holding {self.x_d_external}")
 
     def _on_y(self, data: bytes) -> None:
+        saturation = self._take_saturation(first=self.k is None)
+        if saturation is None:
+            self.pending_y = data
+            return
         if self.k is None:  # first sample: step 0 of a fresh run, or where a restart joined
             self.k = self.clock_k
             # From here k counts y; taking /clock every step would only cost time.
@@ -165,8 +192,7 @@ class GNNCController(LoopNode):
         adapt = answer and not held
         if not adapt:
             self.health.figures["steps_without_adaptation"] += 1
-        w = self.supervisor.step(x_d, y, self.saturation, adapt=adapt)
-        self.saturation = 0.0
+        w = self.supervisor.step(x_d, y, saturation, adapt=adapt)
         if not answer:
             self.health.count("backlog_passed",
                               f"y of step {self.k - 1} arrived behind a "
