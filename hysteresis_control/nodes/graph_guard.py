@@ -1,21 +1,24 @@
 """One loop per namespace: the publishers of a node's loop inputs, checked on the ROS graph.
 
-Every loop input (u, w, y, v, u_applied, stale_tick) has exactly one publisher, the loop
-peer. A second one — another loop started in the same namespace, a ``ros2 topic pub``, a bag
+Every loop input (u, w, y, v, u_applied, stale_tick, saturation) has exactly one publisher,
+the loop peer. A second one — another loop started in the same namespace, a ``ros2 topic pub``, a bag
 replayed into a running loop — would mix its samples into ours, and Float64 carries nothing
 that tells them apart. :class:`GraphGuard` counts the publishers of each watched topic with
 ``Node.get_publishers_info_by_topic`` a few times a second, and on every sample the
 publishers its subscription is matched with (``Subscription.get_publisher_count``, a local
 count: a new publisher is matched before its first sample is delivered, so that sample is
-already caught); while a topic has more than one, it is *intruded*: the node says so on ``/diagnostics`` (ERROR, and a counter) and in the log,
-and :attr:`GraphGuard.clear` is False (the plant then applies ``safe_command``).
+already caught); while a topic has more than one, it is *intruded*: the node says so on
+``/diagnostics`` (ERROR, and a counter) and in the log, and :attr:`GraphGuard.clear` is False
+(the plant then applies ``safe_command``).
 
 A peer killed with SIGKILL stays on the graph until its DDS lease expires (20 s with Fast
 DDS), so a restarted peer overlaps its own ghost. When a watched stream stops for
 :data:`SILENCE`, the publishers on the graph at that moment are presumed dead and are not
 counted while they stay there; if the stream resumes with no newcomer on the graph, one of
 them was only stopped (SIGSTOP) and they count again. A newcomer that joins while the stream
-is silent and then speaks passes for a restarted peer.
+is silent and then speaks passes for a restarted peer; a topic not heard yet (``stale_tick``,
+``saturation`` of a loop that never held nor saturated) has no ghosts, so a restarted plant's
+ghost is reported on them until its lease expires.
 """
 
 from __future__ import annotations
