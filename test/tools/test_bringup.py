@@ -14,6 +14,8 @@ import pytest
 
 from hysteresis_control import build
 from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.bag.repair import repair_bag
+from hysteresis_control.bag.verify import anyreader_counts, indexed_mcap_counts
 from hysteresis_control.params import node_parameters
 from hysteresis_control.topics import AFTER_THE_STEP
 
@@ -86,11 +88,11 @@ def _recorder_pid(parent: int) -> int | None:
 
 
 def kill_recorder_mid_run(process: subprocess.Popen, bag: Path) -> tuple[str, str]:
-    """SIGKILL bringup's recorder once ~100 kB of its bag are on disk (chunks of ~0.5 s of the
-    loop), then wait for bringup to end; its stdout and stderr."""
+    """SIGKILL bringup's recorder once its first chunks are on disk (~0.5 s of the loop each),
+    then wait for bringup to end; its stdout and stderr."""
     try:
         deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and sum(p.stat().st_size for p in bag.glob("*.mcap")) < 100_000:
+        while time.monotonic() < deadline and sum(p.stat().st_size for p in bag.glob("*.mcap")) < 20_000:
             time.sleep(0.1)
         pid = _recorder_pid(process.pid)
         assert pid is not None
@@ -102,15 +104,17 @@ def kill_recorder_mid_run(process: subprocess.Popen, bag: Path) -> tuple[str, st
 
 
 def test_a_killed_recorder_is_replaced_and_the_loop_runs_on_into_a_split_bag(tmp_path):
-    steps = 8000
+    steps = 30000   # long enough for a new recorder to start on a loaded machine
     first = tmp_path / "run"
     process = bringup(tmp_path, steps)
     out, err = kill_recorder_mid_run(process, first)
     assert process.returncode == 0 and "exited early" not in err, out + err
     assert "recording continues in" in err and "run_1" in err, out + err
-    assert "recording continues in" in err and "run_1" in err
     killed, split = read_bag(first), read_bag(tmp_path / "run_1")
     assert killed.damage is not None and split.damage is None
+    repaired = repair_bag(first).output   # the killed part, made whole for outside readers
+    counts = {name: topic.count for name, topic in killed.topics.items()}
+    assert anyreader_counts(repaired) == indexed_mcap_counts(repaired) == counts
     assert split.run_info["split"] == {"run": "run", "part": 1}
     expected = build.build_loop(node_parameters(CONFIG)).run(steps=steps)
     for name in ("y", "u", "w"):
