@@ -170,3 +170,27 @@ def test_every_executable_entry_point_loads():
             "composed_loop", "bag_recorder", "bag_player"} <= set(scripts)
     for entry in scripts.values():
         assert callable(entry.load()), entry.value
+
+
+def test_installed_parameter_files_are_found_outside_the_source_tree(tmp_path, monkeypatch):
+    """After ``pip install .`` (no ament index in a plain virtualenv) the commands' default
+    parameter file is the one setup.py installed under ``<prefix>/share/hysteresis_control``."""
+    import ament_index_python.packages as ament
+
+    from hysteresis_control import params
+
+    share = tmp_path / "prefix" / "share" / "hysteresis_control" / "config"
+    share.mkdir(parents=True)
+    shipped = ROOT / "config" / params.DEFAULT_CONFIG
+    (share / params.DEFAULT_CONFIG).write_text(shipped.read_text())
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    monkeypatch.setattr(sys, "prefix", str(tmp_path / "prefix"))
+
+    def not_indexed(package):
+        raise ament.PackageNotFoundError(package)
+
+    monkeypatch.setattr(ament, "get_package_share_directory", not_indexed)
+    assert params.config_dir() == share
+    setup = (ROOT / "setup.py").read_text()
+    assert '(f"share/{PACKAGE}/config", glob("config/*.yaml"))' in setup
