@@ -91,3 +91,34 @@ def collector(names, namespace: str = ""):
         yield c
     finally:
         c.close()
+
+
+def assert_lockstep_matches_simulator(path: Path, topics, steps: int, composed: bool = False,
+                                      timeout: float = 90.0):
+    """Run the loop of parameter file ``path`` in lock-step for ``steps`` steps — three node
+    processes, or the composed one — and assert that every sample of ``topics`` equals the
+    in-process simulation's, bit for bit. Returns the simulated trajectory and the processes'
+    outputs (the plant's last)."""
+    import numpy as np
+
+    from hysteresis_control import build
+    from hysteresis_control.params import node_parameters
+
+    expected = build.build_loop(node_parameters(path)).run(steps=steps)
+    args = ("--params-file", str(path), "-p", "observers:=1")
+    duration = ("-p", f"duration:={steps * 1e-3}")
+    with collector(topics) as got:
+        procs = ([start("composed_loop", *args, *duration)] if composed else
+                 [start("drnn_compensator", *args), start("gnnc_controller", *args),
+                  start("actuator_plant", *args, *duration)])
+        try:
+            done = got.wait_for("compensation_error", steps, timeout=timeout)
+        finally:
+            outputs = stop(*procs)
+        counts = {name: len(got.samples[name]) for name in topics}
+        assert done, f"loop did not finish: {counts}\n" + "\n".join(outputs)
+        for name in topics:
+            values = np.array(got.samples[name])
+            assert values.shape == (steps,), name
+            np.testing.assert_array_equal(values, expected[name], err_msg=name)
+    return expected, outputs
