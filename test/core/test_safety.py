@@ -227,3 +227,30 @@ def test_no_weight_or_estimate_drifts_over_60_s_of_a_reference_at_rest():
     assert gnnc.h_hat == h_hat
     assert np.max(np.abs(traj["tracking_error"])) < 1e-3
     assert traj.safe_state is None and traj.saturated_share == 0.0
+
+
+#: The compensator's learned estimates in its state_dict: weights, covariances, slope sums (not
+#: its step memory, its recurrent state or its sample counters, which move with every step).
+LEARNED = ("W_o", "W_I", "P", "k_num", "k_den")
+
+
+@pytest.mark.xfail(strict=True, reason="the model-free DRNN's identifier adapts while nothing "
+                   "moves: at rest its output weights W_o move by 50 in 60 s (max |W_o| 23 at "
+                   "10 s, 61 at 50 s, 72 at 130 s) and its covariance P by up to 91 (the lead's "
+                   "core/compensator.py)")
+def test_the_compensator_learns_nothing_over_60_s_of_a_reference_at_rest():
+    params = loop_params({"reference.kind": "smoothed_steps", "reference.levels": [0.0, 0.5],
+                          "reference.dwell": 4.0, "reference.rise": 2.0})
+    loop = build.build_loop(params)
+    loop.run(duration=10.0)
+
+    def learned():
+        return {k: np.asarray(v, dtype=float) for k, v in loop.compensator.state_dict().items()
+                if k.rsplit(".", 1)[-1] in LEARNED}
+
+    before = learned()
+    assert before, "no learned estimate found in the compensator's state"
+    loop.run(duration=60.0)
+    for name, value in learned().items():
+        scale = 1.0 + float(np.max(np.abs(before[name])))
+        assert float(np.max(np.abs(value - before[name]))) <= 1e-3 * scale, name
