@@ -25,7 +25,10 @@ from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.bag.writer import write_trajectory
 
-ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(150 + os.getpid() % 80))
+# A domain of its own: ROS_DOMAIN_ID if set (a pid-derived one may be a test's, whose messages
+# the recorder would then record too), else derived from the pid.
+ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+           ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", str(150 + os.getpid() % 80)))
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 
@@ -40,12 +43,14 @@ def cpu_seconds(pid: int) -> float:
     return _stat_cpu_seconds(Path(f"/proc/{pid}/stat").read_text())
 
 
-def start_recorder(out: Path, name: str) -> subprocess.Popen:
+def start_recorder(out: Path, name: str, tree: Path | None = None) -> subprocess.Popen:
+    """A bag_recorder of this package, or of the package copy in ``tree`` (see ``--compare-with``)."""
+    env = ENV if tree is None else dict(ENV, PYTHONPATH=str(tree))
     return subprocess.Popen(
         [sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args", "-p", f"output_dir:={out}",
          "-p", f"run_name:={name}",
          "-p", f"topics:=[{','.join(repr(t) for t in LOOP_TOPICS)}]"],
-        env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tree or None,
     )
 
 
@@ -58,15 +63,16 @@ def stop(process: subprocess.Popen) -> None:
         process.wait()
 
 
-def bench_recorder(out: Path, seconds: float) -> dict:
-    """Recorder CPU while this process publishes 9 Float64 topics at 1 kHz."""
+def bench_recorder(out: Path, seconds: float, tree: Path | None = None) -> dict:
+    """Recorder CPU while this process publishes 9 Float64 topics at 1 kHz (the recorder of
+    the package copy in ``tree``, if given)."""
     import rclpy
     from rclpy.context import Context
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64
 
-    recorder = start_recorder(out, "rec")
+    recorder = start_recorder(out, "rec", tree)
     context = Context()
     rclpy.init(context=context, domain_id=int(ENV["ROS_DOMAIN_ID"]))
     node = Node("bench_publisher", context=context)
@@ -187,6 +193,10 @@ def bench_replay(bag: Path, out: Path, rate: float, priority: int = 0) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--seconds", type=float, default=5.0, help="length of the recorder and replay runs")
+    parser.add_argument("--compare-with", type=Path, metavar="TREE",
+                        help="also run the synthetic recorder benchmark in interleaved pairs against the "
+                             "package copy in TREE (git archive REV hysteresis_control | tar -x -C TREE)")
+    parser.add_argument("--pairs", type=int, default=3, help="pairs with --compare-with")
     parser.add_argument("--loop-seconds", type=float, default=30.0,
                         help="length of the real-time loop runs the recorder is measured beside (0: skip)")
     args = parser.parse_args()
@@ -203,6 +213,15 @@ def main() -> None:
         inspect_bag(big)
         results["inspect_60s_s"] = time.perf_counter() - start
         results["recorder"] = bench_recorder(out, args.seconds)
+        if args.compare_with:
+            pairs: dict[str, list[float]] = {"this": [], "compared": []}
+            for i in range(args.pairs):   # alternate which goes first
+                for which in ("this", "compared") if i % 2 == 0 else ("compared", "this"):
+                    where = out / f"pair_{i}_{which}"
+                    where.mkdir()
+                    tree = args.compare_with.resolve() if which == "compared" else None
+                    pairs[which].append(bench_recorder(where, args.seconds, tree)["cpu_percent_of_one_core"])
+            results["recorder_pairs_cpu_percent"] = pairs
         if args.loop_seconds:
             # Three processes with the recorder as shipped and at normal scheduling, then composed.
             results["recorder_beside_loop"] = [bench_recorder_beside_loop(out, args.loop_seconds, composed, batch)
