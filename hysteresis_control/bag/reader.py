@@ -23,9 +23,9 @@ from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
+from ..topics import CLOCK, FLOAT64, RUN_INFO_TOPIC, STRING
 from .cdr import decode_clock, decode_float64
 from .errors import BagError
-from ..topics import CLOCK, FLOAT64, RUN_INFO_TOPIC, STRING
 from .msgtypes import TYPESTORE
 from .runinfo import from_custom_data
 

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import yaml
 
-from .errors import BagError
 from ..topics import RUN_INFO_TOPIC
+from .errors import BagError
 from .reader import BagContents, read_bag
 from .writer import BagWriter
 

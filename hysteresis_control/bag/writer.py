@@ -25,9 +25,6 @@ from mcap.writer import Writer as McapWriter
 
 from hysteresis_control import __version__
 
-from .cdr import encode_clock, encode_float64
-from .errors import BagError
-from .metadata import TopicCount, bag_metadata, metadata_yaml, qos_profile, qos_yaml
 from ..topics import (
     AFTER_THE_STEP,
     CLOCK,
@@ -39,6 +36,9 @@ from ..topics import (
     STRING,
     TopicQos,
 )
+from .cdr import encode_clock, encode_float64
+from .errors import BagError
+from .metadata import TopicCount, bag_metadata, metadata_yaml, qos_profile, qos_yaml
 from .msgtypes import TYPESTORE, message_type
 from .runinfo import build_run_info, to_custom_data
 
