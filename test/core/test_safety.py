@@ -153,7 +153,7 @@ def test_a_fast_reference_on_example_7_1_ends_bounded_and_reported(compensator, 
     assert record is not None and saturated[0] < record.step
     assert np.max(np.abs(traj["y"])) < 1.5
     at_rest = traj["y"][-5000:]
-    assert np.ptp(at_rest) < 1e-6 and np.max(np.abs(at_rest - record.held_reference)) < 0.005
+    assert np.ptp(at_rest) < 1e-6 and np.max(np.abs(at_rest - record.held_reference)) < record.bound
     assert np.max(np.abs(traj["w"])) < 100.0
     # The saturated steps are the ones the actuator's guard reported, and the loop summary of
     # the run's bag counts the same share.
@@ -213,10 +213,12 @@ def test_a_forced_run_away_enters_the_safe_state_and_ends_bounded():
     assert np.max(np.abs(traj["y"][-5000:] - record.held_reference)) < 1e-3
 
 
-def test_no_weight_or_estimate_drifts_over_60_s_of_a_reference_at_rest():
-    # To 0.5 in 2 s, then at rest: nothing moves, so nothing may walk away.
+def test_no_controller_weight_or_estimate_drifts_over_60_s_of_a_reference_at_rest():
+    # To 0.5 in 2 s, then at rest: nothing moves, so nothing may walk away. Pass-through, so
+    # that only the controller adapts (the compensator's own test is the next one).
     params = loop_params({"reference.kind": "smoothed_steps", "reference.levels": [0.0, 0.5],
-                          "reference.dwell": 4.0, "reference.rise": 2.0})
+                          "reference.dwell": 4.0, "reference.rise": 2.0},
+                         {"compensator.kind": "none"})
     loop = build.build_loop(params)
     loop.run(duration=10.0)
     gnnc = loop.controller
@@ -231,13 +233,10 @@ def test_no_weight_or_estimate_drifts_over_60_s_of_a_reference_at_rest():
 
 #: The compensator's learned estimates in its state_dict: weights, covariances, slope sums (not
 #: its step memory, its recurrent state or its sample counters, which move with every step).
+#: The model-free DRNN as of 20:30 moved its identifier's W_o by 50 and P by up to 91 here.
 LEARNED = ("W_o", "W_I", "P", "k_num", "k_den")
 
 
-@pytest.mark.xfail(strict=True, reason="the model-free DRNN's identifier adapts while nothing "
-                   "moves: at rest its output weights W_o move by 50 in 60 s (max |W_o| 23 at "
-                   "10 s, 61 at 50 s, 72 at 130 s) and its covariance P by up to 91 (the lead's "
-                   "core/compensator.py)")
 def test_the_compensator_learns_nothing_over_60_s_of_a_reference_at_rest():
     params = loop_params({"reference.kind": "smoothed_steps", "reference.levels": [0.0, 0.5],
                           "reference.dwell": 4.0, "reference.rise": 2.0})
