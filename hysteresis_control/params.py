@@ -115,10 +115,9 @@ _COMMON = (
       "(lockstep), or steps on a 1 kHz wall clock holding the latest command (realtime)",
       choices=("lockstep", "realtime")),
     P("ts", 0.001, "sample time of the discrete loop", "s", 1e-5, 0.1),
-    P("executor", "auto", "rclpy executor: events (rclpy.experimental.EventsExecutor), lean "
-      "(SingleThreadedExecutor checking services and QoS events every 10 ms), default "
-      "(SingleThreadedExecutor); auto: lean in composed_loop (events cannot drive its local bus), "
-      "else events (the fastest, measured in benchmarks/bench_transport.py)",
+    P("executor", "auto", "rclpy executor: events (rclpy.experimental.EventsExecutor, the least "
+      "CPU per callback; benchmarks/bench_transport.py), lean (SingleThreadedExecutor checking "
+      "services and QoS events every 10 ms), default (SingleThreadedExecutor); auto: events",
       choices=("auto", "lean", "events", "default")),
     P("realtime_priority", 0, "SCHED_FIFO priority of every thread of the process (needs root or "
       "CAP_SYS_NICE; refused: a warning, normal scheduling); 0: normal scheduling", "", 0, 99),

@@ -319,17 +319,9 @@ def _spin(nodes: Sequence[Node], stop: threading.Event) -> None:
 
     values = getattr(nodes[0], "values", {})
     kind = values.get("executor", "auto")
-    composed = getattr(nodes[0], "bus", None) is not None
-    if composed and kind == "events":
-        raise ParameterError(f"{nodes[0].get_name()}: executor 'events' cannot run a composed loop "
-                             "(rclpy's EventsExecutor has no guard conditions, which drive the local "
-                             "bus); use auto, lean or default")
-    if kind == "auto":
-        # events needs the least CPU per DDS sample (benchmarks/bench_transport.py), but it
-        # cannot serve the guard condition of a composed loop's bus.
-        kind = "lean" if composed else "events"
     priority = values.get("realtime_priority", 0)
-    spin_node(nodes, kind, realtime_priority=priority or None, stop=stop)
+    spin_node(nodes, "events" if kind == "auto" else kind, realtime_priority=priority or None,
+              stop=stop)
 
 
 def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,

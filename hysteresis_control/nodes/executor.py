@@ -5,16 +5,16 @@ section 6.4), so per-callback executor overhead sets much of the speed of a lock
 The nodes spin on rclpy's executors, through rclpy's public API only (kinds of
 :func:`make_executor`):
 
-``events``
+``events`` (the nodes' ``auto``)
     ``rclpy.experimental.EventsExecutor``: the ready queue, timers and entity bookkeeping
-    live in C++; the fastest here for loop edges that go through DDS. In this rclpy its
-    timers on ROS time with ``use_sim_time`` fire at wrong sim times (every loop timer runs
-    on the steady clock, see :meth:`~hysteresis_control.nodes.base.LoopNode.create_timer`),
-    and it has no guard conditions, so it cannot drive the composed loop's local bus.
+    live in C++; by far the least CPU per callback here. In this rclpy its timers on ROS
+    time with ``use_sim_time`` fire at wrong sim times (every loop timer runs on the steady
+    clock, see :meth:`~hysteresis_control.nodes.base.LoopNode.create_timer`), it has no
+    guard conditions (the composed loop's bus runs on tasks), and an exception in a task
+    aborts the process (the bus re-raises from a timer).
 ``lean``
     :class:`LeanExecutor`: rclpy's :class:`~rclpy.executors.SingleThreadedExecutor` with
-    the nodes' many services and QoS event handlers left out of most waits; serves guard
-    conditions, so it drives the composed loop.
+    the nodes' many services and QoS event handlers left out of most waits.
 ``default``
     :class:`~rclpy.executors.SingleThreadedExecutor`, rclpy's reference executor.
 

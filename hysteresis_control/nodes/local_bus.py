@@ -7,10 +7,11 @@ straight to the subscribing node's callback, in publication order, and DDS still
 the sample to every other listener (a recorder, a viewer), so the graph looks the same from
 outside.
 
-Delivery runs from a guard condition: ``post`` queues the sample and wakes the executor, and
-the guard's callback delivers queued samples — including those the callbacks publish in turn
-— for at most ``budget_s``, then yields, so the nodes' timers and parameter services are
-served in between even though a lock-step loop never stops publishing.
+Delivery runs as an executor task (:meth:`~rclpy.executors.Executor.create_task`, on every
+rclpy executor): ``post`` queues the sample and, if the queue was empty, schedules a delivery,
+which hands out queued samples — including those the callbacks publish in turn — for at most
+``budget_s``, then schedules the next and yields, so the nodes' timers and parameter services
+are served in between even though a lock-step loop never stops publishing.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from time import perf_counter
 from typing import Any
 
 from rclpy.node import Node
+from rclpy.timer import Timer
 
 __all__ = ["LocalBus", "LoopPublisher"]
 
@@ -37,13 +39,15 @@ class LocalBus:
     def __init__(self, budget_s: float = 2e-3) -> None:
         self._subscribers: dict[str, list[tuple[str, Callable[[bytes], None]]]] = {}
         self._queue: deque[tuple[Callable[[bytes], None], bytes]] = deque()
-        self._guard: Any = None
+        self._node: Node | None = None
+        self._delivering = False
+        self._reraise: Timer | None = None
         self.budget_s = budget_s
 
     def attach(self, node: Node) -> None:
-        """Give the bus a node to own its guard condition (the first attached node)."""
-        if self._guard is None:
-            self._guard = node.create_guard_condition(self._deliver)
+        """Give the bus a node whose executor runs the deliveries (the first attached node)."""
+        if self._node is None:
+            self._node = node
 
     def subscribe(self, topic: str, node_name: str, callback: Callable[[bytes], None]) -> None:
         """Deliver every sample posted on ``topic`` (fully qualified) to ``callback``."""
@@ -54,24 +58,41 @@ class LocalBus:
         return [name for name, _ in self._subscribers.get(topic, ())]
 
     def post(self, topic: str, data: bytes) -> None:
-        """Queue ``data`` for the subscribers of ``topic``; wake the executor if it was idle."""
+        """Queue ``data`` for the subscribers of ``topic``; schedule a delivery unless one is
+        pending or running."""
         subscribers = self._subscribers.get(topic)
         if not subscribers:
             return
-        idle = not self._queue
+        idle = not self._queue and not self._delivering
         self._queue.extend((callback, data) for _, callback in subscribers)
         if idle:
-            self._guard.trigger()
+            self._node.executor.create_task(self._deliver)
 
     def _deliver(self) -> None:
         queue, deadline = self._queue, perf_counter() + self.budget_s
-        while queue:
-            callback, data = queue.popleft()
-            callback(data)
-            if perf_counter() > deadline:
-                if queue:
-                    self._guard.trigger()
-                return
+        self._delivering = True
+        try:
+            while queue:
+                callback, data = queue.popleft()
+                callback(data)
+                if perf_counter() > deadline:
+                    if queue:
+                        self._node.executor.create_task(self._deliver)
+                    return
+        except Exception as exc:
+            # rclpy's EventsExecutor aborts the process on an exception in a task: raise it
+            # from a timer callback instead, where every executor hands it to spin_once().
+            queue.clear()
+            self._raise_soon(exc)
+        finally:
+            self._delivering = False
+
+    def _raise_soon(self, exc: Exception) -> None:
+        def reraise() -> None:
+            self._reraise.cancel()
+            raise exc
+
+        self._reraise = self._node.create_timer(0.0, reraise)
 
 
 class LoopPublisher:

@@ -12,14 +12,14 @@ from std_msgs.msg import Float64
 
 from bag_ros_helpers import start_context
 from hysteresis_control import topics
-from hysteresis_control.nodes.executor import make_executor
+from hysteresis_control.nodes.executor import EXECUTOR_KINDS, make_executor
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
 
 TICKS = 5
 HANG_GUARD_S = 30.0   # only ends a hung test; nothing is timed
 
 
-@pytest.mark.parametrize("kind", ("lean", "default"))   # events: no guard conditions
+@pytest.mark.parametrize("kind", EXECUTOR_KINDS)
 def test_ping_pong_in_order_with_timers_served_and_dds_only_for_listeners(kind):
     context = start_context()
     qos = topics.LOOP_QOS.to_rclpy()
@@ -66,5 +66,26 @@ def test_ping_pong_in_order_with_timers_served_and_dds_only_for_listeners(kind):
         b.destroy_subscription(listener)
         for node in (a, b):
             node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize("kind", EXECUTOR_KINDS)
+def test_an_exception_in_a_bus_callback_reaches_spin_once(kind):
+    context = start_context()
+    try:
+        bus = LocalBus()
+        node = Node("bus_raiser", context=context)
+        bus.attach(node)
+        bus.subscribe("/boom", "bus_raiser", lambda data: 1 / 0)
+        executor = make_executor(kind, context=context)
+        executor.add_node(node)
+        bus.post("/boom", topics.encode(1.0))
+        deadline = time.monotonic() + HANG_GUARD_S
+        with pytest.raises(ZeroDivisionError):
+            while time.monotonic() < deadline:
+                executor.spin_once(0.01)
+        executor.shutdown()
+        node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
