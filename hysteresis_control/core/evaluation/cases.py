@@ -3,8 +3,8 @@
 Every case is parameter overrides on a shipped configuration, so a case means the same
 loop as ``hysteresis-control simulate`` of that file with those values changed:
 
-* open loop — the defaults of ``actuator_plant`` (command limits ±10, slew limit 1 per
-  sample) with the actuator overrides, the signal w built as a reference (faded in over 2 s);
+* open loop — the defaults of ``actuator_plant`` with the actuator overrides (command limits
+  ±:data:`OUTPUT_REACH`/mean slope), the signal w built as a reference (faded in over 2 s);
 * closed loop — one of the shipped ``example_7_*.yaml`` files with *one* thing changed: the
   actuator, or the reference (or nothing: ``shipped``).
 """
