@@ -146,11 +146,34 @@ def build_compensator(p: Mapping[str, Any]):
     if kind == "gain_matched":
         from hysteresis_control.core.gain_matched import GainMatchedPassThrough
         return GainMatchedPassThrough(slope=p["gain_matched.slope"] or None)  # 0: fitted on line
-    from hysteresis_control.core.compensator import DRNNCompensator
     from hysteresis_control.core.supervisor import SupervisedCompensator
-    return SupervisedCompensator(DRNNCompensator(**_section(p, "drnn")),
+    return SupervisedCompensator(_drnn_compensator(p),
                                  holdoff_steps=max(1, round(p["fallback.holdoff"] / p["ts"])),
                                  fallback_gain=p["fallback.gain"])
+
+
+def _drnn_compensator(p: Mapping[str, Any]):
+    """The DRNN compensator of ``drnn.learning_rule``, from the ``drnn.*`` parameters it uses."""
+    rule = p["drnn.learning_rule"]
+    monitor = {k: p[f"drnn.{k}"] for k in ("command_limit", "diverge_residual", "diverge_steps")}
+    if rule == "model_free":
+        from hysteresis_control.core.model_free import ModelFreeDRNNCompensator
+        return ModelFreeDRNNCompensator(
+            n_hidden=p["drnn.identifier_hidden"], s_min=p["drnn.s_min"], trust=p["drnn.trust"],
+            anticipate=p["drnn.anticipate"], safety=p["drnn.safety"], du_max=p["drnn.du_max"],
+            forgetting=p["drnn.forgetting"], input_scale=p["drnn.input_scale"], **monitor)
+    if rule == "identifier":
+        from hysteresis_control.core.identifier_compensator import IdentifierDRNNCompensator
+        return IdentifierDRNNCompensator(
+            n_hidden=p["drnn.n_hidden"], identifier_hidden=p["drnn.identifier_hidden"],
+            theta=p["drnn.input_scale"], mu=min(p["drnn.mu"], 1.0), init_weight=p["drnn.init_weight"],
+            weight_limit=p["drnn.weight_limit"], **monitor)
+    from hysteresis_control.core.compensator import DRNNCompensator
+    kw = {k: v for k, v in _section(p, "drnn").items()
+          if k not in ("learning_rule", "identifier_hidden", "trust", "s_min", "input_scale",
+                       "forgetting")}
+    # the Duhem-parametric rule keeps its historical internal name
+    return DRNNCompensator(learning_rule="normalised" if rule == "duhem_rls" else rule, **kw)
 
 
 def build_identifier(p: Mapping[str, Any]):

@@ -261,10 +261,25 @@ _COMPENSATOR = (
       "keeps the loop gain the controller was tuned for", "", 1e-6, 1e6, live=True),
     P("fallback.holdoff", 1.0, "after the DRNN runs away: time in pass-through (u = w) before the reset "
       "network takes over again", "s", 1e-3, 3600.0),
-    P("drnn.n_hidden", 7, "hidden neurons of the DRNNC (thesis 3×7×1)", "", 1, 100),
-    P("drnn.learning_rule", "normalised", "thesis: the fixed rate of (5.33)/(5.34), which drops y_s and "
-      "fails for A >= 3; normalised: η_k = μ/(ε + y_s²‖∂O/∂W‖²), keeping (5.10) with an on-line "
-      "one-sided slope estimate", choices=("normalised", "thesis")),
+    P("drnn.learning_rule", "duhem_rls", "duhem_rls: a Duhem-parametric inverse, (4.2) solved with (α, c, B1) "
+      "identified by recursive least squares and the DRNNC trained onto it (the shipped examples are tuned "
+      "for it); model_free: the one-step inverse of an on-line DRNN identifier of the actuator's one-sided "
+      "sensitivity, with look-ahead through it at turning points, no hysteresis model (open loop only: "
+      "closed loops behind the GNNC's sliding term are not yet stable with it); identifier: the thesis's "
+      "§5.2, a DRNNC trained by (5.9) with y_s (5.25) of a DRNNI; thesis: the fixed rate of (5.33)/(5.34), "
+      "which drops y_s", choices=("duhem_rls", "model_free", "identifier", "thesis")),
+    P("drnn.n_hidden", 7, "hidden neurons of the DRNNC (thesis 3×7×1; identifier, thesis and duhem_rls rules)",
+      "", 1, 100),
+    P("drnn.identifier_hidden", 16, "hidden neurons of the DRNN identifier (model_free and identifier "
+      "rules; the thesis's DRNNI has 5)", "", 1, 200),
+    P("drnn.trust", 0.02, "model_free: largest uncertainty φᵀPφ/(p0 φᵀφ) of the identifier at which its slope "
+      "is used (elsewhere the largest slope seen, a move that cannot overshoot)", "", 1e-6, 1.0, live=True),
+    P("drnn.s_min", 0.02, "model_free: smallest |slope| a move is solved with", "", 1e-6, 1e3, live=True),
+    P("drnn.input_scale", 4.0, "scale Θ of the identifier's inputs u, v (model_free: initial, grows to the "
+      "largest |u|, |v| seen; identifier: Θ of the DRNNI's fixed input weights (4.39))", "command units",
+      1e-6, 1e6),
+    P("drnn.forgetting", 0.99999, "model_free: forgetting factor λ of the identifier's least squares", "",
+      0.9, 1.0),
     P("drnn.init_weight", 1e-5, "uniform initial weight (thesis 1e-5)", "", -10.0, 10.0),
     P("drnn.mu", 1.0, "normalised step μ; (5.16) needs 0 < μ < 2", "", 1e-6, 1.999, live=True),
     P("drnn.omega", 0.9, "Ω of (5.33), thesis rule", "", 1e-6, 0.999999, live=True),

@@ -1,0 +1,361 @@
+r"""Model-free DRNN inverse compensator: the command is the inverse of a learnt DRNN identifier.
+
+Structure (fig. 5.2, "with identifier"): a DRNN identifier learns the actuator on-line
+(:class:`~hysteresis_control.core.slope_identifier.OneSidedSlopeIdentifier`: the sensitivity
+y_s of each direction of motion at the current state), and every step the compensator solves
+the identifier for the command that brings the predicted output onto the target — the
+specialised inverse learning of Psaltis et al. through a forward model (Jordan & Rumelhart's
+distal teacher), with no parametric hysteresis model anywhere. All the knowledge of the
+hysteresis is in the identifier's weights: frozen after training, it still linearises a
+signal it has not seen.
+
+One step k
+----------
+With the target w(k), the last applied command u(k−1) and output v(k−1), d = w(k) − v(k−1)
+and σ_d = sgn d. The identifier gives the slope of a move towards d, ŷ_s(σ_d), and of a
+move against it, ŷ_s(−σ_d), each trusted only where its uncertainty is at most ``trust``
+(elsewhere the largest slope seen stands in: a move that cannot overshoot). A move
+of sign σ is a solution of v(k−1) + ŷ_s(σ)Δu = w(k) when Δu = d/ŷ_s(σ) has sign σ:
+
+* the *natural* move, σ = σ_d, exists when ŷ_s(σ_d) >= s_min;
+* the *reversal* move, σ = −σ_d, exists when ŷ_s(−σ_d) <= −s_min: u turns back while v
+  still moves on (right after a reversal of the Duhem model (4.2) with c > B1, the new
+  direction's slope is negative). Only once the actuator has been seen to do that
+  (``MIN_NEGATIVE_SAMPLES`` samples with Δv/Δu < −0.02): on a backlash or a
+  Prandtl–Ishlinskii operator a negative slope can only be the identifier extrapolating.
+
+Turning points, by looking ahead through the identifier. When both moves exist, the reversal
+is taken once the remaining travel of w before it turns, ẇ²/(2|ẅ|) from w(k), w(k−1),
+w(k−2), is at most (1 + safety) R + 10⁻⁴, where R is the rise of v that the identifier
+predicts along the reversal: its slope ŷ_s(−σ_d) integrated in steps of ``roll_step``·Θ
+from the current state until it is no longer negative. u then turns early, v follows w over
+its peak, and the slope of the new direction is positive when w comes back. The choice is
+latched until the reversal move no longer exists, and a reversal move goes no further than
+the look-ahead's end (beyond it, moving against d moves v against d too).
+
+When neither move exists (inside a backlash's dead band, or after a reversal that came too
+late), the identifier is rolled forward in the direction of d to where its slope reaches
+2 s_min, and u jumps there (at most ``du_max``): the dead band is crossed in one step where
+the identifier knows its width; where it does not, the move is d / (largest slope seen).
+
+Every move is clipped to ``du_max`` and u to ``command_limit``.
+
+Learning (in :meth:`learn`): each applied move Δu(k) = u(k) − u(k−1) with Δv(k) is one
+sample of the identifier (none while u rests, none with ``adapt=False``). The run-away test
+and its flag are the same as the other DRNN compensator's: |e| above ``diverge_residual`` ×
+min(range of w, range of v) for ``diverge_steps`` steps, or u on ``command_limit``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .compensator import Compensator, predicted_travel
+from .slope_identifier import (OneSidedSlopeIdentifier, head_slope, head_uncertainty, hidden_layer,
+                               learn_sample, mean_slope)
+
+__all__ = ["ModelFreeDRNNCompensator", "BRANCHES"]
+
+BRANCHES = ("hold", "natural", "reversal", "infeasible")
+HOLD, NATURAL, REVERSAL, INFEASIBLE = range(4)
+
+#: Live tunables, read by the kernel by name.
+PARAMETERS = np.dtype([
+    ("s_min", "f8"), ("du_max", "f8"), ("safety", "f8"), ("anticipate", "b1"), ("trust", "f8"),
+    ("roll_step", "f8"), ("roll_steps", "i8"), ("command_limit", "f8"),
+    ("diverge_residual", "f8"), ("diverge_steps", "i8"),
+])
+
+#: Step memory and the run-away test's statistics.
+STATE = np.dtype([
+    ("u_prev", "f8"),      # u(k−1): the applied command that produced v(k−1)
+    ("v_prev", "f8"),      # v(k−1)
+    ("u_command", "f8"),   # u(k): the command of the last step
+    ("w", "f8"), ("w1", "f8"), ("w2", "f8"),   # w(k), w(k−1), w(k−2)
+    ("stepped", "b1"),     # a command of ours is waiting for its v
+    ("latched", "b1"),     # on the reversal move
+    ("branch", "i8"), ("y_s", "f8"), ("rise", "f8"), ("residual", "f8"),
+    ("w_min", "f8"), ("w_max", "f8"), ("v_min", "f8"), ("v_max", "f8"), ("n_large", "i8"),
+])
+
+RUNAWAY_RESIDUAL, RUNAWAY_COMMAND = 1, 2
+MIN_NEGATIVE_SAMPLES = 10
+"""Negative-slope samples the identifier must have seen before a reversal move is made."""
+
+
+@njit(cache=True)
+def look_ahead(W_I, W_o, P, X_id, X, ident, u, v, sigma, stop_slope, step, steps, trust):
+    """Roll the identifier from (u, v) in direction σ until its slope reaches ``stop_slope``
+    from below (σ·stop > 0 stops on ŷ_s >= stop_slope, the other sign on ŷ_s > stop_slope).
+
+    Returns (distance travelled by u, change of v, found). Unfound after ``steps`` steps, or
+    where the identifier's uncertainty at the stopping point exceeds ``trust``.
+    """
+    head = 0 if sigma > 0.0 else 1
+    dist = 0.0
+    dv = 0.0
+    for _ in range(steps):
+        hidden_layer(W_I, X_id, sigma, u, v, ident, X)
+        s = head_slope(W_o, head, X, ident)
+        if s >= stop_slope:
+            # the uncertainty costs n_h² a query: asked only where the answer is taken
+            return dist, dv, head_uncertainty(P, head, X, ident) <= trust
+        u += sigma * step
+        v += s * sigma * step
+        dist += step
+        dv += s * sigma * step
+    return dist, dv, False
+
+
+@njit(cache=True)
+def trusted_slope(W_I, W_o, P, X_id, X, ident, u, v, sigma, trust, fallback):
+    """ŷ_s(σ) at (u, v), or ``fallback`` where the head's uncertainty exceeds ``trust``."""
+    hidden_layer(W_I, X_id, sigma, u, v, ident, X)
+    head = 0 if sigma > 0.0 else 1
+    if head_uncertainty(P, head, X, ident) > trust:
+        return fallback, False
+    return head_slope(W_o, head, X, ident), True
+
+
+@njit(cache=True)
+def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
+    """u(k) for w(k) (module docstring, "One step k"); the branch and slope go into the state.
+
+    The records come as one-element arrays and are indexed here, so numba writes through.
+    """
+    ident, par, st = ident_record[0], par_record[0], st_record[0]
+    st.w2, st.w1, st.w = st.w1, st.w, w
+    st.w_min = min(st.w_min, w)
+    st.w_max = max(st.w_max, w)
+    st.stepped = True
+    u0, v0 = st.u_prev, st.v_prev
+    d = w - v0
+    if d == 0.0:
+        st.branch, st.u_command = HOLD, u0
+        return u0
+    sd = 1.0 if d > 0.0 else -1.0
+    # Where the identifier is not trusted, the largest slope seen stands in: a move of
+    # d/max slope never overshoots, so the inner loop w -> v stays a stable first-order lag
+    # (with the mean slope, y_s/k̂ reaches 2.5 on the Duhem loop and a fast controller
+    # makes it oscillate).
+    k_hat = max(ident.max_slope, par.s_min)
+    s_nat, _ = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, sd, par.trust, k_hat)
+    s_rev, rev_known = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, par.trust, k_hat)
+    nat_ok = s_nat >= par.s_min
+    # a reversal move only on an actuator that has been seen to move against its command:
+    # elsewhere a negative slope is the identifier extrapolating
+    rev_ok = s_rev <= -par.s_min and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
+    step = par.roll_step * ident.theta
+    st.rise = 0.0
+    reach = math.inf      # how far u may move against d while that still moves v towards w
+    if rev_ok:
+        reach, dv, _ = look_ahead(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, -par.s_min, step,
+                                  par.roll_steps, par.trust)
+        st.rise = dv * sd
+    if nat_ok and rev_ok:
+        take = st.latched
+        if not take and par.anticipate and rev_known:
+            travel = predicted_travel(w, st.w1, st.w2, sd)
+            take = travel <= (1.0 + par.safety) * st.rise + 1e-4
+        if take:
+            du, st.branch, st.y_s = -sd * min(abs(d / s_rev), reach), REVERSAL, s_rev
+        else:
+            du, st.branch, st.y_s = d / s_nat, NATURAL, s_nat
+        st.latched = take
+    elif nat_ok:
+        du, st.branch, st.y_s, st.latched = d / s_nat, NATURAL, s_nat, False
+    elif rev_ok:
+        du, st.branch, st.y_s = -sd * min(abs(d / s_rev), reach), REVERSAL, s_rev
+    else:
+        dist, _, found = look_ahead(W_I, W_o, P, X_id, X, ident, u0, v0, sd, 2.0 * par.s_min,
+                                    step, par.roll_steps, par.trust)
+        du = sd * (dist + step) if found else d / k_hat
+        st.branch, st.y_s, st.latched = INFEASIBLE, s_nat, False
+    du = min(par.du_max, max(-par.du_max, du))
+    u = min(par.command_limit, max(-par.command_limit, u0 + du))
+    st.u_command = u
+    return u
+
+
+@njit(cache=True)
+def observe(W_I, W_o, P, X_id, X, Pphi, ident_record, par_record, st_record, v, u, adapt):
+    """learn(v(k), u(k)): the identifier's sample, the step memory, the run-away code (0: none)."""
+    ident, par, st = ident_record[0], par_record[0], st_record[0]
+    if adapt:
+        learn_sample(W_I, W_o, P, X_id, X, Pphi, ident, u - st.u_prev, st.u_prev, st.v_prev,
+                     v - st.v_prev)
+    st.u_prev, st.v_prev = u, v
+    st.v_min = min(st.v_min, v)
+    st.v_max = max(st.v_max, v)
+    if not st.stepped:
+        return 0
+    st.stepped = False
+    e = st.w - v
+    st.residual = e
+    if not adapt:
+        return 0
+    scale = max(min(st.w_max - st.w_min, st.v_max - st.v_min), 1e-3)
+    if st.w_max - st.w_min > 1e-3 and abs(e) > par.diverge_residual * scale:
+        st.n_large += 1
+    else:
+        st.n_large = 0
+    if st.n_large > par.diverge_steps:
+        return RUNAWAY_RESIDUAL
+    if abs(st.u_command) >= par.command_limit:
+        return RUNAWAY_COMMAND
+    return 0
+
+
+class ModelFreeDRNNCompensator(Compensator):
+    """The default compensator: the one-step inverse of an on-line DRNN identifier.
+
+    Parameters
+    ----------
+    n_hidden : int
+        Hidden neurons of the identifier, >= 1.
+    s_min : float
+        Smallest |slope| a move is solved with, > 0.
+    trust : float
+        Largest identifier uncertainty (φᵀPφ/(p0 φᵀφ)) at which its slope is used, in (0, 1].
+    anticipate, safety : bool, float
+        Turn u before a turning point of w (module docstring); safety >= 0.
+    roll_step, roll_steps : float, int
+        Look-ahead step (× Θ) and largest number of steps.
+    du_max : float
+        Largest command change per step, > 0.
+    command_limit : float
+        |u| is clipped to this, > 0.
+    diverge_residual, diverge_steps : float, int
+        Run-away test (module docstring).
+    forgetting, p0, seed : float, float, int
+        The identifier's least-squares forgetting, initial covariance and weight seed.
+    input_scale : float
+        Initial Θ of the identifier's inputs, > 0 (it grows to the largest |u|, |v| seen).
+    """
+
+    name = "drnn"
+    learning_rule = "model_free"
+
+    def __init__(self, n_hidden: int = 16, s_min: float = 0.02, trust: float = 0.02,
+                 anticipate: bool = True, safety: float = 0.3, roll_step: float = 0.01,
+                 roll_steps: int = 64, du_max: float = 0.05, command_limit: float = 1e3,
+                 diverge_residual: float = 0.5, diverge_steps: int = 200,
+                 forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
+                 input_scale: float = 4.0) -> None:
+        self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale, forgetting=forgetting,
+                                                  p0=p0, seed=seed)
+        self._par = np.zeros(1, dtype=PARAMETERS).view(np.recarray)
+        self._st = np.zeros(1, dtype=STATE).view(np.recarray)
+        self._X = np.empty(self.identifier.n_hidden)
+        self._Pphi = np.empty(self.identifier.n_hidden)
+        for name, value in (("s_min", s_min), ("trust", trust), ("safety", safety),
+                            ("roll_step", roll_step), ("roll_steps", roll_steps),
+                            ("du_max", du_max), ("command_limit", command_limit),
+                            ("diverge_residual", diverge_residual),
+                            ("diverge_steps", diverge_steps), ("anticipate", anticipate)):
+            setattr(self, name, value)
+        self.reset()
+
+    # -- live parameters: kept in the kernel's record, checked as they are set
+    def _tunable(field: str, low: float, high: float = math.inf, kind=float, doc: str = "",
+                 closed: bool = False):
+        def get(self):
+            return kind(self._par[0][field])
+
+        def set_(self, value):
+            inside = (low <= value if closed else low < value) and value <= high
+            if kind is not bool and not inside:
+                raise ValueError(f"{field} = {value!r} is outside {'[' if closed else '('}"
+                                 f"{low:g}, {high:g}]")
+            self._par[0][field] = value
+        return property(get, set_, doc=doc)
+
+    s_min = _tunable("s_min", 0.0, doc="smallest |slope| a move is solved with")
+    trust = _tunable("trust", 0.0, 1.0, doc="largest uncertainty at which a slope is used")
+    safety = _tunable("safety", 0.0, doc="anticipation margin", closed=True)
+    anticipate = _tunable("anticipate", 0, kind=bool, doc="turn u before a turning point of w")
+    roll_step = _tunable("roll_step", 0.0, doc="look-ahead step, × Θ")
+    roll_steps = _tunable("roll_steps", 0, kind=int, doc="look-ahead steps")
+    du_max = _tunable("du_max", 0.0, doc="largest command change per step")
+    command_limit = _tunable("command_limit", 0.0, doc="|u| is clipped to this")
+    diverge_residual = _tunable("diverge_residual", 0.0, doc="run-away test: residual fraction")
+    diverge_steps = _tunable("diverge_steps", 0, kind=int, doc="run-away test: steps above it")
+    del _tunable
+
+    def reset(self) -> None:
+        self.identifier.reset()
+        self._st[:] = 0
+        st = self._st[0]
+        st["w"] = st["w1"] = st["w2"] = math.nan   # no w history: no look-ahead yet
+        st["y_s"] = 1.0
+        st["w_min"] = st["v_min"] = math.inf
+        st["w_max"] = st["v_max"] = -math.inf
+        self.diverged = False
+        self.diverge_reason = ""
+        self.n_nonfinite = 0
+
+    @property
+    def u(self) -> float:
+        return float(self._st[0]["u_command"])
+
+    @property
+    def residual(self) -> float:
+        return float(self._st[0]["residual"])
+
+    def step(self, w: float) -> float:
+        w = float(w)
+        st = self._st[0]
+        if not math.isfinite(w):
+            self.n_nonfinite += 1
+            st["stepped"] = False
+            return float(st["u_command"])
+        idf = self.identifier
+        return command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._X, idf.state, self._par,
+                            self._st, w)
+
+    def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:
+        v = float(v)
+        if not math.isfinite(v):
+            self.n_nonfinite += 1
+            return
+        st = self._st[0]
+        applied = float(u) if u is not None and math.isfinite(u) else float(st["u_command"])
+        idf = self.identifier
+        code = observe(idf.W_I, idf.W_o, idf.P, idf.X, self._X, self._Pphi, idf.state,
+                       self._par, self._st, v, applied, bool(adapt))
+        if code == RUNAWAY_RESIDUAL:
+            self._diverge(f"|w − v| = {abs(st['residual']):.3g} above {self.diverge_residual:g} × "
+                          f"the range for {int(st['n_large'])} steps")
+        elif code == RUNAWAY_COMMAND:
+            self._diverge(f"u = {st['u_command']:.3g} on the command limit {self.command_limit:g}")
+
+    def _diverge(self, reason: str) -> None:
+        self.diverged = True
+        self.diverge_reason = reason
+
+    def diagnostics(self) -> dict:
+        st = self._st[0]
+        return {"residual": float(st["residual"]), "u": float(st["u_command"]),
+                "diverged": self.diverged, "y_s": float(st["y_s"]),
+                "branch": BRANCHES[int(st["branch"])], "reversal_rise": float(st["rise"]),
+                "mean_slope": self.identifier.mean_slope, "samples": self.identifier.samples,
+                "nonfinite_inputs": self.n_nonfinite}
+
+    def state_dict(self) -> dict:
+        d = {f"identifier.{k}": v for k, v in self.identifier.state_dict().items()}
+        st = self._st[0]
+        d["memory"] = np.array([st["u_prev"], st["v_prev"], st["u_command"]])
+        return d
+
+    def load_state_dict(self, state: dict) -> None:
+        prefix = "identifier."
+        self.identifier.load_state_dict({k[len(prefix):]: v for k, v in state.items()
+                                         if k.startswith(prefix)})
+        mem = np.array(state.get("memory", (0.0, 0.0, 0.0)), dtype=float)
+        if mem.shape != (3,) or not np.all(np.isfinite(mem)):
+            raise ValueError(f"memory must be 3 finite values, got {mem!r}")
+        st = self._st[0]
+        st["u_prev"], st["v_prev"], st["u_command"] = mem

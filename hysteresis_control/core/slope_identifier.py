@@ -1,0 +1,301 @@
+r"""A DRNN identifier of a hysteresis' one-sided sensitivity y_s = ∂v/∂u, learnt from data.
+
+The update of an inverse (5.2)/(5.9) needs the actuator's sensitivity y_s, and §5.2 takes it
+from a DRNN identifier (5.20–5.25). A rate-independent hysteresis has two sensitivities at
+every state, one for each direction of motion (for the Duhem model (4.2) they are
+α(c u − v) + B1 and B1 − α(c u − v); for backlash 0 and m inside and at the teeth), so one
+smooth derivative of a network cannot carry them. This identifier predicts the next output
+as
+
+.. math::
+
+    \hat v(k) = v(k-1) + \hat y_s\bigl(\sigma(k)\bigr)\,\Delta u(k), \qquad
+    \hat y_s(\sigma) = \hat k + \sum_j W^o_{\sigma j} X_j(k),\qquad \sigma = \operatorname{sgn}\Delta u(k),
+
+so :math:`\partial \hat v(k)/\partial u(k) = \hat y_s(\sigma)`: (5.25) for this structure.
+The hidden layer is the thesis's diagonal recurrent layer (3.14–3.15) with the fixed input
+weights of §4.4, fed with the direction σ, the scaled state u(k−1)/Θ, v(k−1)/Θ and a bias:
+
+.. math::
+
+    S_j(k) = X_j(k-1) + W^I_{\sigma j}\sigma + W^I_{u j}\,\frac{u(k-1)}{\Theta}
+             + W^I_{v j}\,\frac{v(k-1)}{\Theta} + W^I_{b j} b,\qquad X_j(k) = f(S_j(k))  (3.11)
+
+There is one output layer per direction ("up", "down"), so what the identifier learns about
+one side does not overwrite the other, which it sees only after reversals. With W^I fixed
+the prediction is linear in W^o, and each head is fitted by recursive least squares with
+forgetting λ — the exact minimiser of the exponentially weighted squared slope error that
+the gradient rule (4.30) descends. k̂ is the data's mean slope ΣΔuΔv/ΣΔu² (the chord of
+the loop), so an identifier that has seen little predicts the gain-matched slope.
+
+A sample with |Δu| below ``du_min`` carries no slope information and is not learnt from:
+nothing moves while the actuator rests (no drift without excitation), and the covariance is
+kept below its initial size (no wind-up, Åström & Wittenmark).
+
+:meth:`OneSidedSlopeIdentifier.uncertainty` is φᵀPφ / (p0 φᵀφ): 1 where the head has seen
+nothing like the query, → 0 where it has seen much. The compensator trusts a slope only
+where it is small.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["OneSidedSlopeIdentifier", "IDENTIFIER_STATE", "UP", "DOWN"]
+
+UP, DOWN = 0, 1
+"""Output heads: the slope of a move up (σ = +1) and down (σ = −1)."""
+
+#: Scalar state of the identifier, one record (numba reads and writes the fields by name).
+IDENTIFIER_STATE = np.dtype([
+    ("theta", "f8"),             # Θ: input scale, grows to the largest |u|, |v| seen
+    ("bias", "f8"),              # b: bias input
+    ("forgetting", "f8"),        # λ of the heads' least squares
+    ("p0", "f8"),                # initial covariance (and bound of each diagonal entry)
+    ("mean_forgetting", "f8"),   # forgetting of k̂'s sums
+    ("du_min", "f8"),            # smaller moves are not samples
+    ("k_num", "f8"),             # ΣΔuΔv
+    ("k_den", "f8"),             # ΣΔu²
+    ("samples", "i8"),           # samples learnt from
+    ("negative_samples", "i8"),  # of which Δv/Δu < −NEGATIVE_SLOPE: the actuator can move against u
+    ("max_slope", "f8"),         # the largest Δv/Δu seen
+])
+
+NEGATIVE_SLOPE = 0.02
+"""A sample with Δv/Δu below −NEGATIVE_SLOPE counts as a negative sensitivity seen."""
+
+
+def direction_head(sigma: float) -> int:
+    """The output head for a move of sign ``sigma``."""
+    return UP if sigma > 0.0 else DOWN
+
+
+@njit(cache=True)
+def hidden_layer(W_I, X_prev, sigma, u, v, ident, X):
+    """X_j = f(X_j(k−1) + W^I_σj σ + W^I_uj u/Θ + W^I_vj v/Θ + W^I_bj b) (3.14–3.15) into X."""
+    u_s = u / ident.theta
+    v_s = v / ident.theta
+    for j in range(X.shape[0]):
+        s = (X_prev[j] + W_I[0, j] * sigma + W_I[1, j] * u_s + W_I[2, j] * v_s
+             + W_I[3, j] * ident.bias)
+        X[j] = 0.5 * math.tanh(s) + 1.5
+
+
+@njit(cache=True)
+def mean_slope(ident):
+    """k̂ = ΣΔuΔv / ΣΔu² (the sums start from a prior k̂ = 1)."""
+    return ident.k_num / ident.k_den
+
+
+@njit(cache=True)
+def head_slope(W_o, head, X, ident):
+    """ŷ_s(σ) = k̂ + Σ_j W^o_σj X_j."""
+    o = 0.0
+    for j in range(X.shape[0]):
+        o += W_o[head, j] * X[j]
+    return mean_slope(ident) + o
+
+
+@njit(cache=True)
+def head_uncertainty(P, head, X, ident):
+    """φᵀPφ / (p0 φᵀφ) of the head at features X: 1 unexplored, → 0 well known."""
+    num = 0.0
+    norm = 0.0
+    n = X.shape[0]
+    for i in range(n):
+        row = 0.0
+        for j in range(n):
+            row += P[head, i, j] * X[j]
+        num += X[i] * row
+        norm += X[i] * X[i]
+    return num / (ident.p0 * norm)
+
+
+@njit(cache=True)
+def learn_sample(W_I, W_o, P, X_state, X, Pphi, ident, du, u_prev, v_prev, dv):
+    """Learn Δv = ŷ_s(σ)Δu from one move; True if it was a sample.
+
+    Recursive least squares on the head of σ = sgn Δu, target Δv/Δu − k̂, regressor X:
+    g = Pφ/(λ + φᵀPφ), W^o_σ += g (y − φᵀW^o_σ), P_σ = (P_σ − g (Pφ)ᵀ)/λ, each diagonal entry
+    then held at p0 or below. The recurrent state advances to this sample's X.
+    """
+    if not (abs(du) >= ident.du_min and math.isfinite(dv)):
+        return False
+    ident.theta = max(ident.theta, abs(u_prev), abs(v_prev), abs(u_prev + du), abs(v_prev + dv))
+    lam = ident.mean_forgetting
+    ident.k_num = lam * ident.k_num + du * dv
+    ident.k_den = lam * ident.k_den + du * du
+    sigma = 1.0 if du > 0.0 else -1.0
+    head = 0 if du > 0.0 else 1
+    hidden_layer(W_I, X_state, sigma, u_prev, v_prev, ident, X)
+    n = X.shape[0]
+    if dv / du < -NEGATIVE_SLOPE:
+        ident.negative_samples += 1
+    ident.max_slope = max(ident.max_slope, dv / du)
+    target = dv / du - mean_slope(ident)
+    den = ident.forgetting
+    err = target
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += P[head, i, j] * X[j]
+        Pphi[i] = acc
+        den += X[i] * acc
+        err -= W_o[head, i] * X[i]
+    lam = ident.forgetting
+    for i in range(n):
+        g = Pphi[i] / den
+        W_o[head, i] += g * err
+        for j in range(n):
+            P[head, i, j] = (P[head, i, j] - g * Pphi[j]) / lam
+    for i in range(n):
+        if P[head, i, i] > ident.p0:      # forgetting without data would wind P up
+            shrink = ident.p0 / P[head, i, i]
+            for j in range(n):
+                P[head, i, j] *= shrink
+                P[head, j, i] *= shrink
+    X_state[:] = X
+    ident.samples += 1
+    return True
+
+
+@njit(cache=True)
+def _query(W_I, W_o, P, X_state, X, ident_record, sigma, u, v):
+    """(ŷ_s(σ), uncertainty) at (u, v); the record array is indexed here so numba writes
+    through to it (a record passed from Python would be a copy)."""
+    ident = ident_record[0]
+    hidden_layer(W_I, X_state, sigma, u, v, ident, X)
+    head = 0 if sigma > 0.0 else 1
+    return head_slope(W_o, head, X, ident), head_uncertainty(P, head, X, ident)
+
+
+@njit(cache=True)
+def _learn(W_I, W_o, P, X_state, X, Pphi, ident_record, du, u_prev, v_prev, dv):
+    return learn_sample(W_I, W_o, P, X_state, X, Pphi, ident_record[0], du, u_prev, v_prev, dv)
+
+
+def fixed_slope_input_weights(n_hidden: int, seed: int) -> np.ndarray:
+    """W^I (rows σ, u, v, bias) of the fixed-weight hidden layer (§4.4).
+
+    Drawn once from ``seed``: signal weights in [−3, 3] (on inputs scaled by Θ) and bias
+    weights in [−3.5, 0.5]. The self-feedback of (3.15) puts a neuron's fixed point at
+    S ≈ X + W·I with X in (1, 2), so a bias around −1.5 centres it on f's steep part; the
+    spread makes the neurons different features of the state.
+    """
+    rng = np.random.default_rng(seed)
+    W_I = np.empty((4, n_hidden))
+    W_I[0] = rng.uniform(-2.0, 2.0, n_hidden)
+    W_I[1] = rng.uniform(-3.0, 3.0, n_hidden)
+    W_I[2] = rng.uniform(-3.0, 3.0, n_hidden)
+    W_I[3] = rng.uniform(-3.5, 0.5, n_hidden)
+    return W_I
+
+
+class OneSidedSlopeIdentifier:
+    """DRNN identifier of the one-sided sensitivity (module docstring).
+
+    Parameters
+    ----------
+    n_hidden : int
+        Hidden self-feedback neurons, >= 1.
+    theta : float
+        Initial input scale Θ (> 0); it grows to the largest |u|, |v| seen.
+    forgetting : float
+        λ of the heads' least squares, in (0, 1].
+    p0 : float
+        Initial covariance of each head, > 0.
+    mean_forgetting : float
+        Forgetting of the mean slope k̂'s sums, in (0, 1].
+    du_min : float
+        Moves smaller than this are not learnt from, >= 0.
+    seed : int
+        Seed of the fixed input weights.
+    """
+
+    def __init__(self, n_hidden: int = 16, theta: float = 1.0, forgetting: float = 0.99999,
+                 p0: float = 100.0, mean_forgetting: float = 0.99995, du_min: float = 1e-9,
+                 seed: int = 0, bias: float = 1.0) -> None:
+        if int(n_hidden) != n_hidden or n_hidden < 1:
+            raise ValueError(f"n_hidden = {n_hidden!r} must be an integer >= 1")
+        for name, value in (("theta", theta), ("p0", p0)):
+            if not (value > 0.0 and math.isfinite(value)):
+                raise ValueError(f"{name} = {value!r} is outside (0, inf)")
+        for name, value in (("forgetting", forgetting), ("mean_forgetting", mean_forgetting)):
+            if not 0.0 < value <= 1.0:
+                raise ValueError(f"{name} = {value!r} is outside (0, 1]")
+        if not du_min >= 0.0:
+            raise ValueError(f"du_min = {du_min!r} is outside [0, inf)")
+        self.n_hidden, self.seed = int(n_hidden), int(seed)
+        self.W_I = fixed_slope_input_weights(self.n_hidden, self.seed)
+        self.state = np.zeros(1, dtype=IDENTIFIER_STATE).view(np.recarray)
+        s = self.state[0]
+        s["bias"], s["forgetting"], s["p0"] = bias, forgetting, p0
+        s["mean_forgetting"], s["du_min"] = mean_forgetting, du_min
+        self.theta0 = float(theta)
+        self._X = np.empty(self.n_hidden)
+        self._Pphi = np.empty(self.n_hidden)
+        self.reset()
+
+    def reset(self) -> None:
+        """Output weights 0 (ŷ_s = k̂ = 1), covariance p0·I, recurrent state at rest."""
+        n = self.n_hidden
+        self.W_o = np.zeros((2, n))
+        self.P = np.stack([np.eye(n), np.eye(n)]) * self.state[0]["p0"]
+        self.X = np.full(n, 1.5)
+        s = self.state[0]
+        # the prior k̂ = 1 weighs as much as a second of 1 mm/s-sized moves
+        s["theta"], s["k_num"], s["k_den"], s["samples"] = self.theta0, 1e-3, 1e-3, 0
+        s["negative_samples"] = 0
+        s["max_slope"] = 1.0
+
+    @property
+    def mean_slope(self) -> float:
+        """k̂, the data's mean slope."""
+        return float(mean_slope(self.state[0]))
+
+    @property
+    def samples(self) -> int:
+        return int(self.state[0]["samples"])
+
+    def sensitivity(self, sigma: float, u: float, v: float) -> float:
+        """ŷ_s for a move of sign ``sigma`` from the state (u, v)."""
+        return float(_query(self.W_I, self.W_o, self.P, self.X, self._X, self.state, float(sigma),
+                            float(u), float(v))[0])
+
+    def uncertainty(self, sigma: float, u: float, v: float) -> float:
+        """φᵀPφ/(p0 φᵀφ) of the query (1: nothing seen like it)."""
+        return float(_query(self.W_I, self.W_o, self.P, self.X, self._X, self.state, float(sigma),
+                            float(u), float(v))[1])
+
+    def learn(self, du: float, u_prev: float, v_prev: float, dv: float) -> bool:
+        """Learn from the move Δu from (u_prev, v_prev) that gave Δv; True if it was a sample."""
+        return bool(_learn(self.W_I, self.W_o, self.P, self.X, self._X, self._Pphi, self.state,
+                           float(du), float(u_prev), float(v_prev), float(dv)))
+
+    def state_dict(self) -> dict:
+        s = self.state[0]
+        return {"W_o": self.W_o.copy(), "P": self.P.copy(), "X": self.X.copy(),
+                "theta": float(s["theta"]), "k_num": float(s["k_num"]), "k_den": float(s["k_den"]),
+                "samples": int(s["samples"]), "negative_samples": int(s["negative_samples"]),
+                "max_slope": float(s["max_slope"])}
+
+    def load_state_dict(self, state: dict) -> None:
+        n = self.n_hidden
+        W_o = np.array(state["W_o"], dtype=float)
+        P = np.array(state["P"], dtype=float)
+        X = np.array(state["X"], dtype=float)
+        if W_o.shape != (2, n) or P.shape != (2, n, n) or X.shape != (n,):
+            raise ValueError(f"identifier state has W_o {W_o.shape}, P {P.shape}, X {X.shape}; "
+                             f"this identifier needs (2, {n}), (2, {n}, {n}), ({n},)")
+        scalars = [float(state[k]) for k in ("theta", "k_num", "k_den")]
+        if not all(np.all(np.isfinite(a)) for a in (W_o, P, X, scalars)):
+            raise ValueError("identifier state holds non-finite values")
+        self.W_o, self.P, self.X = W_o, P, X
+        s = self.state[0]
+        s["theta"], s["k_num"], s["k_den"] = scalars
+        s["samples"] = int(state.get("samples", 0))
+        s["negative_samples"] = int(state.get("negative_samples", 0))
+        s["max_slope"] = float(state.get("max_slope", 1.0))

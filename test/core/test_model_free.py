@@ -1,0 +1,117 @@
+"""The model-free compensator (inverse of the one-sided DRNN identifier) in open loop."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hysteresis_control.core.compensator import compensate
+from hysteresis_control.core.hysteresis import Backlash, PrandtlIshlinskii
+from hysteresis_control.core.model_free import ModelFreeDRNNCompensator
+
+T = np.arange(0.0, 20.0, 1e-3)
+
+
+def _tail_error(w, v, tail=0.4):
+    start = int((1.0 - tail) * len(w))
+    return float(np.max(np.abs(w[start:] - v[start:])))
+
+
+def test_linearises_prandtl_ishlinskii_to_the_chapter_5_claim():
+    """PI has slopes 1..2 on either side of a reversal and no negative ones; the identifier's
+    one-step inverse brings v onto w to far below chapter 5's 0.5 % of the range."""
+    w = 1.5 * np.sin(T)
+    _, v = compensate(ModelFreeDRNNCompensator(), PrandtlIshlinskii(), w)
+    assert _tail_error(w, v) <= 0.0005 * np.ptp(w)
+
+
+def test_backlash_better_than_the_uncompensated_dead_band():
+    """Without compensation v lags w by half the dead band at every reversal."""
+    width = 0.3
+    w = 1.5 * np.sin(T)
+    _, v = compensate(ModelFreeDRNNCompensator(), Backlash(width), w)
+    assert _tail_error(w, v) < 0.5 * (width / 2)
+
+
+def test_no_reversal_move_on_an_actuator_that_never_moved_against_its_command():
+    c = ModelFreeDRNNCompensator()
+    branches = set()
+    actuator = Backlash(0.3)
+    for wk in 1.5 * np.sin(T[:8000]):
+        u = c.step(wk)
+        branches.add(c.diagnostics()["branch"])
+        c.learn(actuator.step(u))
+    assert "reversal" not in branches
+    assert c.identifier.state[0]["negative_samples"] == 0
+
+
+def test_adapt_false_records_but_learns_nothing():
+    c = ModelFreeDRNNCompensator()
+    actuator = PrandtlIshlinskii()
+    for wk in np.sin(T[:2000]):
+        c.learn(actuator.step(c.step(wk)))
+    before = c.identifier.state_dict()
+    u = c.step(0.3)
+    c.learn(0.29, u, adapt=False)
+    after = c.identifier.state_dict()
+    for key, value in before.items():
+        np.testing.assert_array_equal(after[key], value)
+    assert c.residual == pytest.approx(0.3 - 0.29)
+    assert c.state_dict()["memory"][:2].tolist() == [u, 0.29]
+
+
+def test_non_finite_inputs_never_reach_the_command():
+    c = ModelFreeDRNNCompensator()
+    u0 = c.step(0.2)
+    c.learn(0.1)
+    assert c.step(float("nan")) == u0
+    c.learn(float("inf"))
+    assert np.isfinite(c.step(0.3))
+    assert c.diagnostics()["nonfinite_inputs"] == 2
+
+
+def test_a_sign_flipped_actuator_is_reported_as_a_run_away():
+    """v = −u: every move the compensator makes takes v away from w."""
+    c = ModelFreeDRNNCompensator(diverge_steps=50)
+    for wk in np.sin(T[:5000]):
+        c.learn(-c.step(wk))
+        if c.diverged:
+            break
+    assert c.diverged
+    assert "|w − v|" in c.diverge_reason or "command limit" in c.diverge_reason
+
+
+def test_live_parameters_are_checked():
+    c = ModelFreeDRNNCompensator()
+    c.du_max = 0.2
+    assert c.du_max == 0.2
+    c.safety = 0.0
+    with pytest.raises(ValueError, match="trust"):
+        c.trust = 2.0
+    with pytest.raises(ValueError, match="du_max"):
+        c.du_max = 0.0
+
+
+_TRAJECTORY = """
+import json, numpy as np
+from hysteresis_control.core.compensator import compensate
+from hysteresis_control.core.hysteresis import DuhemHysteresis
+from hysteresis_control.core.model_free import ModelFreeDRNNCompensator
+w = 1.2 * np.sin(np.arange(0, 2.5, 1e-3) * 2.0)
+u, v = compensate(ModelFreeDRNNCompensator(n_hidden=6), DuhemHysteresis(), w)
+print(json.dumps(u.tolist()))
+"""
+
+
+def test_numba_kernels_match_their_python_source():
+    """The same trajectory with the kernels compiled and run as plain Python (the reference)."""
+    runs = []
+    for disable in ("0", "1"):
+        env = dict(os.environ, NUMBA_DISABLE_JIT=disable)
+        out = subprocess.run([sys.executable, "-c", _TRAJECTORY], env=env, check=True,
+                             capture_output=True, text=True, timeout=600).stdout
+        runs.append(np.array(json.loads(out)))
+    np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-9)
