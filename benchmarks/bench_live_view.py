@@ -82,7 +82,8 @@ def run_case(config: Path, mode: str, duration: float, viewed: bool) -> dict:
         row = bench_ros(config, mode, False, duration, domain_id=DOMAIN)
     finally:
         extra = viewer.close(row.get("wall_time_s") or duration) if viewer else {}
-    return {"mode": mode, "viewer": viewed, "x_real_time": row.get("x_real_time"),
+    return {"mode": mode, "viewer": viewed, "status": row.get("status"),
+            "x_real_time": row.get("x_real_time"),
             "steps_per_s": 1000 * row.get("x_real_time", 0.0), "jitter_p99_us": row.get("jitter_p99_us"),
             "stale_fraction": row.get("stale_fraction"), **extra}
 
@@ -103,11 +104,13 @@ def main() -> None:
     summary = {}
     for mode, figure in (("lockstep", "steps_per_s"), ("realtime", "jitter_p99_us"),
                          ("realtime", "stale_fraction")):
-        with_view = [r[figure] for r in runs if r["mode"] == mode and r["viewer"]]
-        without = [r[figure] for r in runs if r["mode"] == mode and not r["viewer"]]
-        summary[f"{mode} {figure}"] = {"with_viewer_median": statistics.median(with_view),
-                                       "without_median": statistics.median(without),
-                                       "with_viewer": with_view, "without": without}
+        done = [r for r in runs if r["mode"] == mode and r[figure] is not None and r["status"] == 0]
+        with_view = [r[figure] for r in done if r["viewer"]]
+        without = [r[figure] for r in done if not r["viewer"]]
+        summary[f"{mode} {figure}"] = {
+            "with_viewer_median": statistics.median(with_view) if with_view else None,
+            "without_median": statistics.median(without) if without else None,
+            "with_viewer": with_view, "without": without}
     print(json.dumps({"pairs": args.pairs, "duration_s": args.duration, "summary": summary,
                       "runs": runs}, indent=2))
 
