@@ -3,10 +3,9 @@ go through the local bus, is the in-process simulation, bit for bit."""
 
 import pytest
 
+from hysteresis_control.topics import LOOP_TOPICS as TOPICS
 from loop_harness import CONFIG, assert_lockstep_matches_simulator
 
-TOPICS = ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error",
-          "sliding_surface", "modulation")
 STEPS = 600
 
 
