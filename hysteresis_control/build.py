@@ -167,7 +167,7 @@ def _drnn_compensator(p: Mapping[str, Any]):
         return IdentifierDRNNCompensator(
             n_hidden=p["drnn.n_hidden"], identifier_hidden=p["drnn.identifier_hidden"],
             theta=p["drnn.input_scale"], mu=min(p["drnn.mu"], 1.0), init_weight=p["drnn.init_weight"],
-            weight_limit=p["drnn.weight_limit"], **monitor)
+            weight_limit=p["drnn.weight_limit"], du_max=p["drnn.du_max"], **monitor)
     from hysteresis_control.core.compensator import DRNNCompensator
     kw = {k: v for k, v in _section(p, "drnn").items()
           if k not in ("learning_rule", "identifier_hidden", "trust", "s_min", "input_scale",

@@ -52,6 +52,8 @@ class IdentifierDRNNCompensator(Compensator):
         Projection bound of every compensator weight, > 0.
     command_limit : float
         |u| is clipped to this, > 0.
+    du_max : float
+        Largest command change per step, > 0.
     diverge_residual, diverge_steps : float, int
         Run-away test: |e| above ``diverge_residual`` × the range of w for more than
         ``diverge_steps`` consecutive steps raises ``diverged``.
@@ -64,7 +66,7 @@ class IdentifierDRNNCompensator(Compensator):
 
     def __init__(self, n_hidden: int = 7, identifier_hidden: int = 5, theta: float = 4.0,
                  mu: float = 0.5, identifier_mu: float = 1.6, init_weight: float = 1e-5,
-                 weight_limit: float = 100.0, command_limit: float = 1e3,
+                 weight_limit: float = 100.0, command_limit: float = 1e3, du_max: float = 0.1,
                  diverge_residual: float = 0.5, diverge_steps: int = 200, bias: float = 1.0,
                  eps: float = 1e-9, y_s_min: float = 0.1, y_s_max: float = 10.0) -> None:
         for name, value in (("mu", mu), ("identifier_mu", identifier_mu)):
@@ -78,7 +80,7 @@ class IdentifierDRNNCompensator(Compensator):
         if not 0.0 < y_s_min <= y_s_max:
             raise ValueError(f"need 0 < y_s_min <= y_s_max, got {y_s_min!r}, {y_s_max!r}")
         self.y_s_min, self.y_s_max = float(y_s_min), float(y_s_max)
-        self.command_limit = float(command_limit)
+        self.command_limit, self.du_max = float(command_limit), float(du_max)
         self.diverge_residual, self.diverge_steps = float(diverge_residual), int(diverge_steps)
         self.reset()
 
@@ -107,6 +109,9 @@ class IdentifierDRNNCompensator(Compensator):
             self.net.reset_state()
             self.diverged, self.diverge_reason = True, f"non-finite network output {o!r}"
             return self.u
+        # the move is bounded, as for every DRNN rule: a weight jump must not become a
+        # command jump the actuator (or its discrete model) cannot take
+        o = min(self.u + self.du_max, max(self.u - self.du_max, o))
         self.u = min(self.command_limit, max(-self.command_limit, o))
         return self.u
 
