@@ -83,15 +83,16 @@ def _none(actuator: HystereticActuator, nodes: Nodes) -> Compensator:
 #: label -> factory, in the report's column order. ``drnn`` is the package's default rule.
 COMPENSATORS: dict[str, Factory] = {
     "drnn": _drnn(),
+    "model_free": _drnn("model_free"),
     "identifier": _drnn("identifier"),
     "thesis": _drnn("thesis"),
-    "duhem_rls": _drnn("duhem_rls", "normalised"),
+    "duhem_rls": _drnn("duhem_rls"),
     "exact": _exact,
     "gain_matched": _gain_matched,
     "none": _none,
 }
 #: The learning compensators the targets are evaluated for.
-LEARNED = ("drnn", "identifier", "thesis", "duhem_rls")
+LEARNED = ("drnn", "model_free", "identifier", "thesis", "duhem_rls")
 
 
 def make_compensator(label: str, actuator: HystereticActuator, nodes: Nodes) -> Compensator:
