@@ -7,8 +7,8 @@ without; which goes first alternates, so a machine that gets busier or quieter m
 alike. Per pair: lock-step speed (steps/s) and real-time jitter p99 and stale-tick fraction
 (``hysteresis-control bench``'s figures), the viewer's messages per second, and the
 viewer's CPU. Prints one JSON object; the medians and ratios go to docs/benchmarks.md.
-Everything stays on this machine (localhost discovery, a ROS domain of its own, the
-server on 127.0.0.1).
+Everything stays on this machine (localhost discovery, :data:`DOMAIN`, the server on
+127.0.0.1).
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ from hysteresis_control.params import DEFAULT_CONFIG, config_dir
 from hysteresis_control.tools.bench import bench_ros
 from hysteresis_control.view.client import FoxgloveClient, MessageData
 
-DOMAIN = 150 + os.getpid() % 80
+DOMAIN = int(os.environ.get("ROS_DOMAIN_ID") or 150 + os.getpid() % 80)
+"""ROS_DOMAIN_ID if set (a pid-derived domain can be another run's), else one of its own."""
 PORT = 18000 + os.getpid() % 1000
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 
@@ -93,10 +94,11 @@ def main() -> None:
     parser.add_argument("--pairs", type=int, default=5)
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
     parser.add_argument("--config", type=Path, default=config_dir() / DEFAULT_CONFIG)
+    parser.add_argument("--modes", default="lockstep,realtime", help="comma-separated loop modes")
     args = parser.parse_args()
     runs = []
     for pair in range(args.pairs):
-        for mode in ("lockstep", "realtime"):
+        for mode in args.modes.split(","):
             for viewed in ((True, False) if pair % 2 == 0 else (False, True)):
                 runs.append({"pair": pair, "load": os.getloadavg()[0],
                              **run_case(args.config, mode, args.duration, viewed)})
