@@ -14,8 +14,9 @@ from hysteresis_control.core.hysteresis import (Backlash, DuhemHysteresis, Hyste
 from hysteresis_control.core.plant import DiscreteTransferFunction
 from hysteresis_control.core.references import FadeIn, Reference, make_reference
 
-__all__ = ["build_actuator", "build_plant", "build_reference", "build_controller", "build_compensator",
-           "build_identifier", "build_loop", "set_live", "fit_reference"]
+__all__ = ["build_actuator", "build_plant", "build_reference", "build_controller",
+           "build_compensator", "build_drnn", "build_identifier", "build_loop", "set_live",
+           "fit_reference"]
 
 _REFERENCE_FIELDS = {
     "sine": ("amplitude", "omega", "offset"),
@@ -147,12 +148,12 @@ def build_compensator(p: Mapping[str, Any]):
         from hysteresis_control.core.gain_matched import GainMatchedPassThrough
         return GainMatchedPassThrough(slope=p["gain_matched.slope"] or None)  # 0: fitted on line
     from hysteresis_control.core.supervisor import SupervisedCompensator
-    return SupervisedCompensator(_drnn_compensator(p),
+    return SupervisedCompensator(build_drnn(p),
                                  holdoff_steps=max(1, round(p["fallback.holdoff"] / p["ts"])),
                                  fallback_gain=p["fallback.gain"])
 
 
-def _drnn_compensator(p: Mapping[str, Any]):
+def build_drnn(p: Mapping[str, Any]):
     """The DRNN compensator of ``drnn.learning_rule``, from the ``drnn.*`` parameters it uses."""
     rule = p["drnn.learning_rule"]
     monitor = {k: p[f"drnn.{k}"] for k in ("command_limit", "diverge_residual", "diverge_steps")}

@@ -16,7 +16,6 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from hysteresis_control import build
-from hysteresis_control.core.compensator import DRNNCompensator
 from hysteresis_control.core.simulator import DivergenceError
 from hysteresis_control.core.supervisor import SupervisedCompensator
 from hysteresis_control.params import node_parameters, spec_for, validate
@@ -94,7 +93,7 @@ COMPENSATOR = {
             "drnn.diverge_residual",
         )
     },
-    "drnn.learning_rule": st.sampled_from(("normalised", "thesis")),
+    "drnn.learning_rule": st.sampled_from(("duhem_rls", "model_free", "identifier", "thesis")),
     "drnn.anticipate": st.booleans(),
     "drnn.n_hidden": st.integers(1, 20),
     "drnn.omega": _in_range("drnn_compensator", "drnn.omega"),
@@ -194,9 +193,13 @@ def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator, actua
     assert np.all(np.abs(state["c_hat"]) <= p_c["gnnc.c_max"])
     assert p_c["gnnc.h_min"] <= float(state["h_hat"]) <= p_c["gnnc.h_max"]
     weights = loop.compensator.state_dict()
-    for key in ("W_I", "W_o"):
-        _assert_finite(weights[key], key)
-        assert np.all(np.abs(weights[key]) <= p_d["drnn.weight_limit"]), key
+    for key, value in weights.items():
+        if key == "memory":      # the w history starts as NaN: no turning point predicted yet
+            continue
+        _assert_finite(np.asarray(value, dtype=float), key)
+        if key.rsplit(".", 1)[-1] in ("W_I", "W_o") and not key.startswith("identifier."):
+            # the compensator network's projection (the identifiers' least squares has none)
+            assert np.all(np.abs(value) <= p_d["drnn.weight_limit"]), key
     event(f"fallbacks: {'some' if loop.compensator.fallbacks else 'none'}")
 
 
@@ -223,7 +226,7 @@ def test_runaway_falls_back_to_pass_through_and_relearns():
     # A stuck actuator (v = 0 whatever u is) while w ramps: the residual runs away.
     p = node_parameters(None)["drnn_compensator"]
     drnn = {k[5:]: v for k, v in p.items() if k.startswith("drnn.")}
-    inner = DRNNCompensator(**{**drnn, "diverge_steps": 5})
+    inner = build.build_drnn({**p, "drnn.diverge_steps": 5})
     initial = inner.state_dict()
     holdoff = 50
     supervised = SupervisedCompensator(inner, holdoff_steps=holdoff)
