@@ -159,7 +159,9 @@ class CatchUp:
     (gap / ts samples) is not used up, or while it is one of more than stall_gap / ts samples
     in a row each so close to the previous: a node persistently slower than the loop builds
     a backlog without any long gap. The first sample to arrive at the loop's pace is
-    answered again.
+    answered again and ends the backlog: after a stall of the producer nothing was queued,
+    and passing over the jitter of the next gap / ts samples cost a 10-minute soak its start
+    (a 1.6-s stall, then 457 y passed over, the loop's safe state in its first second).
 
     Attributes
     ----------
@@ -192,7 +194,7 @@ class CatchUp:
             self._backlog = int(gap / self.ts)
             behind = True
         elif self._backlog:
-            self._backlog -= 1
+            self._backlog = self._backlog - 1 if close else 0
             behind = behind or close
         self.passed += behind
         return not behind

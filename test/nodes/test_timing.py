@@ -65,18 +65,22 @@ def test_the_backlog_behind_a_stall_of_the_node_is_passed_over_until_samples_com
     assert (catch_up.stalls, catch_up.passed) == (1, 300)
 
 
-def test_a_preempted_catch_up_answers_the_paced_sample_only():
+def test_a_preempted_catch_up_answers_the_paced_sample_and_catches_a_long_rest():
     arrivals = [k * 1e-3 for k in range(10)]
     arrivals += [0.109 + j * 2e-5 for j in range(50)] + [0.113]          # interrupted for 2 ms
     arrivals += [0.113 + (j + 1) * 2e-5 for j in range(50)]            # the rest of the backlog
     arrivals += [0.115 + j * 1e-3 for j in range(20)]
     answered, _ = _answers(arrivals)
-    assert answered[60] and not any(answered[10:60]) and not any(answered[61:111]) and all(answered[111:])
+    # The paced sample ends the backlog; of the 50 back to back behind it, what comes after
+    # stall_gap / ts = 20 in a row is passed over again.
+    assert answered[60] and not any(answered[10:60]) and all(answered[61:81])
+    assert not any(answered[81:111]) and all(answered[111:])
 
 
 def test_after_a_stall_of_the_producer_one_sample_is_passed_over():
-    # The producer (the plant) was frozen: nothing was queued, samples come at pace at once.
-    arrivals = [k * 1e-3 for k in range(10)] + [0.309 + k * 1e-3 for k in range(50)]
+    # The producer (the plant) was frozen: nothing was queued, samples come at pace at once,
+    # with jitter (every fifth late, the next one close behind it).
+    arrivals = [k * 1e-3 for k in range(10)] + [0.309 + k * 1e-3 + (8e-4 if k % 5 == 1 else 0.0) for k in range(300)]
     answered, catch_up = _answers(arrivals)
     assert answered.count(False) == 1 and not answered[10] and catch_up.stalls == 1
 
