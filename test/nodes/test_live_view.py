@@ -56,8 +56,10 @@ class DirectListener:
     batches by a thread of its own: a callback per sample falls behind a lock-step loop)."""
 
     def __init__(self) -> None:
-        rclpy.init()
-        self.node = Node("test_direct_listener")
+        # a context of its own: another test of the session may hold the default one
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = Node("test_direct_listener", context=self.context)
         self.samples: dict[str, list[float]] = {topic: [] for topic in LOOP_TOPICS}
         subscribe = self.node.create_subscription
         qos = LOOP_QOS.to_rclpy()
@@ -78,7 +80,7 @@ class DirectListener:
         self._stop.set()
         self._thread.join()
         self.node.destroy_node()
-        rclpy.shutdown()
+        rclpy.shutdown(context=self.context)
 
 
 class Watcher:
