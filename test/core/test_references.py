@@ -5,8 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from hysteresis_control.core.references import (BandLimitedRandom, Chirp, FadeIn, Sine, SmoothedSteps,
-                                                SumOfSines, make_reference)
+from hysteresis_control.core.references import (
+    BandLimitedRandom,
+    Chirp,
+    FadeIn,
+    Sine,
+    SmoothedSteps,
+    SumOfSines,
+    make_reference,
+)
 
 
 def test_periods_of_the_thesis_signals():
@@ -21,9 +28,18 @@ def test_periods_of_the_thesis_signals():
 def test_scalar_and_vector_evaluation_agree_bit_for_bit():
     # The nodes sample one t at a time, the simulator a whole array: they must agree exactly.
     t = np.arange(5000) * 1e-3
-    for ref in (Sine(), SumOfSines(), FadeIn(Sine(), 2.0), SmoothedSteps(), Chirp(), BandLimitedRandom()):
+    for ref in (
+        Sine(),
+        SumOfSines(),
+        FadeIn(Sine(), 2.0),
+        SmoothedSteps(),
+        Chirp(),
+        BandLimitedRandom(),
+    ):
         vec = ref.value(t)
-        assert all(float(ref.value(x)) == vec[i] for i, x in enumerate(t[::97].tolist()) for i in [i * 97])
+        assert all(
+            float(ref.value(x)) == vec[i] for i, x in enumerate(t[::97].tolist()) for i in [i * 97]
+        )
 
 
 def test_fade_in_starts_at_rest_and_ends_at_the_reference():
