@@ -54,8 +54,13 @@ import numpy as np
 from numba import njit
 
 from .compensator import Compensator, predicted_travel
-from .slope_identifier import (OneSidedSlopeIdentifier, head_slope, head_uncertainty, hidden_layer,
-                               learn_sample, mean_slope)
+from .slope_identifier import (
+    OneSidedSlopeIdentifier,
+    head_slope,
+    head_uncertainty,
+    hidden_layer,
+    learn_sample,
+)
 
 __all__ = ["ModelFreeDRNNCompensator", "BRANCHES"]
 
@@ -245,8 +250,8 @@ class ModelFreeDRNNCompensator(Compensator):
                  diverge_residual: float = 0.5, diverge_steps: int = 200,
                  forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
                  input_scale: float = 4.0) -> None:
-        self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale, forgetting=forgetting,
-                                                  p0=p0, seed=seed)
+        self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale,
+                                                  forgetting=forgetting, p0=p0, seed=seed)
         self._par = np.zeros(1, dtype=PARAMETERS).view(np.recarray)
         self._st = np.zeros(1, dtype=STATE).view(np.recarray)
         self._X = np.empty(self.identifier.n_hidden)

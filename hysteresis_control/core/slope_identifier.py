@@ -10,7 +10,8 @@ as
 .. math::
 
     \hat v(k) = v(k-1) + \hat y_s\bigl(\sigma(k)\bigr)\,\Delta u(k), \qquad
-    \hat y_s(\sigma) = \hat k + \sum_j W^o_{\sigma j} X_j(k),\qquad \sigma = \operatorname{sgn}\Delta u(k),
+    \hat y_s(\sigma) = \hat k + \sum_j W^o_{\sigma j} X_j(k),\qquad
+    \sigma = \operatorname{sgn}\Delta u(k),
 
 so :math:`\partial \hat v(k)/\partial u(k) = \hat y_s(\sigma)`: (5.25) for this structure.
 The hidden layer is the thesis's diagonal recurrent layer (3.14–3.15) with the fixed input
