@@ -57,7 +57,12 @@ def test_bad_samples_are_held_counted_and_reported():
             probe.publish("plant/u", [1e5])
             assert wait_until(lambda: COMMAND_MAX in probe.samples["plant/v"], 10)
             # The controller: each y is one step; a bad y must repeat the last w.
-            probe.publish("ctrl/y", [0.0, 0.01, 0.02, *BAD, 0.03], timeout=60)
+            # (in lock-step each y after the first is paired with the plant's saturation
+            # report of its step: the probe stands in for the plant and sends them after y(0))
+            probe.publish("ctrl/y", [0.0], timeout=60)
+            assert wait_until(lambda: probe.samples["ctrl/w"], 30), "the controller did not start"
+            probe.publish("ctrl/saturation", [0.0] * (3 + len(BAD)), timeout=60)
+            probe.publish("ctrl/y", [0.01, 0.02, *BAD, 0.03], timeout=60)
             # The compensator turns w(k) into u(k) once it has learned v(k−1); bad samples on
             # both inputs, each v sent only after the u it answers (DDS does not order topics).
             probe.publish("comp/w", [0.1], timeout=60)
@@ -67,11 +72,14 @@ def test_bad_samples_are_held_counted_and_reported():
                 n_u = k + 1
                 assert wait_until(lambda n_u=n_u: len(probe.samples["comp/u"]) == n_u, 30), (
                     probe.samples["comp/u"])
+                # in lock-step v(k) is learnt once the plant's saturation report of step k
+                # has come (it reports every step): the probe stands in for the plant
+                probe.publish("comp/saturation", [0.0])
                 probe.publish("comp/v", [v])
                 probe.publish("comp/w", [w])
             assert wait_until(
                 lambda: len(probe.samples["ctrl/w"]) == 8 and len(probe.samples["comp/u"]) == 5, 60
-            ), (probe.samples["ctrl/w"], probe.samples["comp/u"])
+            ), (len(probe.samples["ctrl/w"]), probe.samples["ctrl/w"], probe.samples["comp/u"])
             expected = {
                 "/plant/actuator_plant": {"rejected_command": 4},
                 "/ctrl/gnnc_controller": {"rejected_y": 4},
