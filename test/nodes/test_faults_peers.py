@@ -38,7 +38,9 @@ def test_realtime_plant_applies_safe_command_while_the_compensator_is_dead():
         "-p",
         "start_delay:=0.0",
     )
-    loop_args = ("-p", "mode:=realtime", "-p", "compensator.kind:=none")
+    # no tracking bound: the dead compensator must not send the loop into its safe state
+    loop_args = ("-p", "mode:=realtime", "-p", "compensator.kind:=none",
+                 "-p", "safety.tracking_bound:=1e6")
     probe = Probe(["v"])
     procs = {
         "compensator": start("drnn_compensator", *loop_args),

@@ -34,7 +34,9 @@ def _rogue_commands(probe, seconds):
 
 def _loop(allow):
     # v = clamp(u) (backlash of width 0), so v shows the command the actuator applied.
-    common = ("-p", "mode:=realtime", "-p", f"allow_multiple_publishers:={str(allow).lower()}")
+    # no tracking bound: a start-up stall must not halt the loop this test watches
+    common = ("-p", "mode:=realtime", "-p", f"allow_multiple_publishers:={str(allow).lower()}",
+              "-p", "safety.tracking_bound:=1e6")
     return [start("drnn_compensator", *common, "-p", "compensator.kind:=none"), start("gnnc_controller", *common),
             start("actuator_plant", *common, "-p", "actuator.model:=backlash", "-p", "actuator.backlash_width:=0.0",
                   "-p", f"safe_command:={SAFE}", "-p", "start_delay:=0.0")]

@@ -37,7 +37,8 @@ def _steps(probe):
 def _stalled_run(node, seconds, *params):
     """The real-time loop for 4 s, ``node`` frozen for ``seconds``, 3 s more; (probe, the
     plant's final stats)."""
-    args = ("-p", "mode:=realtime", *params)
+    # no tracking bound: the stall itself must not send the loop into its safe state here
+    args = ("-p", "mode:=realtime", "-p", "safety.tracking_bound:=1e6", *params)
     procs = {name: start(name, *args) for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")}
     probe = Probe([])
     with probe:
