@@ -32,7 +32,9 @@ def test_thirty_seconds_recorded_realtime_loop(tmp_path):
     config["/**/gnnc_controller"]["ros__parameters"]["safety.tracking_bound"] = 1.0e6
     unbounded = tmp_path / "unbounded.yaml"
     unbounded.write_text(yaml.safe_dump(config))
-    figures = soak.soak(0.5, "realtime", tmp_path / "bags", config=str(unbounded))
+    bags = tmp_path / "bags"
+    bags.mkdir()
+    figures = soak.soak(0.5, "realtime", bags, config=str(unbounded))
     assert not figures["crashed"] and figures["bringup_status"] == 0, figures["output_tail"]
     assert figures["bag_damage"] is None, figures["bag_damage"]
     steps = figures["steps"]
