@@ -71,14 +71,10 @@ def test_readme_executables_exist():
 
 
 #: Files that may still name the brief the package was started from (not in the repository).
-#: TEMPORARY: core/compensator.py is being rewritten; its new version cites docs/design.md.
-MAY_CITE_DESIGN_BRIEF = {"hysteresis_control/core/compensator.py"}
-
-
 def test_code_cites_documents_that_exist():
     citing = sorted(str(p.relative_to(ROOT)) for folder in ("hysteresis_control", "test", "launch",
                                                             "benchmarks", "docs", "config")
                     for p in (ROOT / folder).rglob("*") if p.suffix in (".py", ".md", ".yaml")
                     and "DESIGN.md" in p.read_text(errors="replace"))
-    citing = [p for p in citing if p not in MAY_CITE_DESIGN_BRIEF and p != "test/test_docs.py"]
+    citing = [p for p in citing if p != "test/test_docs.py"]
     assert not citing, f"DESIGN.md is not in the repository; cite docs/design.md: {citing}"

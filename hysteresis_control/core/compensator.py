@@ -2,7 +2,7 @@ r"""Hysteresis inverse compensators: the interface, and the DRNN compensator of 
 
 Compensator interface
 ---------------------
-One loop step k (DESIGN.md, section 6.4)::
+One loop step k (thesis §6.4; docs/design.md, "One step of the loop")::
 
     u = comp.step(w)      # w(k) -> u(k); uses only w(k) and what learn() stored (v(k-1), ...)
     v = actuator.step(u)
@@ -27,7 +27,8 @@ u(k) = O(k). Two learning rules:
 
 ``learning_rule="thesis"`` — (5.34) with the fixed rate (5.33): W^o += η̄ e X,
 W^I += η̄ e W^o Q, e = w − v. It drops the sensitivity y_s of (5.9) (assumes y_s = +1) — see
-DESIGN.md for why it fails at the turning points and for A >= 3.
+docs/design.md ("Where the package departs from the thesis") for why it fails at the
+turning points and for A >= 3.
 
 ``learning_rule="normalised"`` (default) — (5.9) with the normalised rate
 η_k = μ / (ε + y_s² ‖∂O/∂W‖²), i.e. (5.10)'s bound times μ/2, so 0 < μ < 2 keeps ΔV < 0 and
