@@ -14,11 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from ..topics import CLOCK_TOPIC, LOOP_TOPICS
 from .errors import BagError
 from .loop_metrics import loop_metrics
-from ..topics import CLOCK_TOPIC, LOOP_TOPICS
 from .reader import BagContents, read_bag
-from .repair import repair_command
 from .summary import bag_summary
 
 DEFAULT_TS = 1e-3
@@ -49,13 +48,14 @@ def sample_time(bag: BagContents) -> float:
     periods = [
         np.median(np.diff(t.log_time_ns)) * 1e-9
         for t in bag.topics.values()
-        if t.name.rsplit("/", 1)[-1] in LOOP_TOPICS and t.count > 2
+        if t.base_name in LOOP_TOPICS and t.count > 2
     ]
     positive = [p for p in periods if p > 0]
     return float(np.median(positive)) if positive else DEFAULT_TS
 
 
-def inspect_bag(path: str | Path, settle: float | None = None, plot_dir: Path | None = None) -> dict[str, Any]:
+def inspect_bag(path: str | Path, settle: float | None = None,
+                plot_dir: Path | None = None) -> dict[str, Any]:
     """Everything ``inspect`` reports, as a JSON-able dict.
 
     Parameters
@@ -87,11 +87,15 @@ def inspect_bag(path: str | Path, settle: float | None = None, plot_dir: Path | 
         "metrics": loop_metrics(bag, ts, settle),
         "damage": None,
     }
-    if bag.damage is not None:
+    damage = bag.damage
+    if damage is not None:
+        from .repair import repair_command  # the writer only for a bag that needs it
+
         report["damage"] = {
-            "problems": list(bag.damage.problems),
-            "lost_bytes": bag.damage.lost_bytes,
-            "readable_until_s": None if bag.damage.readable_until_ns is None else bag.damage.readable_until_ns * 1e-9,
+            "problems": list(damage.problems),
+            "lost_bytes": damage.lost_bytes,
+            "readable_until_s": None if damage.readable_until_ns is None
+            else damage.readable_until_ns * 1e-9,
             "repair": repair_command(bag.path),
         }
     if plot_dir is not None:
@@ -121,21 +125,25 @@ def format_report(report: dict[str, Any]) -> str:
     summary, metrics = report["summary"], report["metrics"]
     lines = [
         f"bag:      {summary['path']}",
-        f"duration: {summary['duration_s']:.3f} s   messages: {summary['message_count']}   ts: {report['ts']:g} s",
+        f"duration: {summary['duration_s']:.3f} s   messages: {summary['message_count']}   "
+        f"ts: {report['ts']:g} s",
     ]
     for key in ("mode", "config_file", "package_version"):
         if key in report["run_info"]:
             lines.append(f"{key}: {report['run_info'][key]}")
-    lines.append(f"{'topic':<28}{'type':<26}{'count':>8}{'rate Hz':>10}{'gaps':>6}{'max gap s':>11}")
+    lines.append(f"{'topic':<28}{'type':<26}{'count':>8}{'rate Hz':>10}{'gaps':>6}"
+                 f"{'max gap s':>11}")
     for name, t in summary["topics"].items():
         lines.append(
             f"{name:<28}{t['type']:<26}{t['count']:>8}{_fmt(t.get('rate_hz'), '.1f'):>10}"
             f"{_fmt(t.get('gaps'), 'd'):>6}{_fmt(t.get('max_gap_s'), '.4f'):>11}"
         )
-    lines.append(f"loop metrics after {metrics['settle_s']:.3f} s settling ({metrics['steps']} steps):")
+    lines.append(f"loop metrics after {metrics['settle_s']:.3f} s settling "
+                 f"({metrics['steps']} steps):")
     for key in ("tracking_error", "compensation_error"):
         stats = metrics[key]
-        text = "not recorded" if stats is None else f"rms {stats['rms']:.6g}  max |e| {stats['max_abs']:.6g}"
+        text = ("not recorded" if stats is None
+                else f"rms {stats['rms']:.6g}  max |e| {stats['max_abs']:.6g}")
         lines.append(f"  {key:<20}{text}")
     missed = {k: v for k, v in metrics["missed_steps"].items() if v}
     lines.append(f"  missed steps: {missed or 'none'}")

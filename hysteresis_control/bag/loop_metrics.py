@@ -19,7 +19,7 @@ from .reader import BagContents
 def signal(bag: BagContents, name: str) -> np.ndarray | None:
     """Values of loop topic ``name`` (found under any namespace), or None."""
     for topic in bag.topics.values():
-        if topic.name.rsplit("/", 1)[-1] == name and topic.values is not None and topic.count:
+        if topic.base_name == name and topic.values is not None and topic.count:
             return topic.values
     return None
 
@@ -52,7 +52,8 @@ def _error_stats(error: np.ndarray, start: int) -> dict[str, Any] | None:
     tail = error[start:]
     if not len(tail):
         return None
-    return {"rms": float(np.sqrt(np.mean(tail**2))), "max_abs": float(np.max(np.abs(tail))), "samples": len(tail)}
+    return {"rms": float(np.sqrt(np.mean(tail**2))), "max_abs": float(np.max(np.abs(tail))),
+            "samples": len(tail)}
 
 
 def _difference(bag: BagContents, recorded: str, a: str, b: str) -> np.ndarray | None:
@@ -85,7 +86,7 @@ def expected_steps(bag: BagContents, ts: float) -> int:
     clock = bag.topics.get(CLOCK_TOPIC)
     if clock is not None and clock.count:
         return int(np.unique(clock.values).size)
-    loop = [t.log_time_ns for t in bag.topics.values() if t.name.rsplit("/", 1)[-1] in LOOP_TOPICS and t.count]
+    loop = [t.log_time_ns for t in bag.topics.values() if t.base_name in LOOP_TOPICS and t.count]
     if not loop:
         return 0
     span = max(int(t.max()) for t in loop) - min(int(t.min()) for t in loop)
@@ -112,7 +113,7 @@ def _events(bag: BagContents, name: str) -> np.ndarray | None:
     values = signal(bag, name)
     if values is not None:
         return values
-    recorded = any(t.name.rsplit("/", 1)[-1] == name for t in bag.topics.values())
+    recorded = any(t.base_name == name for t in bag.topics.values())
     return np.zeros(0) if recorded else None
 
 
@@ -152,7 +153,7 @@ def loop_metrics(bag: BagContents, ts: float, settle: float | None = None) -> di
     missed = {
         topic.name: max(0, steps - topic.count)
         for topic in bag.topics.values()
-        if topic.name.rsplit("/", 1)[-1] in LOOP_TOPICS
+        if topic.base_name in LOOP_TOPICS
     }
     saturation, safe_state = _events(bag, "saturation"), _events(bag, "safe_state")
     return {

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cdr import encode_clock
 from ..topics import CLOCK, CLOCK_TOPIC
+from .cdr import encode_clock
 from .reader import BagContents
 
 SPIN_MARGIN_S = 150e-6

@@ -16,7 +16,8 @@ from .reader import BagContents, TopicData  # noqa: E402
 
 def _by_name(bag: BagContents) -> dict[str, np.ndarray]:
     """Float64 topics by their last name component (``/ns/y`` → ``y``)."""
-    return {t.name.rsplit("/", 1)[-1]: t.values for t in bag.topics.values() if t.values is not None and t.count}
+    return {t.base_name: t.values for t in bag.topics.values()
+            if t.values is not None and t.count}
 
 
 def _pair(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -36,7 +37,8 @@ def _weights(topic: TopicData) -> np.ndarray:
     """Rows of learned weights: Float64 values, or the ``data`` of array messages."""
     if topic.values is not None:
         return topic.values[:, None]
-    rows = [np.asarray(TYPESTORE.deserialize_cdr(raw, topic.msgtype).data, dtype=float) for raw in topic.raw or []]
+    rows = [np.asarray(TYPESTORE.deserialize_cdr(raw, topic.msgtype).data, dtype=float)
+            for raw in topic.raw or []]
     width = min((len(r) for r in rows), default=0)
     return np.array([r[:width] for r in rows]) if width else np.empty((0, 0))
 
@@ -70,17 +72,20 @@ def write_plots(bag: BagContents, out_dir: Path, ts: float) -> dict[str, str]:
         top.set_ylabel("position")
         top.legend(loc="upper right")
         error = s.get("tracking_error", y - ref)
-        bottom.plot(np.arange(len(error)) * ts, error, color="C3", linewidth=0.8, label="tracking error")
+        bottom.plot(np.arange(len(error)) * ts, error, color="C3", linewidth=0.8,
+                    label="tracking error")
         if "compensation_error" in s:
             ce = s["compensation_error"]
-            bottom.plot(np.arange(len(ce)) * ts, ce, color="C2", linewidth=0.8, label="compensation error $w-v$")
+            bottom.plot(np.arange(len(ce)) * ts, ce, color="C2", linewidth=0.8,
+                        label="compensation error $w-v$")
         bottom.set_xlabel("time [s]")
         bottom.set_ylabel("error")
         bottom.legend(loc="upper right")
         figures["tracking"] = str(_save(fig, out_dir / "tracking.png"))
     else:
         figures["tracking"] = "skipped: needs topics reference and y"
-    for name, x_name, title in (("hysteresis_loop", "u", "actuator: v vs u"), ("compensated_loop", "w", "compensated: v vs w")):
+    for name, x_name, title in (("hysteresis_loop", "u", "actuator: v vs u"),
+                                ("compensated_loop", "w", "compensated: v vs w")):
         if x_name in s and "v" in s:
             x, v = _pair(s[x_name], s["v"])
             fig, ax = plt.subplots(figsize=(6, 6))
@@ -95,14 +100,15 @@ def write_plots(bag: BagContents, out_dir: Path, ts: float) -> dict[str, str]:
             figures[name] = str(_save(fig, out_dir / f"{name}.png"))
         else:
             figures[name] = f"skipped: needs topics {x_name} and v"
-    weight_topics = [t for t in bag.topics.values() if "weight" in t.name.rsplit("/", 1)[-1] and t.count]
+    weight_topics = [t for t in bag.topics.values() if "weight" in t.base_name and t.count]
     if weight_topics:
         fig, ax = plt.subplots(figsize=(9, 4))
         for topic in weight_topics:
             rows = _weights(topic)
             times = (topic.log_time_ns[: len(rows)] - topic.log_time_ns[0]) * 1e-9
             for i in range(rows.shape[1]):
-                ax.plot(times, rows[:, i], linewidth=0.7, label=f"{topic.name}[{i}]" if rows.shape[1] <= 10 else None)
+                label = f"{topic.name}[{i}]" if rows.shape[1] <= 10 else None
+                ax.plot(times, rows[:, i], linewidth=0.7, label=label)
         ax.set_xlabel("time [s]")
         ax.set_ylabel("weight")
         if ax.get_legend_handles_labels()[0]:

@@ -1,17 +1,21 @@
-"""Read a rosbag2 MCAP bag (intact or cut short) into per-topic numpy arrays.
+"""Read a rosbag2 MCAP bag (complete or cut short) into per-topic numpy arrays.
 
-One code path serves intact bags and bags of a killed recorder: mcap's
-:class:`~mcap.stream_reader.StreamReader` reads the file from the start, every record it
-yields is used, and where it stops before the footer (it raises on a cut-off record) the
-bag is reported as damaged, with what was lost, instead of failing. Float64 and Clock
-payloads are decoded in bulk with numpy (:mod:`~hysteresis_control.bag.cdr`); other types
-keep their CDR bytes.
+Two public readers, one result. A complete bag (``metadata.yaml``, MCAP summary and
+footer) is read through rosbags' :class:`~rosbags.highlevel.AnyReader`, which walks the
+chunk index and is the faster of the two (about half the time per message of mcap's
+stream reader). A bag that rosbags refuses, a lone ``.mcap`` and the folder of a killed
+recorder are read with mcap's :class:`~mcap.stream_reader.StreamReader` from the start:
+every record it yields is used, and where it stops before the footer (it raises on a
+cut-off record) the bag is reported as damaged, with what was lost, instead of failing.
+Float64 and Clock payloads are decoded in bulk with numpy
+(:mod:`~hysteresis_control.bag.cdr`); other types keep their CDR bytes.
 """
 
 from __future__ import annotations
 
 import json
 import struct
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,23 +26,28 @@ import zstandard
 from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag2 import ReaderError
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from ..topics import CLOCK, FLOAT64, RUN_INFO_TOPIC, STRING
 from .cdr import decode_clock, decode_float64
 from .errors import BagError
-from .msgtypes import TYPESTORE
+from .metadata import qos_profile
 from .runinfo import from_custom_data
 
 MAGIC = b"\x89MCAP0\r\n"
-"""The 8 bytes an MCAP file starts and ends with."""
+"""The 8 bytes an MCAP file starts and ends with (the spec's magic)."""
 _BULK = {FLOAT64: decode_float64, CLOCK: decode_clock}
 CUT_OFF = (McapError, ValueError, EOFError, struct.error, zstandard.ZstdError, RuntimeError)
 """What mcap's readers raise on a file that ends inside a record (or holds a damaged one)."""
+REFUSED = (AnyReaderError, ReaderError, *CUT_OFF)
+"""What rosbags' reader raises on a bag it cannot read whole (read as damaged instead)."""
 
 
 @dataclass(frozen=True)
 class TopicData:
-    """All messages of one topic, in file order.
+    """All messages of one topic, in log-time order (the file's order among equal stamps).
 
     Attributes
     ----------
@@ -46,12 +55,14 @@ class TopicData:
         Topic name as recorded.
     msgtype : str
         ROS type name.
-    offered_qos : str
-        ``offered_qos_profiles`` YAML from the MCAP channel metadata.
+    offered_qos : list of dict
+        Offered QoS profiles, as rosbag2 stores them
+        (:func:`~hysteresis_control.bag.metadata.qos_profile`).
     log_time_ns : numpy.ndarray
         int64 log (receive) time of each message.
     sequence : numpy.ndarray
-        int64 position of each message among all messages of the bag (file order).
+        int64 position of each message among all messages of the bag in that order, the
+        order in which rosbags (and ``ros2 bag play``) deliver them.
     values : numpy.ndarray or None
         Float64 → float64 data; Clock → int64 clock time in ns; other types None.
     raw : list of bytes or None
@@ -61,7 +72,7 @@ class TopicData:
 
     name: str
     msgtype: str
-    offered_qos: str
+    offered_qos: list[dict[str, Any]]
     log_time_ns: np.ndarray
     sequence: np.ndarray
     values: np.ndarray | None
@@ -71,6 +82,12 @@ class TopicData:
     def count(self) -> int:
         """Number of messages."""
         return len(self.log_time_ns)
+
+    @property
+    def base_name(self) -> str:
+        """The name's last component (``/stage1/y`` → ``y``): the loop topic it carries
+        under whatever namespace the run was in."""
+        return self.name.rsplit("/", 1)[-1]
 
 
 @dataclass(frozen=True)
@@ -124,60 +141,87 @@ class BagContents:
 
 @dataclass
 class _Channel:
-    """A channel and its messages in file order, before decoding."""
+    """A channel and its messages, before decoding."""
 
     topic: str
     msgtype: str
-    offered_qos: str
+    msgdef: str
+    offered_qos: list[dict[str, Any]]
     times: list[int] = field(default_factory=list)
     sequence: list[int] = field(default_factory=list)
     data: list[bytes] = field(default_factory=list)
 
+    def extend(self, other: _Channel) -> None:
+        """Append the messages of the same topic from a later file."""
+        self.times += other.times
+        self.sequence += other.sequence
+        self.data += other.data
+
 
 @dataclass
-class _FileScan:
-    """Everything learnt from one MCAP file."""
+class _Scan:
+    """Everything learnt from the MCAP files of a bag."""
 
-    channels: dict[int, _Channel] = field(default_factory=dict)
-    schemas: dict[int, str] = field(default_factory=dict)
+    channels: dict[str, _Channel] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
     lost_bytes: int = 0
     rosbag2_metadata: dict[str, Any] | None = None
 
 
-def _declare(scan: _FileScan, record: Schema | Channel) -> None:
-    """Remember a schema or channel (both appear in chunks and again in the summary)."""
-    if isinstance(record, Schema):
-        scan.schemas[record.id] = record.name
-    elif record.id not in scan.channels:
-        scan.channels[record.id] = _Channel(
-            record.topic, scan.schemas.get(record.schema_id, ""),
-            record.metadata.get("offered_qos_profiles", ""))
+def _read_complete(bag: Path) -> _Scan:
+    """Read a complete bag with rosbags' ``AnyReader``, in log-time order.
 
-
-def _scan_file(path: Path, first_sequence: int) -> _FileScan:
-    """Read one MCAP file with mcap's stream reader; a cut-off tail is reported, not raised.
-
-    ``first_sequence`` numbers the file's first message (files of one bag count on).
+    Raises one of :data:`REFUSED` when rosbags cannot read the bag whole.
     """
-    scan = _FileScan()
+    scan = _Scan()
+    with AnyReader([bag]) as reader:
+        by_id = {}
+        for connection in reader.connections:
+            by_id[connection.id] = channel = scan.channels.setdefault(connection.topic, _Channel(
+                connection.topic, connection.msgtype, connection.msgdef.data,
+                [qos_profile(qos) for qos in connection.ext.offered_qos_profiles]))
+        for sequence, (connection, stamp, data) in enumerate(reader.messages()):
+            channel = by_id[connection.id]
+            channel.times.append(stamp)
+            channel.sequence.append(sequence)
+            channel.data.append(data)
+    return scan
+
+
+def _stream_file(path: Path, scan: _Scan, first_sequence: int) -> int:
+    """Add one MCAP file to ``scan`` with mcap's stream reader, in file order; a cut-off
+    tail is reported, not raised.
+
+    ``first_sequence`` numbers the file's first message (files of one bag count on);
+    returns the number after its last.
+    """
+    channels: dict[int, _Channel] = {}
+    schemas: dict[int, Schema] = {}
     footer, good, sequence = False, 0, first_sequence
     with path.open("rb") as file:
+        # Sniffed here: on a file shorter than the magic mcap raises a bare struct.error.
         if file.read(len(MAGIC)) != MAGIC:
             raise BagError(path, "not an MCAP file (no MCAP magic at the start)")
         file.seek(0)
         try:
             for record in StreamReader(file).records:
                 if type(record) is Message:
-                    channel = scan.channels[record.channel_id]
+                    channel = channels[record.channel_id]
                     channel.times.append(record.log_time)
                     channel.sequence.append(sequence)
                     channel.data.append(record.data)
                     sequence += 1
                     continue
                 good = file.tell()
-                if isinstance(record, (Schema, Channel)):
-                    _declare(scan, record)
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel) and record.id not in channels:
+                    # Channels come in the data section and again in the summary.
+                    schema = schemas.get(record.schema_id)
+                    channels[record.id] = _Channel(
+                        record.topic, schema.name if schema else "",
+                        schema.data.decode() if schema else "",
+                        yaml.safe_load(record.metadata.get("offered_qos_profiles", "")) or [])
                 elif isinstance(record, Metadata) and record.name == "rosbag2":
                     scan.rosbag2_metadata = yaml.safe_load(record.metadata["serialized_metadata"])
                 footer = footer or isinstance(record, Footer)
@@ -192,8 +236,41 @@ def _scan_file(path: Path, first_sequence: int) -> _FileScan:
                 f"(the writer did not close it; {type(exc).__name__}); {size - good} trailing "
                 "bytes of an unfinished chunk are lost, and so is whatever the writer still held "
                 "in memory for its next chunk")
-            scan.lost_bytes = size - good
+            scan.lost_bytes += size - good
+    for channel in channels.values():
+        known = scan.channels.setdefault(channel.topic, channel)
+        if known is not channel:
+            known.extend(channel)
+    return sequence
+
+
+def _stream(files: Iterable[Path]) -> _Scan:
+    """Read every MCAP file of a bag with mcap's stream reader (see :func:`_stream_file`),
+    then put the messages in the order :func:`_read_complete` gives them."""
+    scan, sequence = _Scan(), 0
+    for file in files:
+        sequence = _stream_file(file, scan, sequence)
+    _into_log_time_order(list(scan.channels.values()))
     return scan
+
+
+def _into_log_time_order(channels: list[_Channel]) -> None:
+    """Renumber messages numbered in file order by log time, the file's order among equal
+    stamps (a lock-step bag stamps ``v`` of step k at k + 1 but writes it with step k)."""
+    if not channels:
+        return
+    times = np.concatenate([np.asarray(c.times, dtype=np.int64) for c in channels])
+    in_file = np.concatenate([np.asarray(c.sequence, dtype=np.int64) for c in channels])
+    rank = np.empty_like(in_file)
+    rank[np.lexsort((in_file, times))] = np.arange(len(rank))
+    start = 0
+    for channel in channels:
+        ranks = rank[start:start + len(channel.times)]
+        start += len(channel.times)
+        order = np.argsort(ranks, kind="stable")
+        channel.times = [channel.times[i] for i in order.tolist()]
+        channel.data = [channel.data[i] for i in order.tolist()]
+        channel.sequence = ranks[order].tolist()
 
 
 def _bag_files(path: Path) -> tuple[Path, tuple[Path, ...], dict[str, Any] | None, list[str]]:
@@ -254,13 +331,18 @@ def _topic(channel: _Channel, keep_raw: bool) -> TopicData:
     )
 
 
-def _run_info(info: dict[str, Any] | None, topics: dict[str, TopicData]) -> dict[str, Any]:
-    """Run description: ``/run_info`` completed (and overridden) by ``custom_data``."""
+def _run_info(info: dict[str, Any] | None, channels: dict[str, _Channel]) -> dict[str, Any]:
+    """Run description: ``/run_info`` completed (and overridden) by ``custom_data``.
+
+    ``/run_info`` is deserialized with the bag's own definition of its type, as rosbags'
+    ``AnyReader`` does, so reading a bag needs no store of ROS message types.
+    """
     run_info: dict[str, Any] = {}
-    topic = topics.get(RUN_INFO_TOPIC)
-    if topic is not None and topic.raw:
-        with_text = TYPESTORE.deserialize_cdr(topic.raw[0], STRING)
-        run_info.update(json.loads(with_text.data))
+    channel = channels.get(RUN_INFO_TOPIC)
+    if channel is not None and channel.data and channel.msgtype == STRING:
+        typestore = get_typestore(Stores.EMPTY)
+        typestore.register(get_types_from_msg(channel.msgdef, STRING))
+        run_info.update(json.loads(typestore.deserialize_cdr(channel.data[0], STRING).data))
     run_info.update(from_custom_data((info or {}).get("custom_data")))
     return run_info
 
@@ -287,17 +369,17 @@ def read_bag(path: str | Path, *, keep_raw: bool = False) -> BagContents:
         Not a bag, unsupported storage, or no readable message at all.
     """
     bag, files, info, problems = _bag_files(Path(path))
-    channels: dict[str, _Channel] = {}
-    lost = sequence = 0
-    for file in files:
-        scan = _scan_file(file, sequence)
-        problems += scan.problems
-        lost += scan.lost_bytes
-        info = info or scan.rosbag2_metadata
-        for channel in scan.channels.values():
-            _merge_into(channels, channel)
-            sequence += len(channel.times)
-    topics = {name: _topic(channel, keep_raw) for name, channel in channels.items()}
+    scan = None
+    if info is not None:
+        try:
+            scan = _read_complete(bag)
+        except REFUSED:
+            pass   # damaged: the stream reader below says how
+    if scan is None:
+        scan = _stream(files)
+    problems += scan.problems
+    info = info or scan.rosbag2_metadata
+    topics = {name: _topic(channel, keep_raw) for name, channel in scan.channels.items()}
     if not topics:
         raise BagError(bag, "no complete chunk: nothing could be recovered" if problems
                        else "bag has no topics")
@@ -306,14 +388,5 @@ def read_bag(path: str | Path, *, keep_raw: bool = False) -> BagContents:
     damage = None
     if problems:
         ends = [int(t.log_time_ns.max()) for t in topics.values() if t.count]
-        damage = Damage(tuple(problems), lost, max(ends) if ends else None)
-    return BagContents(bag, files, topics, _run_info(info, topics), damage)
-
-
-def _merge_into(channels: dict[str, _Channel], channel: _Channel) -> None:
-    """Add a file's channel to the bag's: successive files of one topic follow each other."""
-    known = channels.setdefault(channel.topic, channel)
-    if known is not channel:
-        known.times += channel.times
-        known.sequence += channel.sequence
-        known.data += channel.data
+        damage = Damage(tuple(problems), scan.lost_bytes, max(ends) if ends else None)
+    return BagContents(bag, files, topics, _run_info(info, scan.channels), damage)

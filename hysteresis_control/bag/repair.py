@@ -3,7 +3,7 @@
 A recorder killed with SIGKILL leaves an MCAP file without summary or footer and no
 ``metadata.yaml``: only a reader that walks the file from the start (ours, mcap's stream
 reader) opens it. :func:`repair_bag` reads every message that is complete on disk
-(:func:`~hysteresis_control.bag.reader.read_bag`) and writes them, in file order and with
+(:func:`~hysteresis_control.bag.reader.read_bag`) and writes them, in log-time order and with
 their stamps, topics, QoS profiles and run description, into a new bag through
 :class:`~hysteresis_control.bag.writer.BagWriter`: MCAP with summary and footer and a
 ``metadata.yaml`` with the recovered counts, which rosbags, rosbag2 and the indexed mcap
@@ -15,8 +15,6 @@ from __future__ import annotations
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
-
-import yaml
 
 from ..topics import RUN_INFO_TOPIC
 from .errors import BagError
@@ -63,15 +61,15 @@ def default_output(path: Path) -> Path:
 
 
 def _write_repaired(bag: BagContents, output: Path) -> dict[str, int]:
-    """Write every recovered message of ``bag`` into a new bag at ``output``, in file order."""
+    """Write every recovered message of ``bag`` into a new bag at ``output``, in the order
+    :func:`~hysteresis_control.bag.reader.read_bag` numbers them (log time, then file)."""
     run_info = bag.topics.get(RUN_INFO_TOPIC)
     start_ns = int(run_info.log_time_ns[0]) if run_info is not None and run_info.count else 0
     copied = [topic for name, topic in bag.topics.items() if name != RUN_INFO_TOPIC]
     with BagWriter(output, bag.run_info, start_ns=start_ns) as writer:
-        handles = [writer.add_topic(topic.name, topic.msgtype,
-                                    yaml.safe_load(topic.offered_qos) or [])
+        handles = [writer.add_topic(topic.name, topic.msgtype, topic.offered_qos)
                    for topic in copied]
-        # (position in the damaged file, stamp, topic, CDR): sorted, the file's order again.
+        # (position, stamp, topic, CDR): sorted, the bag's order across topics again.
         records = sorted((position, stamp, handle, data)
                          for topic, handle in zip(copied, handles)
                          for position, stamp, data in zip(topic.sequence.tolist(),

@@ -4,8 +4,9 @@ A run's description (node parameters, mode, config file, ts, package version, â€
 JSON-able mapping. It is stored
 
 * in rosbag2 ``metadata.yaml`` ``custom_data`` (v9), one entry per top-level key, the
-  value JSON-encoded (strings too, so every value reads back with its type); rosbags copies the same YAML into
-  the MCAP ``rosbag2`` metadata record, which Foxglove lists under *Metadata*;
+  value JSON-encoded (strings too, so every value reads back with its type); rosbags
+  copies the same YAML into the MCAP ``rosbag2`` metadata record, which Foxglove lists
+  under *Metadata*;
 * as the first message of ``/run_info`` (``std_msgs/msg/String`` holding the JSON), which
   any viewer's raw-message panel shows and which survives a recorder that was killed
   before it could write ``metadata.yaml``.

@@ -29,7 +29,7 @@ def test_values_times_and_run_info(written_bag, trajectory, run_metadata):
     assert bag.message_count == steps * (len(LOOP_TOPICS) + 1) + 1
 
 
-def test_keep_raw_returns_the_file_bytes_in_file_order(written_bag):
+def test_keep_raw_returns_the_file_bytes_of_each_topic(written_bag):
     bag = read_bag(written_bag, keep_raw=True)
     expected: dict[str, list[bytes]] = {}
     with open(next(written_bag.glob("*.mcap")), "rb") as f:
@@ -42,6 +42,22 @@ def test_keep_raw_returns_the_file_bytes_in_file_order(written_bag):
     assert {name: topic.raw for name, topic in bag.topics.items()} == expected
     order = np.concatenate([t.sequence for t in bag.topics.values()])
     assert sorted(order.tolist()) == list(range(bag.message_count))
+
+
+def test_complete_bag_reads_as_its_mcap_file_does_through_the_stream_reader(written_bag):
+    """The bag directory goes through rosbags' AnyReader, its lone .mcap file through mcap's
+    stream reader: two readers, one result."""
+    indexed = read_bag(written_bag, keep_raw=True)
+    streamed = read_bag(next(written_bag.glob("*.mcap")), keep_raw=True)
+    assert indexed.damage is None and streamed.damage is None
+    assert list(indexed.topics) == list(streamed.topics)
+    for name, topic in indexed.topics.items():
+        other = streamed.topics[name]
+        assert (topic.msgtype, topic.offered_qos) == (other.msgtype, other.offered_qos)
+        assert topic.log_time_ns.tolist() == other.log_time_ns.tolist()
+        assert topic.sequence.tolist() == other.sequence.tolist()
+        assert topic.raw == other.raw
+    assert indexed.run_info == streamed.run_info
 
 
 def _messages_before_damage(data: bytes) -> dict[str, int]:
