@@ -18,24 +18,31 @@ SUBCOMMANDS = {
     "simulate": ("hysteresis_control.tools.simulate",
                  "run the whole loop in-process from a parameter YAML file (deterministic, fast)"),
     "bringup": ("hysteresis_control.tools.bringup",
-                "start the loop as ROS 2 nodes (separate processes or composed), record it, summarise"),
+                "start the loop as ROS 2 nodes (separate processes or composed), record it, "
+                "summarise"),
     "reproduce": ("hysteresis_control.tools.reproduce.report",
                   "regenerate the thesis's tables and figures (chapters 4, 5, 7) side by side"),
     "inspect": ("hysteresis_control.tools.inspect_cmd",
                 "summarise a bag: topics, counts, rates, gaps, loop metrics; --json, --plot"),
     "repair": ("hysteresis_control.tools.repair_cmd",
-               "write a complete bag (MCAP summary, metadata.yaml) from one whose recorder was killed"),
-    "play": ("hysteresis_control.tools.play_cmd", "republish a bag's topics with /clock at a chosen rate"),
+               "write a complete bag (MCAP summary, metadata.yaml) from one whose recorder was "
+               "killed"),
+    "play": ("hysteresis_control.tools.play_cmd",
+             "republish a bag's topics with /clock at a chosen rate"),
     "excite": ("hysteresis_control.tools.excite",
-               "write an excitation bag (u = A sin t, as Table 4.1) to replay into the actuator for identify"),
+               "write an excitation bag (u = A sin t, as Table 4.1) to replay into the actuator "
+               "for identify"),
     "identify": ("hysteresis_control.tools.identify",
-                 "train the DRNN identifier and inverse from a bag's u and v; save warm-start weights"),
+                 "train the DRNN identifier and inverse from a bag's u and v; save warm-start "
+                 "weights"),
     "params": ("hysteresis_control.tools.params_cmd",
-               "list every node parameter (default, range, unit, live/read-only) or check a YAML file"),
+               "list every node parameter (default, range, unit, live/read-only) or check a YAML "
+               "file"),
     "bench": ("hysteresis_control.tools.bench",
               "measure simulator and ROS loop speed and timing; prints the figures"),
     "view": ("hysteresis_control.tools.view_cmd",
-             "serve the running loop to Foxglove (WebSocket, localhost:8765); --layout: the shipped layout"),
+             "serve the running loop to Foxglove (WebSocket, localhost:8765); --layout: the "
+             "shipped layout"),
     "evaluate": ("hysteresis_control.tools.evaluate",
                  "generalisation benchmark: compensators on unseen actuators, signals and plants; "
                  "report (markdown, JSON) and heat maps"),
@@ -46,10 +53,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="hysteresis-control",
         description="DRNN hysteresis compensation + GNNC tracking control for ROS 2 (thesis: "
-                    "'On-line Adaptive Control of Dynamic Systems Preceded by Hysteresis via Neural Networks').",
+                    "'On-line Adaptive Control of Dynamic Systems Preceded by Hysteresis via "
+                    "Neural Networks').",
         epilog="Run 'hysteresis-control <command> --help' for a command's options.")
     sub = parser.add_subparsers(dest="command", metavar="<command>", required=True)
-    for name, (module, help_text) in SUBCOMMANDS.items():
+    for name, (_, help_text) in SUBCOMMANDS.items():
         sub.add_parser(name, help=help_text, description=help_text, add_help=False)
     return parser
 

@@ -25,12 +25,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         Parser to extend.
     """
     parser.add_argument("--host", default=_DEFAULTS["host"],
-                        help="address to bind (default %(default)s: this machine only; 0.0.0.0: every "
-                             "interface)")
+                        help="address to bind (default %(default)s: this machine only; "
+                             "0.0.0.0: every interface)")
     parser.add_argument("--port", type=int, default=_DEFAULTS["port"],
                         help="TCP port (default %(default)s)")
     parser.add_argument("--rate", type=float, default=_DEFAULTS["rate"],
-                        help="viewer rate in Hz: each topic's newest sample this often (default %(default)s)")
+                        help="viewer rate in Hz: each topic's newest sample this often "
+                             "(default %(default)s)")
     parser.add_argument("--topics", nargs="+", default=list(_DEFAULTS["topics"]),
                         help="topics to serve (default: the loop topics and /diagnostics)")
     parser.add_argument("--layout", action="store_true",

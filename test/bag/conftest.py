@@ -5,15 +5,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.writer import write_trajectory
+from hysteresis_control.topics import LOOP_TOPICS
 
 STEPS = 2500
 TS = 1e-3
 METADATA = {
     "mode": "lock-step",
     "config_file": "config/example_7_1.yaml",
-    "parameters": {"actuator_plant": {"alpha": 1.0, "model": "duhem"}, "gnnc_controller": {"gamma": [1, 2]}},
+    "parameters": {"actuator_plant": {"alpha": 1.0, "model": "duhem"},
+                   "gnnc_controller": {"gamma": [1, 2]}},
 }
 
 

@@ -1,4 +1,5 @@
-"""The log times a lock-step bag carries, recorded or simulated (see ``hysteresis_control.topics.AFTER_THE_STEP``)."""
+"""The log times a lock-step bag carries, recorded or simulated (see
+``hysteresis_control.topics.AFTER_THE_STEP``)."""
 
 from hysteresis_control.topics import AFTER_THE_STEP
 

@@ -26,7 +26,8 @@ def sine_bag(tmp_path_factory):
     ref = np.sin(2 * np.pi * t / 0.5)
     y = ref + 0.1 * np.exp(-t / 0.05) + 0.01 * np.cos(7 * t)
     trajectory = {"reference": ref, "y": y, "w": ref, "v": 0.9 * ref, "u": 1.1 * ref}
-    bag = write_trajectory(tmp_path_factory.mktemp("inspect") / "run", trajectory, TS, {"mode": "lock-step"})
+    bag = write_trajectory(tmp_path_factory.mktemp("inspect") / "run", trajectory, TS,
+                           {"mode": "lock-step"})
     return bag, trajectory
 
 
@@ -51,7 +52,8 @@ def test_settle_option_and_json_output(sine_bag, capsys):
     report = json.loads(capsys.readouterr().out)
     tail = (tr["y"] - tr["reference"])[1500:]
     assert report["metrics"]["tracking_error"]["samples"] == len(tail)
-    assert report["metrics"]["tracking_error"]["rms"] == pytest.approx(np.sqrt(np.mean(tail**2)), rel=1e-12)
+    rms = np.sqrt(np.mean(tail**2))
+    assert report["metrics"]["tracking_error"]["rms"] == pytest.approx(rms, rel=1e-12)
 
 
 def test_plots_are_pngs_and_missing_weights_are_skipped(sine_bag, tmp_path, capsys):
@@ -79,8 +81,8 @@ def test_missed_steps_counted_against_the_clock(tmp_path):
 
     contents = read_bag(bag)
     u = contents.topics["/u"]
-    contents.topics["/u"] = type(u)(u.name, u.msgtype, u.offered_qos, u.log_time_ns[:93], u.sequence[:93],
-                                    u.values[:93], None)
+    contents.topics["/u"] = type(u)(u.name, u.msgtype, u.offered_qos, u.log_time_ns[:93],
+                                    u.sequence[:93], u.values[:93], None)
     assert loop_metrics(contents, TS, 0.0)["missed_steps"] == {"/y": 0, "/u": 7}
 
 

@@ -14,7 +14,8 @@ from hysteresis_control.bag.writer import write_trajectory
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory):
     trajectory = {"y": np.arange(100.0), "u": -np.arange(100.0)}
-    return read_bag(write_trajectory(tmp_path_factory.mktemp("p") / "b", trajectory, 1e-3, {}), keep_raw=True)
+    bag = write_trajectory(tmp_path_factory.mktemp("p") / "b", trajectory, 1e-3, {})
+    return read_bag(bag, keep_raw=True)
 
 
 def published(plan, **kwargs):
@@ -27,8 +28,11 @@ def test_selection_remap_offset_and_generated_clock(bag):
     plan = build_plan(bag, ["y", "/u"], parse_remap(["u:=/cmd"]), start_offset=0.090)
     out, stats = published(plan, rate=None)
     assert [t for t, _ in out[:3]] == ["/clock", "/y", "/cmd"]
-    assert [deserialize_message(d, Float64).data for t, d in out if t == "/y"] == list(range(90, 100))
-    assert [deserialize_message(d, Float64).data for t, d in out if t == "/cmd"] == [-k for k in range(90, 100)]
+    def values(topic):
+        return [deserialize_message(d, Float64).data for t, d in out if t == topic]
+
+    assert values("/y") == list(range(90, 100))
+    assert values("/cmd") == [-k for k in range(90, 100)]
     clock = [deserialize_message(d, Clock).clock.nanosec for t, d in out if t == "/clock"]
     assert clock == [k * 1_000_000 for k in range(90, 100)]
     assert stats.messages == 30
@@ -67,4 +71,5 @@ def test_stop_ends_an_endless_replay_after_the_message_in_flight(bag, rate):
         out.append(data)
 
     stats = play(plan, publish, rate=rate, repeat=None, stop=lambda: len(out) >= 250)
-    assert len(out) == 250 and stats.messages == 250   # a pass and a quarter (y + /clock), counted exactly
+    # a pass and a quarter (y + /clock), counted exactly
+    assert len(out) == 250 and stats.messages == 250

@@ -9,10 +9,9 @@ from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 
 from hysteresis_control.bag.errors import BagError
-from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.bag.writer import write_trajectory
-
+from hysteresis_control.topics import LOOP_TOPICS
 from lockstep_stamps import expected_stamps
 
 
@@ -78,7 +77,8 @@ def _messages_before_damage(data: bytes) -> dict[str, int]:
 def killed_bag(tmp_path_factory, trajectory):
     """A 3-chunk bag as a SIGKILLed recorder leaves it: no metadata.yaml, file cut short."""
     long = {name: np.tile(values, 3) for name, values in trajectory.items() if name != "t"}
-    bag = write_trajectory(tmp_path_factory.mktemp("killed") / "run", long, 1e-3, {"mode": "real-time"})
+    bag = write_trajectory(tmp_path_factory.mktemp("killed") / "run", long, 1e-3,
+                           {"mode": "real-time"})
     (bag / "metadata.yaml").unlink()
     mcap = next(bag.glob("*.mcap"))
     data = mcap.read_bytes()
@@ -121,7 +121,8 @@ def test_lost_footer_and_wrong_counts_are_reported(tmp_path, written_bag):
         (lambda p: (p / "empty").mkdir() or p / "empty", "not a bag"),
         (lambda p: (p / "x.mcap").write_text("hello") and p / "x.mcap", "not an MCAP file"),
         (lambda p: (p / "metadata.yaml").write_text("- [") and p, "not a rosbag2 metadata"),
-        (lambda p: (p / "b.mcap").write_bytes(b"\x89MCAP0\r\n" + bytes(5)) and p / "b.mcap", "nothing could be"),
+        (lambda p: (p / "b.mcap").write_bytes(b"\x89MCAP0\r\n" + bytes(5)) and p / "b.mcap",
+         "nothing could be"),
     ],
 )
 def test_unusable_paths_raise_bag_error_naming_the_file(tmp_path, make, message):
@@ -133,7 +134,8 @@ def test_unusable_paths_raise_bag_error_naming_the_file(tmp_path, make, message)
 
 def test_sqlite_bags_are_refused_clearly(tmp_path):
     (tmp_path / "metadata.yaml").write_text(
-        "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths: [a.db3]\n"
+        "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n"
+        "  relative_file_paths: [a.db3]\n"
     )
     with pytest.raises(BagError, match="sqlite3"):
         read_bag(tmp_path)

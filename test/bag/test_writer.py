@@ -17,14 +17,14 @@ from std_msgs.msg import Float64, String
 
 from hysteresis_control import __version__
 from hysteresis_control.bag.errors import BagError
-from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.writer import BagWriter, default_bag_path, write_trajectory
-
+from hysteresis_control.topics import LOOP_TOPICS
 from lockstep_stamps import expected_stamps
 
 TS = 1e-3
 
-ROS_TYPES = {"std_msgs/msg/Float64": Float64, "rosgraph_msgs/msg/Clock": Clock, "std_msgs/msg/String": String}
+ROS_TYPES = {"std_msgs/msg/Float64": Float64, "rosgraph_msgs/msg/Clock": Clock,
+             "std_msgs/msg/String": String}
 
 
 def shipped_type_hash(msgtype):
@@ -40,6 +40,11 @@ def shipped_type_hash(msgtype):
 
 def bits(values):
     return np.asarray(values, dtype=np.float64).view(np.uint64).tolist()
+
+
+def _metadata(bag):
+    """``rosbag2_bagfile_information`` of a bag's metadata.yaml."""
+    return yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
 
 
 def test_rosbags_reads_every_value_bit_exact(written_bag, trajectory):
@@ -76,26 +81,29 @@ def test_plain_mcap_reader_and_rclpy_decode_agree(written_bag, trajectory):
 
 def test_bag_describes_its_run_everywhere(written_bag, run_metadata):
     expected = dict(run_metadata, ts=TS, package_version=__version__)
-    meta = yaml.safe_load((written_bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    meta = _metadata(written_bag)
     custom = {k.split(".", 1)[1]: json.loads(v) for k, v in meta["custom_data"].items()}
     assert custom == expected
     with open(next(written_bag.glob("*.mcap")), "rb") as f:
         reader = make_reader(f)
         records = {m.name: m.metadata for m in reader.iter_metadata()}
-        run_info = [deserialize_message(m.data, String) for _, c, m in reader.iter_messages(topics=["/run_info"])]
-    assert yaml.safe_load(records["rosbag2"]["serialized_metadata"])["custom_data"] == meta["custom_data"]
+        run_info = [deserialize_message(m.data, String)
+                    for _, _, m in reader.iter_messages(topics=["/run_info"])]
+    in_file = yaml.safe_load(records["rosbag2"]["serialized_metadata"])
+    assert in_file["custom_data"] == meta["custom_data"]
     assert [json.loads(m.data) for m in run_info] == [expected]
 
 
 def test_topic_metadata_follows_rosbag2_conventions(written_bag, trajectory):
-    meta = yaml.safe_load((written_bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    meta = _metadata(written_bag)
     assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
     for entry in meta["topics_with_message_count"]:
         topic = entry["topic_metadata"]
         assert topic["type_description_hash"] == shipped_type_hash(topic["type"])
         (qos,) = topic["offered_qos_profiles"]
         assert qos["reliability"] == "reliable" and qos["history"] == "keep_last"
-        assert entry["message_count"] == (1 if topic["name"] == "/run_info" else len(trajectory["t"]))
+        expected = 1 if topic["name"] == "/run_info" else len(trajectory["t"])
+        assert entry["message_count"] == expected
 
 
 def test_existing_bag_is_never_overwritten(written_bag, trajectory):

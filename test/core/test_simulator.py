@@ -1,6 +1,5 @@
 """Closed-loop simulator: step order, causality, divergence stop, determinism."""
 
-import math
 
 import numpy as np
 import pytest
@@ -8,7 +7,7 @@ import pytest
 from hysteresis_control.core.gnnc import GaussianNetworkController
 from hysteresis_control.core.plant import DiscreteTransferFunction
 from hysteresis_control.core.references import Sine
-from hysteresis_control.core.simulator import ClosedLoop, DivergenceError, TOPICS
+from hysteresis_control.core.simulator import TOPICS, ClosedLoop, DivergenceError
 
 
 class EchoController:
