@@ -9,6 +9,13 @@ Two objects, one job each:
   sliding surface s, dead-zone error s_Δ, modulation m, the sliding, adaptive and
   feedback components and their blend w (6.15), then the adaptation of ĉ (6.32) and ĥ
   (step 11).
+
+Each equation is written once, in a numba kernel, on named state: numpy structured records
+(:data:`LATTICE`, :data:`CONTROLLER`: :data:`GAINS` and :data:`STATE`) that the Python
+objects own and the kernels
+read and write field by field, so nothing is copied or kept in sync. Run with
+``NUMBA_DISABLE_JIT=1``, the same kernels are the plain-Python reference the tests pin the
+compiled ones to.
 """
 
 from __future__ import annotations
@@ -20,69 +27,107 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-__all__ = ["GaussianLattice", "GaussianNetworkController"]
+__all__ = ["GaussianLattice", "GaussianNetworkController", "LATTICE", "GAINS", "STATE",
+           "CONTROLLER"]
 
-#: The lattice kernel pads to this many axes (size-1 axes carry the factor 1), so one
-#: compiled kernel serves plant orders 1–3; a 4-D lattice would already need 31⁴ ≈ 9·10⁵ nodes.
-_MAX_DIM = 3
+#: Records pad every per-axis field to this many axes (a padding axis has one node, mesh
+#: step 0 and the factor 1), so one compiled kernel serves plant orders 1–3; a 4-D lattice
+#: would already need 31⁴ ≈ 9·10⁵ nodes.
+MAX_DIM = 3
 
+#: Geometry of a lattice: nodes per axis, lowest node ξ and mesh step Δ per axis, the
+#: exponent a = πσ_v² of (6.23), the truncation radius l in mesh steps (6.30) and the bound
+#: c_max on |ĉ_i|.
+LATTICE = np.dtype([
+    ("count", np.int64, MAX_DIM),
+    ("low", np.float64, MAX_DIM),
+    ("delta", np.float64, MAX_DIM),
+    ("a", np.float64),
+    ("radius", np.int64),
+    ("c_max", np.float64),
+])
 
-# Geometry vector of a lattice, shared by Python and the kernels: node counts, lowest
-# node and mesh step per (padded) axis, then the exponent a = πσ_v², radius l, c_max.
-_G_COUNTS, _G_LOWS, _G_DELTA, _G_A, _G_RADIUS, _G_CMAX, _G_SIZE = 0, 3, 6, 9, 10, 11, 12
+#: Parameters of the controller kernel: plant order n, sample time t_s, the gains (the five
+#: live ones first), the coefficients Λ of s (6.6) and the inverse weights 1/w_i of r (6.21).
+GAINS = np.dtype([
+    ("order", np.int64),
+    ("ts", np.float64),
+    ("k_d", np.float64),
+    ("k_a", np.float64),
+    ("k_sl", np.float64),
+    ("phi", np.float64),
+    ("gamma", np.float64),
+    ("psi", np.float64),
+    ("h_min", np.float64),
+    ("h_max", np.float64),
+    ("Lambda", np.float64, MAX_DIM),
+    ("w_inv", np.float64, MAX_DIM),
+])
+
+#: The quantities of the last step, in the order :meth:`GaussianNetworkController.diagnostics`
+#: reports them.
+DIAGNOSTICS = ("w", "s", "s_delta", "r", "m", "u_pd", "u_ad", "u_sl", "a_r", "h_hat")
+
+#: State of the controller kernel: the samples the backward differences need (y(k), …,
+#: y(k − n + 1) and x_d(k), …, x_d(k − n)), how many have been seen (at most n + 1), the
+#: state x(k) and error state x̃(k) of step 1, and the :data:`DIAGNOSTICS` (ĥ among them).
+STATE = np.dtype([
+    ("y_past", np.float64, MAX_DIM),
+    ("x_d_past", np.float64, MAX_DIM + 1),
+    ("seen", np.int64),
+    ("x", np.float64, MAX_DIM),
+    ("x_tilde", np.float64, MAX_DIM),
+] + [(name, np.float64) for name in DIAGNOSTICS])
+
+#: Everything the controller kernel reads and writes but the lattice, in one record (one
+#: argument: numba's dispatch prices each structured argument, ~0.2 µs a step).
+CONTROLLER = np.dtype([("gains", GAINS), ("state", STATE)])
 
 
 @numba.njit(cache=True, nogil=True)
-def _evaluate_and_adapt(weights, geo, x0, x1, x2, scale):
-    """u_ad = Σ ĉ_i g(x − ξ_i) over the nodes within l mesh steps (∞-norm) of x, then
-    ĉ_i += scale·g_i.
+def _evaluate_and_adapt(c_hat, lattice, x, rate):
+    r"""u_ad = Σ ĉ_i g(x − ξ_i) (6.22) over the nodes within l mesh steps of x, then
+    ĉ_i += rate·g(x − ξ_i) (6.32), projected onto |ĉ_i| <= c_max.
 
-    The Gaussian (6.23) is separable, exp(−a d²) = Π_j exp(−a (x_j − ξ_j)²), so the
-    per-axis factors are computed once (2l exponentials per axis) and the box of
-    (2l)^n nodes is visited as products. u_ad uses the weights before the update, as
-    step 6 precedes step 10 in section 6.4. Padding axes have one node, step 0, factor 1.
+    The Gaussian (6.23) is separable, :math:`e^{-a d^2} = \prod_j e^{-a (x_j - \xi_j)^2}`,
+    so the per-axis factors are computed once (2l + 1 exponentials per axis at most) and the
+    box of the ∞-norm truncation (6.31) is visited as their products. u_ad uses the weights
+    before the update, as step 6 precedes step 10 in section 6.4.
     """
-    a, radius, c_max = geo[_G_A], geo[_G_RADIUS], geo[_G_CMAX]
-    width = int(2.0 * radius) + 2
-    fac = np.ones((3, width))
-    first = np.zeros(3, dtype=np.int64)
-    nsel = np.ones(3, dtype=np.int64)
-    counts = np.empty(3, dtype=np.int64)
-    for j in range(3):
-        counts[j] = int(geo[_G_COUNTS + j])
-        delta = geo[_G_DELTA + j]
-        if delta == 0.0:
+    geo = lattice[0]
+    a, radius, c_max = geo["a"], geo["radius"], geo["c_max"]
+    count, low, delta = geo["count"], geo["low"], geo["delta"]
+    factor = np.ones((MAX_DIM, 2 * radius + 2))        # g's factor of axis j at node first[j] + i
+    first = np.zeros(MAX_DIM, dtype=np.int64)
+    within = np.ones(MAX_DIM, dtype=np.int64)     # nodes of axis j within l steps of x_j
+    for j in range(MAX_DIM):
+        if delta[j] == 0.0:
             continue
-        xj = x0 if j == 0 else (x1 if j == 1 else x2)
-        low = geo[_G_LOWS + j]
-        pos = (xj - low) / delta
-        lo = max(0, int(math.ceil(pos - radius)))
-        hi = min(counts[j] - 1, int(math.floor(pos + radius)))
+        position = (x[j] - low[j]) / delta[j]       # in mesh steps from the lowest node
+        lo = max(0, int(math.ceil(position - radius)))
+        hi = min(count[j] - 1, int(math.floor(position + radius)))
         if hi < lo:
             return 0.0  # x is farther than the truncation radius from every node
         first[j] = lo
-        nsel[j] = hi - lo + 1
-        for i in range(nsel[j]):
-            d = xj - (low + (lo + i) * delta)
-            fac[j, i] = math.exp(-a * d * d)
+        within[j] = hi - lo + 1
+        for i in range(within[j]):
+            d = x[j] - (low[j] + (lo + i) * delta[j])
+            factor[j, i] = math.exp(-a * d * d)
     u_ad = 0.0
-    s1 = counts[1] * counts[2]
-    s2 = counts[2]
-    for i0 in range(nsel[0]):
-        g0 = fac[0, i0]
-        b0 = (first[0] + i0) * s1
-        for i1 in range(nsel[1]):
-            g01 = g0 * fac[1, i1]
-            b1 = b0 + (first[1] + i1) * s2
-            for i2 in range(nsel[2]):
-                g = g01 * fac[2, i2]
-                idx = b1 + first[2] + i2
-                c = weights[idx]
+    stride0, stride1 = count[1] * count[2], count[2]  # C order of c_hat
+    for i0 in range(within[0]):
+        g0 = factor[0, i0]
+        node0 = (first[0] + i0) * stride0
+        for i1 in range(within[1]):
+            g01 = g0 * factor[1, i1]
+            node01 = node0 + (first[1] + i1) * stride1
+            for i2 in range(within[2]):
+                g = g01 * factor[2, i2]
+                node = node01 + first[2] + i2
+                c = c_hat[node]
                 u_ad += c * g
-                if scale != 0.0:
-                    c += scale * g
-                    # Projection onto the box |ĉ_i| <= c_max keeps the weights bounded.
-                    weights[idx] = c_max if c > c_max else (-c_max if c < -c_max else c)
+                if rate != 0.0:
+                    c_hat[node] = _clip(c + rate * g, -c_max, c_max)
     return u_ad
 
 
@@ -104,8 +149,8 @@ class GaussianLattice:
     references of chapter 7 (|x|, |ẋ| <= 1) with a margin for the transient.
 
     Truncation: only the nodes with :math:`\lVert\mathbf x-\xi_i\rVert_\infty \le l\Delta`
-    are evaluated (the ∞-norm of (6.31); (2l)^n nodes instead of N). The neglected tail
-    is bounded by :meth:`truncation_bound`.
+    are evaluated (the ∞-norm of (6.31); at most (2l + 1)^n nodes instead of N). The
+    neglected tail is bounded by :meth:`truncation_bound`.
 
     Parameters
     ----------
@@ -123,13 +168,20 @@ class GaussianLattice:
         x₀, the centre of A and of the lattice (default: the origin).
     c_max : float
         Bound on |ĉ_i| enforced after every update (projection), > 0.
+
+    Attributes
+    ----------
+    weights : ndarray, shape (N,)
+        The output weights ĉ_i, in the C order of the node grid (:meth:`nodes`).
+    geometry : ndarray of :data:`LATTICE`, shape (1,)
+        The lattice as the kernel reads it.
     """
 
     def __init__(self, dimension: int = 2, beta: float = 2.0, theta: float = 2.0,
                  truncation: int = 4, region_nodes: int | Sequence[int] = 11,
                  center: Sequence[float] | None = None, c_max: float = 100.0) -> None:
-        if not 1 <= int(dimension) <= _MAX_DIM or int(dimension) != dimension:
-            raise ValueError(f"dimension must be an integer in [1, {_MAX_DIM}], got {dimension}")
+        if not 1 <= int(dimension) <= MAX_DIM or int(dimension) != dimension:
+            raise ValueError(f"dimension must be an integer in [1, {MAX_DIM}], got {dimension}")
         n = int(dimension)
         _check_range("beta", beta, 0.0, math.inf, low_open=True)
         _check_range("theta", theta, 1.0, math.inf)
@@ -153,24 +205,27 @@ class GaussianLattice:
         self.c_max = float(c_max)
         self.shape = tuple(2 * (mi + self.truncation) + 1 for mi in self.region_nodes)  # (6.31)
         self.size = int(np.prod(self.shape))
-        self._a = math.pi * self.sigma_v2  # exponent coefficient of (6.23)
-        pad = _MAX_DIM - n
-        lows = [c - (mi + self.truncation) * self.delta for c, mi in zip(center, self.region_nodes)]
-        self._lows = np.array(lows)
-        self.geometry = np.array(list(self.shape) + [1] * pad + lows + [0.0] * pad
-                                 + [self.delta] * n + [0.0] * pad
-                                 + [self._a, float(self.truncation), self.c_max], dtype=float)
-        assert self.geometry.size == _G_SIZE
+        self.geometry = np.zeros(1, LATTICE)
+        geo = self.geometry[0]
+        geo["count"] = 1
+        geo["count"][:n] = self.shape
+        geo["low"][:n] = [c - (mi + self.truncation) * self.delta
+                          for c, mi in zip(center, self.region_nodes)]
+        geo["delta"][:n] = self.delta
+        geo["a"] = math.pi * self.sigma_v2  # the exponent of (6.23)
+        geo["radius"] = self.truncation
+        geo["c_max"] = self.c_max
         self.weights = np.zeros(self.size)
 
     def nodes(self) -> np.ndarray:
         """All centres ξ_i, shape (N, n), in the order of :attr:`weights` (C order)."""
-        axes = [self._lows[j] + self.delta * np.arange(self.shape[j])
-                for j in range(self.dimension)]
+        low = self.geometry[0]["low"]
+        axes = [low[j] + self.delta * np.arange(self.shape[j]) for j in range(self.dimension)]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, self.dimension)
 
     def gaussian(self, x: np.ndarray) -> np.ndarray:
-        """g(x − ξ_i) of (6.23) for every node, untruncated, shape (N,) (for inspection)."""
+        """g(x − ξ_i) of (6.23) for every node, untruncated, shape (N,): the definition, for
+        inspection and as the tests' second reader of the kernel."""
         d2 = np.sum((self.nodes() - np.asarray(x, dtype=float)) ** 2, axis=-1)
         return np.exp(-math.pi * self.sigma_v2 * d2)
 
@@ -180,8 +235,9 @@ class GaussianLattice:
         Pass ``scale = −ts·k_a·(1 − m)·s_Δ`` for the update of section 6.4 step 10; the
         returned value uses the weights from before the update.
         """
-        x0, x1, x2 = (list(map(float, x)) + [0.0] * _MAX_DIM)[:_MAX_DIM]
-        return _evaluate_and_adapt(self.weights, self.geometry, x0, x1, x2, float(scale))
+        padded = np.zeros(MAX_DIM)
+        padded[:self.dimension] = x
+        return _evaluate_and_adapt(self.weights, self.geometry, padded, float(scale))
 
     def truncation_bound(self) -> float:
         r"""Upper bound on :math:`\sum_{\text{excluded } i} g(\mathbf x-\xi_i)` for any x.
@@ -192,7 +248,8 @@ class GaussianLattice:
         A node is excluded when one coordinate is farther than ρ, so the union bound gives
         :math:`n\,T\,S^{n-1}`. Times max|ĉ_i| it bounds the truncation error ε₃ of (6.27).
         """
-        a, rho, d, n = self._a, self.truncation * self.delta, self.delta, self.dimension
+        a, d, n = math.pi * self.sigma_v2, self.delta, self.dimension
+        rho = self.truncation * d
         tail = 2.0 * math.exp(-a * rho * rho) / (1.0 - math.exp(-2.0 * a * rho * d))
         row = 1.0 + math.sqrt(math.pi / a) / d
         return n * tail * row ** (n - 1)
@@ -202,78 +259,115 @@ class GaussianLattice:
         self.weights[:] = 0.0
 
 
-# Parameter and state vectors of the controller kernel (one compiled call per step).
-_P_ORDER, _P_TS, _P_KD, _P_KA, _P_KSL, _P_PHI, _P_GAMMA, _P_PSI = range(8)
-_P_HMIN, _P_HMAX, _P_LAMBDA, _P_WINV, _P_SIZE = 8, 9, 10, 13, 16
-_STATE_NAMES = ("w", "s", "s_delta", "r", "m", "u_pd", "u_ad", "u_sl", "a_r", "h_hat")
-(_S_W, _S_S, _S_SDELTA, _S_R, _S_M, _S_UPD, _S_UAD, _S_USL, _S_AR, _S_HHAT) = range(10)
-_S_SEEN, _S_YHIST, _S_DHIST, _S_SIZE = 10, 11, 14, 18  # y(k..k−2), x_d(k..k−3)
+@numba.njit(cache=True, nogil=True)
+def _sat(q):
+    """sat(q): q on [−1, 1], ±1 beyond (the saturation of (6.18), (6.19), (6.25))."""
+    return 1.0 if q > 1.0 else (-1.0 if q < -1.0 else q)
 
 
 @numba.njit(cache=True, nogil=True)
-def _gnnc_step(p, geo, st, weights, x_d, y, adapt):
-    """Steps 1–11 of section 6.4 on the state vector ``st``; returns w(k) (see the class).
-    Without ``adapt``, steps 10 and 11 are skipped: ĉ and ĥ stay as they are."""
+def _clip(value, low, high):
+    """Projection of ``value`` onto [low, high]."""
+    return min(high, max(low, value))
+
+
+@numba.njit(cache=True, nogil=True)
+def _push(past, sample, length):
+    """Shift ``sample`` into the newest-first history ``past[:length]``."""
+    for i in range(length - 1, 0, -1):
+        past[i] = past[i - 1]
+    past[0] = sample
+
+
+@numba.njit(cache=True, nogil=True)
+def _derivative(past, j, seen, ts):
+    r"""The j-th backward difference quotient of step 1,
+    :math:`\nabla^j v(k)/t_s^j = t_s^{-j}\sum_{i=0}^{j} (-1)^i \binom{j}{i} v(k-i)`,
+    from the newest-first samples ``past``; 0 until j + 1 samples have been ``seen`` (an
+    invented past would put an impulse of x_d(1)/t_s^n into x_d^(n) at k = 1)."""
+    if seen <= j:
+        return 0.0
+    difference = past[0]
+    binomial = 1.0
+    for i in range(1, j + 1):
+        binomial = binomial * (j - i + 1) / i
+        difference += (-binomial if i % 2 else binomial) * past[i]
+    per_ts = 1.0 / ts
+    for _ in range(j):
+        difference *= per_ts
+    return difference
+
+
+@numba.njit(cache=True, nogil=True)
+def _dot(a, b):
+    """aᵀb, summed from the first component on."""
+    total = a[0] * b[0]
+    for j in range(1, len(a)):
+        total += a[j] * b[j]
+    return total
+
+
+@numba.njit(cache=True, nogil=True)
+def _gnnc_step(controller, lattice, c_hat, x_d, y, adapt):
+    """Steps 1–11 of section 6.4 on the :data:`CONTROLLER` record's gains and state; returns
+    w(k) (see :class:`GaussianNetworkController`). Without ``adapt``, steps 10 and 11 are
+    skipped: ĉ and ĥ stay as they are."""
+    p, st = controller[0]["gains"], controller[0]["state"]
     if not (math.isfinite(x_d) and math.isfinite(y)):
-        return st[_S_W]
-    n = int(p[_P_ORDER])
-    ts = p[_P_TS]
-    for i in range(n - 1, 0, -1):
-        st[_S_YHIST + i] = st[_S_YHIST + i - 1]
-    for i in range(n, 0, -1):
-        st[_S_DHIST + i] = st[_S_DHIST + i - 1]
-    st[_S_YHIST] = y
-    st[_S_DHIST] = x_d
-    # Step 1: backward differences, order j only once j + 1 samples have been seen.
-    seen = min(st[_S_SEEN] + 1.0, n + 1.0)
-    st[_S_SEEN] = seen
-    inv = 1.0 / ts
-    y0, y1, y2 = st[_S_YHIST], st[_S_YHIST + 1], st[_S_YHIST + 2]
-    d0, d1, d2, d3 = st[_S_DHIST], st[_S_DHIST + 1], st[_S_DHIST + 2], st[_S_DHIST + 3]
-    x1 = (y0 - y1) * inv if seen > 1.0 else 0.0
-    xd1 = (d0 - d1) * inv if seen > 1.0 else 0.0
-    x2 = (y0 - 2.0 * y1 + y2) * inv * inv if (n == 3 and seen > 2.0) else 0.0
-    xd2 = (d0 - 2.0 * d1 + d2) * inv * inv if seen > 2.0 else 0.0
-    if n == 2:
-        xd_n = xd2
-        xd2 = 0.0  # not a state component for n = 2
-    else:
-        xd_n = (d0 - 3.0 * d1 + 3.0 * d2 - d3) * inv * inv * inv if seen > 3.0 else 0.0
-    e0, e1, e2 = y0 - d0, x1 - xd1, x2 - xd2
-    lam0, lam1, lam2 = p[_P_LAMBDA], p[_P_LAMBDA + 1], p[_P_LAMBDA + 2]
-    s = lam0 * e0 + lam1 * e1 + lam2 * e2                  # step 2, Λᵀx̃ (Λ zero-padded)
-    a_r = (lam0 * e1 + lam1 * e2 if n == 3 else lam0 * e1) - xd_n  # step 7, λ_vᵀx̃ − x_d^(n)
-    r = max(abs(y0) * p[_P_WINV], abs(x1) * p[_P_WINV + 1], abs(x2) * p[_P_WINV + 2])  # (6.21)
-    phi = p[_P_PHI]
-    q = s / phi
-    sat_s = 1.0 if q > 1.0 else (-1.0 if q < -1.0 else q)
-    s_delta = s - phi * sat_s                              # step 3 (6.25)
-    m = min(1.0, max(0.0, (r - 1.0) / p[_P_PSI]))          # step 4 (6.19)
-    u_sl = -p[_P_KSL] * sat_s                              # step 5 (6.18)
-    scale = -ts * p[_P_KA] * (1.0 - m) * s_delta if adapt else 0.0  # step 10 (6.32), after u_ad
-    u_ad = _evaluate_and_adapt(weights, geo, y0, x1, x2, scale)  # step 6 (6.22)
-    h_hat = st[_S_HHAT]
-    u_pd = -p[_P_KD] * s - h_hat * a_r                     # step 7 (6.16)
-    w = u_pd + (1.0 - m) * u_ad + m * u_sl                 # step 8 (6.15)
-    # Step 11 (sign and s_Δ: see the class docstring); projection keeps sgn(ĥ) > 0.
-    if adapt:
-        h_hat += ts * p[_P_GAMMA] * s_delta * a_r
-        st[_S_HHAT] = min(p[_P_HMAX], max(p[_P_HMIN], h_hat))
-    st[_S_W], st[_S_S], st[_S_SDELTA], st[_S_R], st[_S_M] = w, s, s_delta, r, m
-    st[_S_UPD], st[_S_UAD], st[_S_USL], st[_S_AR] = u_pd, u_ad, u_sl, a_r
+        return st["w"]
+    n, ts = p["order"], p["ts"]
+    y_past, x_d_past = st["y_past"], st["x_d_past"]
+    _push(y_past, y, n)
+    _push(x_d_past, x_d, n + 1)
+    seen = st["seen"] = min(st["seen"] + 1, n + 1)
+    # Step 1: x = [y, ∇y/t_s, …, ∇^(n−1)y/t_s^(n−1)], likewise x_d; x̃ = x − x_d.
+    x, x_tilde = st["x"], st["x_tilde"]
+    for j in range(n):
+        x[j] = _derivative(y_past, j, seen, ts)
+        x_tilde[j] = x[j] - _derivative(x_d_past, j, seen, ts)
+    x_d_n = _derivative(x_d_past, n, seen, ts)                       # x_d^(n)
+    Lambda, phi = p["Lambda"], p["phi"]
+    s = _dot(Lambda[:n], x_tilde[:n])                                # step 2, (6.6)
+    a_r = _dot(Lambda[:n - 1], x_tilde[1:n]) - x_d_n                 # (6.11), λ_v = [0, Λ…]
+    r = abs(x[0]) * p["w_inv"][0]                                    # (6.21), p = ∞, x₀ = 0
+    for j in range(1, n):
+        r = max(r, abs(x[j]) * p["w_inv"][j])
+    s_delta = s - phi * _sat(s / phi)                                # step 3, (6.25)
+    m = max(0.0, _sat((r - 1.0) / p["psi"]))                         # step 4, (6.19)
+    u_sl = -p["k_sl"] * _sat(s / phi)                                # step 5, (6.18)
+    rate = -ts * p["k_a"] * (1.0 - m) * s_delta if adapt else 0.0   # step 10, (6.32)
+    u_ad = _evaluate_and_adapt(c_hat, lattice, x, rate)              # step 6, (6.22)
+    h_hat = st["h_hat"]
+    u_pd = -p["k_d"] * s - h_hat * a_r                               # step 7, (6.16)
+    w = u_pd + (1.0 - m) * u_ad + m * u_sl                           # step 8, (6.15)
+    if adapt:                                                        # step 11, (6.17)
+        st["h_hat"] = _clip(h_hat + ts * p["gamma"] * s_delta * a_r, p["h_min"], p["h_max"])
+    st["w"], st["s"], st["s_delta"], st["r"], st["m"] = w, s, s_delta, r, m
+    st["u_pd"], st["u_ad"], st["u_sl"], st["a_r"] = u_pd, u_ad, u_sl, a_r
     return w
 
 
-def _packed(index: int, name: str, low: float, low_open: bool, doc: str) -> property:
-    """A gain stored in the kernel's parameter vector ``_p``, validated when set."""
-    def get(self) -> float:
-        return self._p.item(index)
+class _Gain:
+    """A field of the controller's :data:`GAINS` record, as an attribute of the same name.
 
-    def set(self, value: float) -> None:
-        _check_range(name, value, low, math.inf, low_open=low_open)
-        self._p[index] = float(value)
+    With a lower bound it is live (a ROS parameter may set it; range-checked, effective on the
+    next step); without one it is fixed at construction, as the lattice and Λ are built on it.
+    """
 
-    return property(get, set, doc=doc)
+    def __init__(self, doc: str, low: float | None = None, low_open: bool = False) -> None:
+        self.__doc__, self.low, self.low_open = doc, low, low_open
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj, objtype=None):
+        return self if obj is None else obj._gains[self.name].item()
+
+    def __set__(self, obj, value: float) -> None:
+        if self.low is None:
+            raise AttributeError(f"{self.name} is fixed at construction")
+        _check_range(self.name, value, self.low, math.inf, low_open=self.low_open)
+        obj._gains[self.name] = float(value)
 
 
 class GaussianNetworkController:
@@ -308,6 +402,7 @@ class GaussianNetworkController:
       [52]'s convention :math:`a_r = x_d^{(n)} - \dots`, of opposite sign. We use the
       consistent sign, and s_Δ instead of s (the dead zone of (6.24)), so ĥ does not
       drift on the compensator residual e that the boundary layer Φ is meant to absorb.
+      The projection keeps ĥ >= h_min > 0, so sgn(ĥ) = 1.
     * **λ = 10 rad/s.** Below λ the tracking error is :math:`\tilde x \approx s/\lambda^{n-1}`,
       and adaptation stops once |s| <= Φ, so the error floor is about Φ/λ^{n−1}
       (5·10⁻⁴ for n = 2); λ must stay well under the s-loop bandwidth k_d/h (≈ 110 rad/s
@@ -359,7 +454,27 @@ class GaussianNetworkController:
         Network sizing, see :class:`GaussianLattice` (thesis: β = 2, θ = 2, l = 4; m_i = 11).
     ts : float
         Sample time t_s in s, > 0 (1e-3).
+
+    Attributes
+    ----------
+    lattice : GaussianLattice
+        The network of u_ad; its ``weights`` are ĉ.
+    k_d, k_a, k_sl, phi, gamma : float
+        The live gains: setting one takes effect on the next step.
+    order, ts, psi, h_min, h_max : float
+        Fixed at construction.
     """
+
+    k_d = _Gain("feedback gain k_d of (6.16)", 0.0, low_open=True)
+    k_a = _Gain("adaptation rate k_a of (6.32)", 0.0)
+    k_sl = _Gain("sliding gain k_sl of (6.18)", 0.0)
+    phi = _Gain("boundary layer Φ of (6.18), (6.25)", 0.0, low_open=True)
+    gamma = _Gain("adaptation rate γ of ĥ (6.17)", 0.0)
+    order = _Gain("plant order n")
+    ts = _Gain("sample time t_s, s")
+    psi = _Gain("transition width Ψ of the modulation (6.19)")
+    h_min = _Gain("lower projection bound of ĥ")
+    h_max = _Gain("upper projection bound of ĥ")
 
     def __init__(self, order: int = 2, k_d: float = 100.0, k_a: float = 50.0, k_sl: float = 10.0,
                  phi: float = 0.005, lam: float = 10.0, gamma: float = 1.0, psi: float = 0.2,
@@ -369,61 +484,46 @@ class GaussianNetworkController:
                  ts: float = 1e-3) -> None:
         if order not in (2, 3):
             raise ValueError(f"order must be 2 or 3, got {order}")
-        _check_range("k_d", k_d, 0.0, math.inf, low_open=True)
-        _check_range("k_a", k_a, 0.0, math.inf)
-        _check_range("k_sl", k_sl, 0.0, math.inf)
-        _check_range("phi", phi, 0.0, math.inf, low_open=True)
         _check_range("lam", lam, 0.0, math.inf, low_open=True)
-        _check_range("gamma", gamma, 0.0, math.inf)
         _check_range("psi", psi, 0.0, math.inf, low_open=True)
         _check_range("h_min", h_min, 0.0, math.inf, low_open=True)
         _check_range("h_max", h_max, h_min, math.inf)
         _check_range("h_hat0", h_hat0, h_min, h_max)
         _check_range("ts", ts, 0.0, math.inf, low_open=True)
-        self.order = n = int(order)
-        self.lam, self.psi = float(lam), float(psi)
-        self.h_hat0, self.h_min, self.h_max = float(h_hat0), float(h_min), float(h_max)
-        self.ts = float(ts)
+        n = int(order)
+        self._controller = np.zeros(1, CONTROLLER)
+        self._gains, self._state = self._controller["gains"], self._controller["state"]
+        self.k_d, self.k_a, self.k_sl, self.phi, self.gamma = k_d, k_a, k_sl, phi, gamma
+        self.lam, self.h_hat0 = float(lam), float(h_hat0)
         self.lattice = GaussianLattice(n, beta, theta, truncation, region_nodes, None, c_max)
+        p = self._gains[0]
+        p["order"], p["ts"], p["psi"] = n, float(ts), float(psi)
+        p["h_min"], p["h_max"] = float(h_min), float(h_max)
         # Λ = binomial coefficients of (p + λ)^(n−1), highest power of λ first (step 2);
         # λ_v = [0, Λ_0 … Λ_{n−2}] follows as a_r^(n) is the derivative of a_r^(n−1) (6.8, 6.11).
-        Lambda = [math.comb(n - 1, j) * self.lam ** (n - 1 - j) for j in range(n)]
+        p["Lambda"][:n] = [math.comb(n - 1, j) * self.lam ** (n - 1 - j) for j in range(n)]
         # p = ∞ weights (6.21) so that {r <= 1 + Ψ} is the lattice's box A (see above).
-        w_inv = [(1.0 + self.psi) / (mi * self.lattice.delta) if mi > 0 else math.inf
-                 for mi in self.lattice.region_nodes]
-        pad = [0.0] * (3 - n)
-        self._p = np.array([n, self.ts, float(k_d), float(k_a), float(k_sl), float(phi),
-                            float(gamma),
-                            self.psi, self.h_min, self.h_max] + Lambda + pad + w_inv + pad)
-        assert self._p.size == _P_SIZE
-        self._st = np.zeros(_S_SIZE)
+        p["w_inv"][:n] = [(1.0 + self.psi) / (mi * self.lattice.delta) if mi > 0 else math.inf
+                          for mi in self.lattice.region_nodes]
         self.reset()
-
-    # Gains read by the kernel from the packed parameter vector; setting one (a live ROS
-    # parameter) takes effect on the next step.
-    k_d = _packed(2, "k_d", 0.0, True, "feedback gain k_d of (6.16)")
-    k_a = _packed(3, "k_a", 0.0, False, "adaptation rate k_a of (6.32)")
-    k_sl = _packed(4, "k_sl", 0.0, False, "sliding gain k_sl of (6.18)")
-    phi = _packed(5, "phi", 0.0, True, "boundary layer Φ of (6.18), (6.25)")
-    gamma = _packed(6, "gamma", 0.0, False, "adaptation rate γ of ĥ (6.17)")
 
     # -- Controller interface -------------------------------------------------------------
     def reset(self) -> None:
         """Back to k = 0: ĉ = 0, ĥ = ĥ(0), empty difference histories, w = 0."""
         self.lattice.reset()
-        self._st[:] = 0.0
-        self._st[_S_HHAT] = self.h_hat0
+        self._state.fill(0)
+        self._state["h_hat"] = self.h_hat0
 
     def hold_reference(self, x_d: float) -> None:
         """Restart the difference history of x_d at the constant ``x_d``: from the next step on
         its derivatives are 0, without the impulse x_d^(n) ≈ −ẋ_d/t_s^(n−1) that holding a
         moving reference would put into a_r (the safe state's hold: from 3.8 rad/s, a one-step
         w of 3e3 on example 7.1)."""
-        self._st[_S_DHIST:_S_DHIST + 4] = float(x_d)
+        self._state["x_d_past"] = float(x_d)
 
     def step(self, x_d: float, y: float, adapt: bool = True) -> float:
         """One step of section 6.4: return w(k) and, if ``adapt``, adapt ĉ, ĥ for step k + 1."""
-        return _gnnc_step(self._p, self.lattice.geometry, self._st, self.lattice.weights,
+        return _gnnc_step(self._controller, self.lattice.geometry, self.lattice.weights,
                           float(x_d), float(y), bool(adapt))
 
     @property
@@ -431,26 +531,26 @@ class GaussianNetworkController:
         """Half-widths m_iΔ/(1 + Ψ) of A_d = {r <= 1} per state axis (y, ẏ, ÿ): where the
         network acts alone (m = 0) — the region a reference must stay in
         (:func:`~hysteresis_control.core.safety.region_violations`)."""
-        return tuple(1.0 / w for w in self._p[_P_WINV:_P_WINV + self.order].tolist())
+        return tuple(1.0 / w for w in self._gains["w_inv"][0, :self.order].tolist())
 
     @property
     def s(self) -> float:
         """Sliding surface s(k) of the last step (step 2)."""
-        return self._st.item(_S_S)
+        return self._state["s"].item()
 
     @property
     def m(self) -> float:
         """Modulation m(k) of the last step (6.19)."""
-        return self._st.item(_S_M)
+        return self._state["m"].item()
 
     @property
     def h_hat(self) -> float:
         """Current estimate ĥ of the inverse input gain h = 1/b."""
-        return self._st.item(_S_HHAT)
+        return self._state["h_hat"].item()
 
     def diagnostics(self) -> dict[str, float]:
         """Internals of the last step: w, s, s_Δ, r, m, u_pd, u_ad, u_sl, a_r^(n), ĥ."""
-        return dict(zip(_STATE_NAMES, self._st[:len(_STATE_NAMES)].tolist()))
+        return dict(zip(DIAGNOSTICS, self._state[list(DIAGNOSTICS)].item()))
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """The learned parameters: ĉ (shape (N,)) and ĥ (shape ())."""
@@ -472,7 +572,7 @@ class GaussianNetworkController:
             raise ValueError(f"c_hat must be finite and h_hat in [{self.h_min}, {self.h_max}], "
                              f"got h_hat = {float(h)}")
         self.lattice.weights[:] = np.clip(c, -self.lattice.c_max, self.lattice.c_max)
-        self._st[_S_HHAT] = float(h)
+        self._state["h_hat"] = float(h)
 
 
 def _check_range(name: str, value: float, low: float, high: float, low_open: bool = False) -> None:

@@ -1,6 +1,11 @@
-"""GNNC (chapter 6): lattice sizing, Gaussian and truncation, the section-6.4 step."""
+"""GNNC (chapter 6): lattice sizing, Gaussian and truncation, the section-6.4 step, the
+compiled kernels against their plain-Python source."""
 
+import json
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -203,3 +208,71 @@ def test_closed_loop_on_ideal_second_order_plant_tracks():
         err.append(abs(y - x_d))
         y = plant.step(ctrl.step(x_d, y))
     assert max(err[2000:]) < 3 * 0.005 / 10.0
+
+
+@pytest.mark.parametrize("order", [2, 3])
+def test_x_d_n_is_the_nth_derivative_of_a_polynomial_reference(order):
+    # ∇^n of a polynomial of degree n is exact: x_d = t^n gives x_d^(n) = n! once n + 1
+    # samples are in. With y = x_d the error state is 0, so a_r^(n) = −x_d^(n) (6.11).
+    ctrl = GaussianNetworkController(order=order, k_a=0.0, gamma=0.0)
+    for k in range(order + 3):
+        x_d = (k * TS) ** order
+        ctrl.step(x_d, x_d)
+        expected = -math.factorial(order) if k >= order else 0.0
+        assert ctrl.diagnostics()["a_r"] == pytest.approx(expected, rel=1e-6, abs=1e-9), k
+        assert ctrl.s == 0.0
+
+
+def test_live_gain_takes_effect_next_step_and_is_range_checked():
+    ctrl = GaussianNetworkController(order=2, gamma=0.0)   # ĥ stays 1
+    _feed(ctrl, [0.0, 0.001], [0.02, 0.02])
+    ctrl.k_d = 40.0
+    ctrl.step(0.003, 0.02)
+    d = ctrl.diagnostics()
+    assert ctrl.k_d == 40.0
+    assert d["u_pd"] == pytest.approx(-40.0 * d["s"] - 1.0 * d["a_r"], rel=1e-12)   # (6.16)
+    with pytest.raises(ValueError, match="k_d"):
+        ctrl.k_d = 0.0
+    with pytest.raises(AttributeError, match="psi"):
+        ctrl.psi = 0.5
+
+
+# A run through every branch of the step: m = 0, the transition band 0 < m < 1 and m = 1
+# (y ramps out of a small A: |y| <= 0.5, A_d: |y| <= 0.417), ĉ at its bound c_max, ĥ
+# moving, paused adaptation, a NaN y and the safe state's reference hold.
+_TRAJECTORY = """
+import json, math
+from hysteresis_control.core.gnnc import GaussianNetworkController
+runs = {}
+for order in (2, 3):
+    ctrl = GaussianNetworkController(order=order, region_nodes=4, c_max=0.05, gamma=5.0)
+    rows = []
+    for k in range(400):
+        x_d = 0.3 + 0.3 * k * 1e-3
+        y = math.nan if k == 150 else 1.2 * x_d + 0.01
+        if k == 200:
+            ctrl.hold_reference(x_d)
+        w = ctrl.step(x_d, y, adapt=k % 7 != 0)
+        rows.append([w] + list(ctrl.diagnostics().values()))
+    runs[order] = {"rows": rows, "c_hat": ctrl.lattice.weights.tolist()}
+print(json.dumps(runs))
+"""
+
+
+def _run_trajectory(jit: bool) -> dict:
+    env = dict(os.environ, NUMBA_DISABLE_JIT="0" if jit else "1")
+    done = subprocess.run([sys.executable, "-c", _TRAJECTORY], env=env, check=True,
+                          capture_output=True, text=True, timeout=600)
+    return json.loads(done.stdout)
+
+
+def test_compiled_kernels_equal_their_plain_python_source():
+    """The same run compiled and as plain Python (NUMBA_DISABLE_JIT, the reference)."""
+    compiled, plain = _run_trajectory(jit=True), _run_trajectory(jit=False)
+    for order in ("2", "3"):
+        rows = np.array(compiled[order]["rows"])
+        m, c_hat = rows[:, 5], np.array(compiled[order]["c_hat"])
+        assert np.any(m[2:] == 0.0) and np.any((m > 0.0) & (m < 1.0)) and np.any(m == 1.0)
+        assert np.abs(c_hat).max() == 0.05
+        np.testing.assert_allclose(rows, plain[order]["rows"], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(c_hat, plain[order]["c_hat"], rtol=1e-12, atol=1e-12)
