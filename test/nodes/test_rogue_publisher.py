@@ -32,14 +32,24 @@ def _rogue_commands(probe, seconds):
     return len(probe.samples["v"])
 
 
+#: Example 7.1's plant with its unstable pole (z = 1.00257) mirrored into the unit circle, at
+#: ten times the gain. Held on safe_command for the rogue's 3 s, 7.1's own plant leaves for
+#: |y| ~ 5e3, where the ±10 command cannot bring it back, and the loop's safe state halts the
+#: plant a few seconds later: v stops, whatever the guard does. A stable plant stays where
+#: safe_command puts it, so what this test sees is the guard's doing alone.
+STABLE_PLANT = ("-p", "plant.denominator:=[1.0, -1.98966, 0.98968]", "-p", "plant.gain:=1.0e-6")
+
+
 def _loop(allow):
     # v = clamp(u) (backlash of width 0), so v shows the command the actuator applied.
-    # no tracking bound: a start-up stall must not halt the loop this test watches
+    # No tracking bound: the rogue's 3 s of safe_command take y off the reference on purpose.
     common = ("-p", "mode:=realtime", "-p", f"allow_multiple_publishers:={str(allow).lower()}",
               "-p", "safety.tracking_bound:=1e6")
-    return [start("drnn_compensator", *common, "-p", "compensator.kind:=none"), start("gnnc_controller", *common),
-            start("actuator_plant", *common, "-p", "actuator.model:=backlash", "-p", "actuator.backlash_width:=0.0",
-                  "-p", f"safe_command:={SAFE}", "-p", "start_delay:=0.0")]
+    return [start("drnn_compensator", *common, "-p", "compensator.kind:=none"),
+            start("gnnc_controller", *common),
+            start("actuator_plant", *common, *STABLE_PLANT, "-p", "actuator.model:=backlash",
+                  "-p", "actuator.backlash_width:=0.0", "-p", f"safe_command:={SAFE}",
+                  "-p", "start_delay:=0.0")]
 
 
 def _run_with_rogue(allow):
@@ -84,8 +94,8 @@ class _Graph:
         self.publishers = {"/u": ["compensator"]}
 
     def get_publishers_info_by_topic(self, topic):
-        return [SimpleNamespace(endpoint_gid=[ord(c) for c in name], node_name=name, node_namespace="/")
-                for name in self.publishers[topic]]
+        return [SimpleNamespace(endpoint_gid=[ord(c) for c in name], node_name=name,
+                                node_namespace="/") for name in self.publishers[topic]]
 
     def create_timer(self, period, callback):
         pass
@@ -105,7 +115,8 @@ class _Health:
 def _guard():
     now = [0.0]
     graph, health = _Graph(), _Health()
-    guard = GraphGuard(graph, health, allowed=False, consequence="safe_command", clock=lambda: now[0])
+    guard = GraphGuard(graph, health, allowed=False, consequence="safe_command",
+                       clock=lambda: now[0])
     watched = guard.watch("/u")
 
     def after(seconds, publishers=None, heard=True):
