@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from hysteresis_control.bag.inspect import inspect_bag
-from hysteresis_control.topics import LOOP_TOPICS
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.bag.writer import write_trajectory
+from hysteresis_control.topics import LOOP_TOPICS
 
 # A domain of its own: ROS_DOMAIN_ID if set (a pid-derived one may be a test's, whose messages
 # the recorder would then record too), else derived from the pid.
@@ -44,10 +44,12 @@ def cpu_seconds(pid: int) -> float:
 
 
 def start_recorder(out: Path, name: str, tree: Path | None = None) -> subprocess.Popen:
-    """A bag_recorder of this package, or of the package copy in ``tree`` (see ``--compare-with``)."""
+    """A bag_recorder of this package, or of the package copy in ``tree``
+    (see ``--compare-with``)."""
     env = ENV if tree is None else dict(ENV, PYTHONPATH=str(tree))
     return subprocess.Popen(
-        [sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args", "-p", f"output_dir:={out}",
+        [sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args",
+         "-p", f"output_dir:={out}",
          "-p", f"run_name:={name}",
          "-p", f"topics:=[{','.join(repr(t) for t in LOOP_TOPICS)}]"],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tree or None,
@@ -117,7 +119,8 @@ def _thread_stats(pid: int) -> dict[str, tuple[float, int]]:
         except FileNotFoundError:
             continue
         name = "main" if task.name == str(pid) else stat[stat.index("(") + 1:stat.rindex(")")]
-        switches = int(re.search(r"^voluntary_ctxt_switches:\s*(\d+)", status, re.MULTILINE).group(1))
+        woken = re.search(r"^voluntary_ctxt_switches:\s*(\d+)", status, re.MULTILINE)
+        switches = int(woken.group(1))
         cpu, woke = threads.get(name, (0.0, 0))
         threads[name] = (cpu + _stat_cpu_seconds(stat), woke + switches)
     return threads
@@ -138,17 +141,22 @@ def _find_process(*needles: str, timeout: float = 30.0) -> int:
     raise RuntimeError(f"no process with {needles} within {timeout} s")
 
 
-def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool, batch: bool = True) -> dict:
+def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool, batch: bool = True,
+                               tree: Path | None = None) -> dict:
     """Recorder CPU (per thread) while ``bringup --mode realtime`` runs the real 1 kHz loop
     of the default configuration: the issue's condition, which the synthetic publisher of
     :func:`bench_recorder` understates (there 9 messages arrive together each ms).
     ``batch=False`` puts the recorder's threads back to SCHED_OTHER once it runs, as its
-    ``batch_scheduling:=false`` would (bringup passes no recorder parameters)."""
-    name = "beside_" + ("composed" if composed else "three_processes") + ("" if batch else "_normal")
+    ``batch_scheduling:=false`` would (bringup passes no recorder parameters). With ``tree``,
+    bringup and every node run from the package copy there (see ``--compare-with``)."""
+    name = ("beside_" + ("composed" if composed else "three_processes")
+            + ("" if batch else "_normal"))
     command = [sys.executable, "-m", "hysteresis_control", "bringup", "--mode", "realtime",
                "--duration", str(seconds), "--bag-dir", str(out), "--run-name", name,
                *(["--composed"] if composed else [])]
-    bringup = subprocess.Popen(command, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    env = ENV if tree is None else dict(ENV, PYTHONPATH=str(tree))
+    bringup = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
     try:
         pid = _find_process("bag_recorder", f"run_name:={name}")
         time.sleep(5.0)      # discovery and the loop's start-up
@@ -164,7 +172,8 @@ def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool, batch:
     switches = {k: woke - before.get(k, (0.0, 0))[1] for k, (_, woke) in after.items()}
     return {"loop": "composed" if composed else "three processes",
             "recorder_scheduling": "SCHED_BATCH" if batch else "SCHED_OTHER",
-            "voluntary_switches_per_s": {k: round(v / wall) for k, v in switches.items() if v > 0.01 * wall},
+            "voluntary_switches_per_s": {k: round(v / wall) for k, v in switches.items()
+                                         if v > 0.01 * wall},
             "cpu_percent_of_one_core": sum(percent.values()),
             "cpu_percent_by_thread": {k: round(v, 2) for k, v in percent.items() if v > 0.05},
             "recorded": read_bag(out / name).message_count}
@@ -176,8 +185,9 @@ def bench_replay(bag: Path, out: Path, rate: float, priority: int = 0) -> dict:
     recorder = start_recorder(out, name)
     try:
         done = subprocess.run(
-            [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args", "-p", f"bag:={bag}",
-             "-p", f"rate:={rate}", "-p", "wait_for_subscribers:=20.0", "-p", f"realtime_priority:={priority}",
+            [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
+             "-p", f"bag:={bag}", "-p", f"rate:={rate}", "-p", "wait_for_subscribers:=20.0",
+             "-p", f"realtime_priority:={priority}",
              "-p", f"topics:=[{','.join(repr(t) for t in LOOP_TOPICS)}]"],
             env=ENV, capture_output=True, text=True, timeout=600,
         )
@@ -190,15 +200,45 @@ def bench_replay(bag: Path, out: Path, rate: float, priority: int = 0) -> dict:
     return stats
 
 
+def compare(out: Path, tree: Path, pairs: int, seconds: float, loop_seconds: float) -> dict:
+    """Recorder CPU of this package and of the copy in ``tree``, in interleaved pairs (which
+    goes first alternates, so a machine getting busier or quieter moves both alike): from the
+    synthetic publisher, and beside the three-process real-time loop as shipped."""
+    cases = {"synthetic": lambda where, t: bench_recorder(where, seconds, t)}
+    if loop_seconds:
+        cases["beside_three_processes"] = lambda where, t: bench_recorder_beside_loop(
+            where, loop_seconds, composed=False, tree=t)
+    results: dict = {}
+    for case, bench in cases.items():
+        runs: dict[str, list[dict]] = {"this": [], "compared": []}
+        for i in range(pairs):
+            for which in ("this", "compared") if i % 2 == 0 else ("compared", "this"):
+                where = out / f"{case}_{i}_{which}"
+                where.mkdir()
+                run = bench(where, tree if which == "compared" else None)
+                runs[which].append({"load": os.getloadavg()[0], **run})
+                print(json.dumps({"case": case, "pair": i, "which": which, **runs[which][-1]}),
+                      file=sys.stderr)
+        results[f"pairs_{case}"] = runs
+    return results
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--seconds", type=float, default=5.0, help="length of the recorder and replay runs")
+    parser.add_argument("--seconds", type=float, default=5.0,
+                        help="length of the recorder and replay runs")
     parser.add_argument("--compare-with", type=Path, metavar="TREE",
-                        help="also run the synthetic recorder benchmark in interleaved pairs against the "
-                             "package copy in TREE (git archive REV hysteresis_control | tar -x -C TREE)")
+                        help="also run the recorder benchmarks (synthetic, and beside the "
+                             "three-process loop unless --loop-seconds 0) in interleaved pairs "
+                             "against the package copy in TREE "
+                             "(git archive REV hysteresis_control | tar -x -C TREE)")
     parser.add_argument("--pairs", type=int, default=3, help="pairs with --compare-with")
+    parser.add_argument("--only-pairs", action="store_true",
+                        help="with --compare-with: only the pairs (no inspect, replay, or single "
+                             "runs beside the loop)")
     parser.add_argument("--loop-seconds", type=float, default=30.0,
-                        help="length of the real-time loop runs the recorder is measured beside (0: skip)")
+                        help="length of the real-time loop runs the recorder is measured "
+                             "beside (0: skip)")
     args = parser.parse_args()
     results: dict = {"load_average_at_start": os.getloadavg()}
     with tempfile.TemporaryDirectory() as tmp:
@@ -212,23 +252,23 @@ def main() -> None:
         start = time.perf_counter()
         inspect_bag(big)
         results["inspect_60s_s"] = time.perf_counter() - start
-        results["recorder"] = bench_recorder(out, args.seconds)
         if args.compare_with:
-            pairs: dict[str, list[float]] = {"this": [], "compared": []}
-            for i in range(args.pairs):   # alternate which goes first
-                for which in ("this", "compared") if i % 2 == 0 else ("compared", "this"):
-                    where = out / f"pair_{i}_{which}"
-                    where.mkdir()
-                    tree = args.compare_with.resolve() if which == "compared" else None
-                    pairs[which].append(bench_recorder(where, args.seconds, tree)["cpu_percent_of_one_core"])
-            results["recorder_pairs_cpu_percent"] = pairs
+            results.update(compare(out, args.compare_with.resolve(), args.pairs, args.seconds,
+                                   args.loop_seconds))
+            if args.only_pairs:
+                print(json.dumps(results, indent=2))
+                return
+        results["recorder"] = bench_recorder(out, args.seconds)
         if args.loop_seconds:
             # Three processes with the recorder as shipped and at normal scheduling, then composed.
-            results["recorder_beside_loop"] = [bench_recorder_beside_loop(out, args.loop_seconds, composed, batch)
-                                               for composed, batch in ((False, True), (False, False), (True, True))]
+            results["recorder_beside_loop"] = [
+                bench_recorder_beside_loop(out, args.loop_seconds, composed, batch)
+                for composed, batch in ((False, True), (False, False), (True, True))]
         short_steps = int(args.seconds * 1000)
-        short = write_trajectory(out / "sim_short", {k: v[:short_steps] for k, v in trajectory.items()}, 1e-3, {})
-        # ×1 at normal scheduling and with the publishing thread at SCHED_FIFO 10, then as fast as possible.
+        short = write_trajectory(out / "sim_short",
+                                 {k: v[:short_steps] for k, v in trajectory.items()}, 1e-3, {})
+        # ×1 at normal scheduling and with the publishing thread at SCHED_FIFO 10, then as fast
+        # as possible.
         results["replay"] = [bench_replay(short, out, rate, priority)
                              for rate, priority in ((1.0, 0), (1.0, 10), (0.0, 0))]
     print(json.dumps(results, indent=2))

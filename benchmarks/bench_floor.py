@@ -157,7 +157,8 @@ def run_ring(scenario: str, steps: int, fifo: int, index: int, executor: str) ->
            "--port-base", str(port_base), "--executor", executor, "--role"]
     relays = [subprocess.Popen([*cmd, str(r)], env=env) for r in (1, 2)]
     try:
-        out = subprocess.run([*cmd, "0"], env=env, capture_output=True, text=True, timeout=300, check=True)
+        out = subprocess.run([*cmd, "0"], env=env, capture_output=True, text=True, timeout=300,
+                             check=True)
     finally:
         for relay in relays:
             try:
@@ -168,11 +169,14 @@ def run_ring(scenario: str, steps: int, fifo: int, index: int, executor: str) ->
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenarios", default=",".join(SCENARIOS), help=f"comma-separated subset of {SCENARIOS}")
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scenarios", default=",".join(SCENARIOS),
+                        help=f"comma-separated subset of {SCENARIOS}")
     parser.add_argument("--steps", type=int, default=20000, help="measured steps (ticks) per run")
     parser.add_argument("--repeat", type=int, default=3, help="runs per scenario")
-    parser.add_argument("--fifo", type=int, default=0, help="SCHED_FIFO priority of the ring's processes (0: normal)")
+    parser.add_argument("--fifo", type=int, default=0,
+                        help="SCHED_FIFO priority of the ring's processes (0: normal)")
     parser.add_argument("--executor", default="auto", help="executor kind of the rclpy ring "
                         "(hysteresis_control.nodes.executor.EXECUTOR_KINDS)")
     parser.add_argument("--scenario", help=argparse.SUPPRESS)
@@ -185,7 +189,8 @@ def main() -> None:
         elif args.role:
             result = udp_relay(args.port_base, args.role)
         else:
-            result = (udp_lockstep if args.scenario == "udp-lockstep" else udp_realtime)(args.port_base, args.steps)
+            udp = udp_lockstep if args.scenario == "udp-lockstep" else udp_realtime
+            result = udp(args.port_base, args.steps)
         if result is not None:
             print(json.dumps(result))
         return

@@ -85,7 +85,8 @@ def run_case(config: Path, mode: str, duration: float, viewed: bool) -> dict:
         extra = viewer.close(row.get("wall_time_s") or duration) if viewer else {}
     return {"mode": mode, "viewer": viewed, "status": row.get("status"),
             "x_real_time": row.get("x_real_time"),
-            "steps_per_s": 1000 * row.get("x_real_time", 0.0), "jitter_p99_us": row.get("jitter_p99_us"),
+            "steps_per_s": 1000 * row.get("x_real_time", 0.0),
+            "jitter_p99_us": row.get("jitter_p99_us"),
             "stale_fraction": row.get("stale_fraction"), **extra}
 
 

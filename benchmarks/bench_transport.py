@@ -39,9 +39,8 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
-
 
 TS = 1e-3  # thesis sample time, s
 WARMUP_STEPS = 200
@@ -63,8 +62,8 @@ FORWARD = {"controller": ("y", "w"), "compensator": ("w", "u")}
 
 def _build_role(role: str, node_cls, args: argparse.Namespace, report: Callable[[dict], None]):
     """Create one relay node; returns it. ``report`` receives the plant's results."""
-    from rosgraph_msgs.msg import Clock
     from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64
 
     from hysteresis_control import topics

@@ -8,7 +8,8 @@ the compensator passed over behind their own stalls, command timeouts.
     python benchmarks/soak.py [--minutes 10] [--mode realtime|lockstep] [--config example_7_3.yaml]
 
 RSS growth is measured from 15 s or the first 10 % of the run, whichever is later (imports,
-numba's first compile of the kernels, which adds ~60 MB, and DDS discovery are done by then), to the end; the issue allows 10 MB per process.
+numba's first compile of the kernels, which adds ~60 MB, and DDS discovery are done by then),
+to the end; the issue allows 10 MB per process.
 """
 
 from __future__ import annotations
@@ -44,7 +45,8 @@ def _sample(pid: int) -> tuple[str, float, float] | None:
         rss = int(Path(f"/proc/{pid}/statm").read_text().split()[1]) * PAGE / 2**20
     except OSError:
         return None
-    name = next((a.decode().rsplit(".", 1)[-1] for a in args if a.startswith(b"hysteresis_control.nodes.")), str(pid))
+    name = next((a.decode().rsplit(".", 1)[-1] for a in args
+                 if a.startswith(b"hysteresis_control.nodes.")), str(pid))
     return name, rss, (int(stat[11]) + int(stat[12])) / TICK
 
 
@@ -54,7 +56,8 @@ def _load() -> float:
 
 
 def _log_total(output: str, node: str, kind: str) -> int:
-    """The last total a node logged for a :class:`~hysteresis_control.nodes.health.Health` kind (0: none)."""
+    """The last total a node logged for a :class:`~hysteresis_control.nodes.health.Health` kind
+    (0: none)."""
     totals = re.findall(rf"\[{node}\]: {kind}: .*\(total (\d+)\)", output)
     return int(totals[-1]) if totals else 0
 
@@ -70,9 +73,10 @@ def _stall_figures(stats: dict, output: str) -> dict:
             "compensator_fallbacks": _log_total(output, "drnn_compensator", "fallback")}
 
 
-def soak(minutes: float, mode: str, bag_dir: Path, composed: bool = False, config: str = "example_7_1.yaml",
-         settle: float | None = None) -> dict:
-    """Run bringup for ``minutes`` of loop time, then stop it with SIGINT (Ctrl-C); return the figures.
+def soak(minutes: float, mode: str, bag_dir: Path, composed: bool = False,
+         config: str = "example_7_1.yaml", settle: float | None = None) -> dict:
+    """Run bringup for ``minutes`` of loop time, then stop it with SIGINT (Ctrl-C); return the
+    figures.
 
     ``config``: a file in ``config/`` or a path; ``settle``: seconds left out of the tracking
     error after settling (default: one reference period, as :func:`loop_metrics` does).
@@ -131,8 +135,10 @@ def soak(minutes: float, mode: str, bag_dir: Path, composed: bool = False, confi
     whole_run = loop_metrics(bag, 1e-3, settle=0.0)["tracking_error"]
     return {"mode": mode, "config": config_path.name, "minutes": minutes, "crashed": crashed,
             "bringup_status": bringup.returncode,
-            "load_1min": {"start": loads[0], "mean": round(sum(loads) / len(loads), 2), "max": max(loads)},
-            "processes": procs, "steps": stats.get("steps"), "stale_commands": stats.get("stale_commands"),
+            "load_1min": {"start": loads[0], "mean": round(sum(loads) / len(loads), 2),
+                          "max": max(loads)},
+            "processes": procs, "steps": stats.get("steps"),
+            "stale_commands": stats.get("stale_commands"),
             "missed_steps": _missed(mode, stats, bag),
             "stalls": _stall_figures(stats, output) if mode == "realtime" else None,
             "max_abs_tracking_error_whole_run": None if whole_run is None else whole_run["max_abs"],
@@ -140,16 +146,19 @@ def soak(minutes: float, mode: str, bag_dir: Path, composed: bool = False, confi
             "halted_on_safe_state": stats.get("halted_on_safe_state"),
             "loop_metrics": loop_metrics(bag, 1e-3, settle=settle),
             "loop_stats": stats, "bag_damage": bag.damage,
-            "bag_counts": {t: len(s.log_time_ns) for t, s in bag.topics.items()}, "output_tail": output[-2000:]}
+            "bag_counts": {t: len(s.log_time_ns) for t, s in bag.topics.items()},
+            "output_tail": output[-2000:]}
 
 
 def _missed(mode: str, stats: dict, bag) -> int | None:
-    """Real time: 1 kHz periods the plant did not tick; lock-step: plant steps missing from the bag."""
+    """Real time: 1 kHz periods the plant did not tick; lock-step: plant steps missing from the
+    bag."""
     if not stats:
         return None
     if mode == "realtime":
         return max(0, round(stats["wall_time_s"] / 1e-3) - stats["steps"])
-    return sum(max(0, stats["steps"] - len(bag.topics[f"/{t}"].log_time_ns)) for t in ("y", "v", "u", "w"))
+    return sum(max(0, stats["steps"] - len(bag.topics[f"/{t}"].log_time_ns))
+               for t in ("y", "v", "u", "w"))
 
 
 def main() -> int:
@@ -159,7 +168,8 @@ def main() -> int:
     parser.add_argument("--composed", action="store_true")
     parser.add_argument("--config", default="example_7_1.yaml", help="a file in config/ or a path")
     parser.add_argument("--settle", type=float, default=None,
-                        help="seconds left out of the tracking error after settling (default: one reference period)")
+                        help="seconds left out of the tracking error after settling (default: "
+                             "one reference period)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="soak_") as tmp:
         figures = soak(args.minutes, args.mode, Path(tmp), args.composed, args.config, args.settle)
