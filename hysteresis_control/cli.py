@@ -1,8 +1,17 @@
 """``hysteresis-control``: one command line for the loop, its bags and its figures.
 
-Each subcommand lives in its own module and registers itself through an
-``add_arguments(parser)`` / ``run(args) -> int`` pair; imports happen only for the
-subcommand that runs, so ``--help`` is instant.
+Each subcommand lives in its own module (:data:`SUBCOMMANDS`) and registers itself through
+a pair of functions:
+
+* ``add_arguments(parser: argparse.ArgumentParser) -> None`` adds its options to the
+  subcommand's parser;
+* ``run(args: argparse.Namespace) -> int`` runs it with the parsed options and returns its
+  exit status (0 for success).
+
+A path or parameter file the command cannot use (:class:`~hysteresis_control.bag.errors.BagError`,
+:class:`~hysteresis_control.params.ParameterError`) is the user's to fix, not a crash:
+:func:`main` prints its reason to stderr and exits with status 2, for every subcommand.
+Imports happen only for the subcommand that runs, so ``--help`` is instant.
 """
 
 from __future__ import annotations
@@ -73,7 +82,15 @@ def main(argv: list[str] | None = None) -> int:
     module = importlib.import_module(module_name)
     sub = argparse.ArgumentParser(prog=f"hysteresis-control {name}", description=help_text)
     module.add_arguments(sub)
-    return int(module.run(sub.parse_args(rest)) or 0)
+    args = sub.parse_args(rest)
+    from hysteresis_control.bag.errors import BagError
+    from hysteresis_control.params import ParameterError
+
+    try:
+        return int(module.run(args) or 0)
+    except (BagError, ParameterError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -1,21 +1,17 @@
-"""``hysteresis-control inspect BAG``: summary, loop metrics, damage report, plots.
+"""What ``hysteresis-control inspect BAG`` reports: summary, loop metrics, damage, plots.
 
-CLI glue: :func:`add_inspect_arguments` and :func:`run_inspect` (exit status 0, or 2
-when the path is not a usable bag).
+:func:`inspect_bag` gathers the report, :func:`format_report` writes it for a reader; the
+command line is :mod:`hysteresis_control.tools.inspect_cmd`.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..topics import CLOCK_TOPIC, LOOP_TOPICS
-from .errors import BagError
 from .loop_metrics import loop_metrics
 from .reader import BagContents, read_bag
 from .summary import bag_summary
@@ -156,40 +152,3 @@ def format_report(report: dict[str, Any]) -> str:
     for name, where in report.get("plots", {}).items():
         lines.append(f"plot {name}: {where}")
     return "\n".join(lines)
-
-
-def add_inspect_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``inspect``'s arguments to a (sub)parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        Parser to extend.
-    """
-    parser.add_argument("bag", type=Path, help="bag directory or .mcap file")
-    parser.add_argument("--json", action="store_true", help="print the report as JSON")
-    parser.add_argument("--plot", type=Path, metavar="DIR", help="write PNG figures to DIR")
-    parser.add_argument("--settle", type=float, metavar="SECONDS",
-                        help="skip this long before error metrics (default: one reference period)")
-
-
-def run_inspect(args: argparse.Namespace) -> int:
-    """Run ``inspect`` with parsed arguments.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        From a parser set up by :func:`add_inspect_arguments`.
-
-    Returns
-    -------
-    int
-        0, or 2 when the path is not a usable bag (the reason goes to stderr).
-    """
-    try:
-        report = inspect_bag(args.bag, settle=args.settle, plot_dir=args.plot)
-    except BagError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(json.dumps(report, indent=2, sort_keys=True) if args.json else format_report(report))
-    return 0

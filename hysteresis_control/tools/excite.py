@@ -30,6 +30,7 @@ __all__ = ["add_arguments", "run", "excitation", "scalable_signals"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """``excite``'s options (the subcommand protocol of :mod:`hysteresis_control.cli`)."""
     parser.add_argument("out", type=Path, help="bag directory to create (must not exist)")
     parser.add_argument(
         "--signal",
@@ -101,7 +102,8 @@ def excitation(
 
 
 def run(args: argparse.Namespace) -> int:
-    from hysteresis_control.bag.errors import BagError
+    """Write the excitation bag: exit status 0, or 2 for a signal without samples (an
+    output that exists raises ``BagError``: status 2 as well)."""
     from hysteresis_control.bag.writer import write_trajectory
 
     try:
@@ -113,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
             "ts": args.ts,
         }
         path = write_trajectory(args.out, {args.topic.lstrip("/"): u}, args.ts, meta)
-    except (ValueError, BagError) as exc:
+    except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(

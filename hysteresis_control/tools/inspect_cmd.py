@@ -1,29 +1,36 @@
-"""``hysteresis-control inspect``: see :mod:`hysteresis_control.bag.inspect`; ``--html DIR``
-also writes the report as one self-contained page (:mod:`hysteresis_control.bag.html_report`)."""
+"""``hysteresis-control inspect BAG``: the report of :mod:`hysteresis_control.bag.inspect`
+as text or JSON; ``--plot DIR`` adds the figures, ``--html DIR`` the report as one
+self-contained page (:mod:`hysteresis_control.bag.html_report`)."""
+
+from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
-from hysteresis_control.bag.errors import BagError
-from hysteresis_control.bag.inspect import add_inspect_arguments, run_inspect
+from hysteresis_control.bag.inspect import format_report, inspect_bag
 
 __all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_inspect_arguments(parser)
+    """``inspect``'s options (the subcommand protocol of :mod:`hysteresis_control.cli`)."""
+    parser.add_argument("bag", type=Path, help="bag directory or .mcap file")
+    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    parser.add_argument("--plot", type=Path, metavar="DIR", help="write PNG figures to DIR")
+    parser.add_argument("--settle", type=float, metavar="SECONDS",
+                        help="skip this long before error metrics (default: one reference period)")
     parser.add_argument("--html", type=Path, metavar="DIR",
                         help="also write DIR/report.html: the summary and figures in one page")
 
 
 def run(args: argparse.Namespace) -> int:
+    """Print the report of ``args.bag``: exit status 0."""
     if args.html:
         from hysteresis_control.bag.html_report import write_html_report
 
-        try:
-            print(f"page: {write_html_report(args.bag, args.html, args.settle)}", file=sys.stderr)
-        except BagError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-    return run_inspect(args)
+        print(f"page: {write_html_report(args.bag, args.html, args.settle)}", file=sys.stderr)
+    report = inspect_bag(args.bag, settle=args.settle, plot_dir=args.plot)
+    print(json.dumps(report, indent=2, sort_keys=True) if args.json else format_report(report))
+    return 0

@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from hysteresis_control.nodes.parameter_tables import TABLE_NAMES, markdown_table
-from hysteresis_control.params import ParameterError, node_parameters
+from hysteresis_control.params import node_parameters
 
 __all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """``params``' options (the subcommand protocol of :mod:`hysteresis_control.cli`)."""
     parser.add_argument("--check", type=Path, metavar="YAML",
                         help="validate a parameter file against every node's table and exit")
     parser.add_argument("--node", choices=sorted(TABLE_NAMES), help="only this node")
@@ -21,12 +21,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Print the table, check ``--check``'s file (an invalid one raises ``ParameterError``:
+    exit status 2) or rewrite ``--readme``'s table: exit status 0."""
     if args.check:
-        try:
-            values = node_parameters(args.check)
-        except ParameterError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+        values = node_parameters(args.check)
         print(f"{args.check}: OK ({sum(len(v) for v in values.values())} parameters checked)")
         return 0
     if args.readme:

@@ -1,16 +1,14 @@
 """``hysteresis-control repair BAG``: a complete bag from one whose recorder was killed.
 
-CLI glue for :func:`hysteresis_control.bag.repair.repair_bag`: exit status 0, or 2 when
-the path is not a damaged bag that can be repaired (the reason goes to stderr).
+The command line of :func:`hysteresis_control.bag.repair.repair_bag`, which then checks the
+repaired bag with two outside readers (:mod:`hysteresis_control.bag.verify`).
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.repair import BACKUP_SUFFIX, REPAIRED_SUFFIX, repair_bag
 from hysteresis_control.bag.verify import anyreader_counts, indexed_mcap_counts
 
@@ -18,13 +16,7 @@ __all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``repair``'s arguments to a (sub)parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        Parser to extend.
-    """
+    """``repair``'s options (the subcommand protocol of :mod:`hysteresis_control.cli`)."""
     parser.add_argument("bag", type=Path, help="damaged bag directory or .mcap file")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("-o", "--output", type=Path, metavar="DIR",
@@ -35,24 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``repair`` with parsed arguments.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        From a parser set up by :func:`add_arguments`.
-
-    Returns
-    -------
-    int
-        0; 1 when an outside reader reads other counts from the repaired bag; 2 when
-        nothing could be repaired.
-    """
-    try:
-        result = repair_bag(args.bag, args.output, in_place=args.in_place)
-    except BagError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    """Repair ``args.bag``: exit status 0, or 1 when an outside reader reads other counts
+    from the repaired bag (a bag that cannot be repaired raises ``BagError``: status 2)."""
+    result = repair_bag(args.bag, args.output, in_place=args.in_place)
     for problem in result.problems:
         print(f"was: {problem}")
     print(f"repaired: {sum(result.counts.values())} messages on {len(result.counts)} topics "

@@ -17,13 +17,8 @@ _DEFAULTS = {spec.name: spec.default for spec in LIVE_VIEW_PARAMETERS}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``view``'s arguments to a (sub)parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        Parser to extend.
-    """
+    """``view``'s options (the subcommand protocol of :mod:`hysteresis_control.cli`): the
+    ``live_view`` parameters of the same names, with their defaults."""
     parser.add_argument("--host", default=_DEFAULTS["host"],
                         help="address to bind (default %(default)s: this machine only; "
                              "0.0.0.0: every interface)")
@@ -57,18 +52,8 @@ def live_view_arguments(host: str, port: int, rate: float, topics: list[str]) ->
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``view`` with parsed arguments.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        From a parser set up by :func:`add_arguments`.
-
-    Returns
-    -------
-    int
-        0 after Ctrl-C, 2 for an unusable option.
-    """
+    """Serve the loop until Ctrl-C (exit status 0; 2 for an unusable option), or print the
+    layout's path with ``--layout``."""
     if args.layout:
         from hysteresis_control.view.layout import layout_path
 

@@ -1,22 +1,21 @@
 """``inspect``: summary, metrics against numpy on the written arrays, JSON, plots, exit codes."""
 
-import argparse
 import json
 
 import numpy as np
 import pytest
 
-from hysteresis_control.bag.inspect import add_inspect_arguments, inspect_bag, run_inspect
+from hysteresis_control.bag.inspect import inspect_bag
 from hysteresis_control.bag.loop_metrics import dominant_period
 from hysteresis_control.bag.writer import write_trajectory
+from hysteresis_control.cli import main
 
 TS = 1e-3
 
 
-def parse(*argv):
-    parser = argparse.ArgumentParser()
-    add_inspect_arguments(parser)
-    return parser.parse_args([str(a) for a in argv])
+def inspect(*argv):
+    """Exit status of ``hysteresis-control inspect ARGV``."""
+    return main(["inspect", *(str(a) for a in argv)])
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +47,7 @@ def test_metrics_after_one_reference_period(sine_bag):
 
 def test_settle_option_and_json_output(sine_bag, capsys):
     bag, tr = sine_bag
-    assert run_inspect(parse(bag, "--json", "--settle", "1.5")) == 0
+    assert inspect(bag, "--json", "--settle", "1.5") == 0
     report = json.loads(capsys.readouterr().out)
     tail = (tr["y"] - tr["reference"])[1500:]
     assert report["metrics"]["tracking_error"]["samples"] == len(tail)
@@ -58,7 +57,7 @@ def test_settle_option_and_json_output(sine_bag, capsys):
 
 def test_plots_are_pngs_and_missing_weights_are_skipped(sine_bag, tmp_path, capsys):
     bag, _ = sine_bag
-    assert run_inspect(parse(bag, "--plot", tmp_path / "fig")) == 0
+    assert inspect(bag, "--plot", tmp_path / "fig") == 0
     out = capsys.readouterr().out
     for name in ("tracking", "hysteresis_loop", "compensated_loop"):
         assert (tmp_path / "fig" / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -97,6 +96,6 @@ def test_not_a_bag_exits_2_naming_the_file(tmp_path, capsys, content):
     path = tmp_path / "thing.mcap"
     if content is not None:
         path.write_bytes(content)
-    assert run_inspect(parse(path)) == 2
+    assert inspect(path) == 2
     err = capsys.readouterr().err
     assert "thing.mcap" in err and ("no such file" in err or "not an MCAP file" in err)
