@@ -24,6 +24,7 @@ subscribers, like ``/robot_description``.
 
 from __future__ import annotations
 
+import importlib
 import struct
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -33,13 +34,15 @@ if TYPE_CHECKING:
     from rosbags.interfaces import Qos
 
 __all__ = ["AFTER_THE_STEP", "APPLIED_TOPIC", "CDR_LE_HEADER", "CLOCK", "CLOCK_QOS",
-           "CLOCK_TOPIC", "FLOAT64", "LATCHED_QOS", "LOOP_QOS", "LOOP_STATS_TOPIC", "LOOP_TOPICS",
-           "RUN_INFO_TOPIC", "SAFE_STATE_TOPIC", "SATURATION_TOPIC", "STRING", "TopicQos", "decode",
-           "encode", "topic_type"]
+           "CLOCK_TOPIC", "DIAGNOSTICS", "DIAGNOSTICS_TOPIC", "FLOAT64", "LATCHED_QOS", "LOOP_QOS",
+           "LOOP_STATS_TOPIC", "LOOP_TOPICS", "RUN_INFO_TOPIC", "SAFE_STATE_TOPIC",
+           "SATURATION_TOPIC", "STRING", "TopicQos", "decode", "encode", "message_class", "qos_of",
+           "topic_type"]
 
 FLOAT64 = "std_msgs/msg/Float64"
 CLOCK = "rosgraph_msgs/msg/Clock"
 STRING = "std_msgs/msg/String"
+DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
 
 LOOP_TOPICS = (
     "reference",
@@ -73,6 +76,9 @@ limit (:attr:`~hysteresis_control.core.hysteresis.HystereticActuator.saturation`
 SAFE_STATE_TOPIC = "safe_state"
 """Float64 1.0 the controller publishes (latched) when the loop enters its safe state
 (:mod:`hysteresis_control.core.safety`); the compensator goes to pass-through on it."""
+DIAGNOSTICS_TOPIC = "/diagnostics"
+""":data:`DIAGNOSTICS` where every loop node reports its counters and state once a second
+(``nodes.health``), as ROS 2 tools expect it."""
 
 
 def topic_type(topic: str) -> str:
@@ -86,14 +92,24 @@ def topic_type(topic: str) -> str:
     Returns
     -------
     str
-        :data:`CLOCK` for ``/clock``, :data:`STRING` for ``/run_info`` and ``loop_stats``,
-        else :data:`FLOAT64` (every loop signal is a Float64).
+        :data:`CLOCK` for ``/clock``, :data:`DIAGNOSTICS` for ``/diagnostics``, :data:`STRING`
+        for ``/run_info`` and ``loop_stats``, else :data:`FLOAT64` (every loop signal is a
+        Float64).
     """
     if topic == CLOCK_TOPIC:
         return CLOCK
+    if topic == DIAGNOSTICS_TOPIC:
+        return DIAGNOSTICS
     if topic.rsplit("/", 1)[-1] in (RUN_INFO_TOPIC.lstrip("/"), LOOP_STATS_TOPIC):
         return STRING
     return FLOAT64
+
+
+def message_class(msgtype: str) -> type:
+    """Python class of a ROS message type name such as ``std_msgs/msg/Float64`` (imports its
+    package, which a ROS installation provides)."""
+    package, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 @dataclass(frozen=True)
@@ -147,6 +163,12 @@ CLOCK_QOS = LOOP_QOS
 """QoS of ``/clock`` in lock-step: one sample per step, as reliable as the loop edges."""
 LATCHED_QOS = TopicQos(depth=1, latched=True)
 """QoS of ``/run_info`` and ``loop_stats``."""
+
+
+def qos_of(msgtype: str) -> TopicQos:
+    """QoS under which the bag tools record and replay a topic of this type: :data:`LATCHED_QOS`
+    for the :data:`STRING` run descriptions and summaries, else :data:`LOOP_QOS`."""
+    return LATCHED_QOS if msgtype == STRING else LOOP_QOS
 
 CDR_LE_HEADER = b"\x00\x01\x00\x00"
 """Encapsulation header of a little-endian CDR message."""

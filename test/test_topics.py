@@ -34,4 +34,20 @@ def test_float64_wire_format_is_rclpys(x):
 def test_topic_types():
     assert topics.topic_type("/clock") == topics.CLOCK
     assert topics.topic_type("/ns/loop_stats") == topics.topic_type("/run_info") == topics.STRING
+    assert topics.topic_type("/diagnostics") == topics.DIAGNOSTICS
     assert {topics.topic_type(t) for t in topics.LOOP_TOPICS} == {topics.FLOAT64}
+
+
+def test_message_class_is_the_ros_package_class_of_each_topic_type():
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+
+    classes = {topics.FLOAT64: Float64, topics.CLOCK: Clock, topics.STRING: String,
+               topics.DIAGNOSTICS: DiagnosticArray}
+    assert {name: topics.message_class(name) for name in classes} == classes
+
+
+def test_run_descriptions_are_latched_and_everything_else_is_a_loop_topic():
+    assert topics.qos_of(topics.STRING) == topics.LATCHED_QOS
+    assert {topics.qos_of(t) for t in (topics.FLOAT64, topics.CLOCK)} == {topics.LOOP_QOS}

@@ -1,4 +1,6 @@
-"""Bulk CDR codec for the two fixed-size messages we record at 1 kHz.
+"""Bulk CDR codec for the two fixed-size messages we record at 1 kHz (one Float64 at a time:
+:func:`hysteresis_control.topics.encode` and :func:`~hysteresis_control.topics.decode`, whose
+encapsulation header :data:`~hysteresis_control.topics.CDR_LE_HEADER` this module shares).
 
 Measured (rclpy ``serialize_message`` and rosbags agree byte for byte): a Float64 is 12
 bytes, the 4-byte encapsulation header ``00 01 00 00`` (CDR, little endian) followed
@@ -21,6 +23,7 @@ FLOAT64_SIZE = HEADER_SIZE + 8
 CLOCK_SIZE = HEADER_SIZE + 8
 
 _HEADER_WORD = np.frombuffer(CDR_LE_HEADER, dtype="<u4")[0]
+_CLOCK_FIELDS = struct.Struct("<iI")   # builtin_interfaces/Time: sec, nanosec
 
 
 def encode_float64(values: np.ndarray) -> list[bytes]:
@@ -56,11 +59,7 @@ def encode_clock(stamp_ns: int) -> bytes:
     bytes
         12-byte CDR message.
     """
-    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-    return CDR_LE_HEADER + np.array([sec], "<i4").tobytes() + np.array([nanosec], "<u4").tobytes()
-
-
-_CLOCK_FIELDS = struct.Struct("<iI")
+    return CDR_LE_HEADER + _CLOCK_FIELDS.pack(*divmod(stamp_ns, 1_000_000_000))
 
 
 def clock_ns(data: bytes) -> int:

@@ -19,7 +19,8 @@ import json
 import os
 import sys
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -31,14 +32,13 @@ from rclpy.signals import SignalHandlerOptions
 from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.playback import PlaybackStats, build_plan, parse_remap, play
 from hysteresis_control.bag.reader import read_bag
-from hysteresis_control.nodes.bag_recorder import message_class
-from hysteresis_control.topics import LATCHED_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import declare_spec
-from hysteresis_control.nodes.executor import freeze_startup_heap, set_realtime_priority
 from hysteresis_control.nodes.dds_profiles import REPLAY_HEARTBEAT_MS, heartbeat_environment
+from hysteresis_control.nodes.executor import freeze_startup_heap, set_realtime_priority
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import ParameterSpec
+from hysteresis_control.topics import message_class, qos_of
 
 __all__ = ["BagPlayer", "PLAYER_PARAMETERS", "add_play_arguments", "main", "run_play"]
 
@@ -54,15 +54,17 @@ PLAYER_PARAMETERS = (
     ParameterSpec("remap", (), "from:=to rules applied to the recorded names", item=str),
     ParameterSpec("loop", False, "replay until interrupted"),
     ParameterSpec("start_offset", 0.0, "skip the first seconds of the bag", "s", 0.0, 1e9),
-    ParameterSpec("clock", True, "publish /clock with bag time unless the bag's own /clock is replayed"),
-    ParameterSpec("wait_for_subscribers", 0.0, "wait up to this long for every topic to have `subscribers` "
-                  "subscribers before starting (a volatile topic only delivers to subscribers already matched)",
-                  "s", 0.0, 3600.0),
-    ParameterSpec("subscribers", 1, "how many subscribers each topic waits for: 2 when a recorder records the "
-                  "commands a plant receives, or it misses what was sent before DDS matched it", "", 1, 1000),
-    ParameterSpec("realtime_priority", DEFAULT_PRIORITY, "SCHED_FIFO priority of the publishing thread while it "
-                  "paces a replay (needs root or CAP_SYS_NICE; refused: a warning, normal scheduling); 0: normal "
-                  "scheduling", "", 0, 99),
+    ParameterSpec("clock", True, "publish /clock with bag time unless the bag's own /clock is "
+                  "replayed"),
+    ParameterSpec("wait_for_subscribers", 0.0, "wait up to this long for every topic to have "
+                  "`subscribers` subscribers before starting (a volatile topic only delivers to "
+                  "subscribers already matched)", "s", 0.0, 3600.0),
+    ParameterSpec("subscribers", 1, "how many subscribers each topic waits for: 2 when a recorder "
+                  "records the commands a plant receives, or it misses what was sent before DDS "
+                  "matched it", "", 1, 1000),
+    ParameterSpec("realtime_priority", DEFAULT_PRIORITY, "SCHED_FIFO priority of the publishing "
+                  "thread while it paces a replay (needs root or CAP_SYS_NICE; refused: a warning, "
+                  "normal scheduling); 0: normal scheduling", "", 0, 99),
 )
 
 
@@ -88,18 +90,18 @@ class BagPlayer(Node):
         super().__init__(self.NAME, **kwargs)
         values = {spec.name: declare_spec(self, spec) for spec in PLAYER_PARAMETERS}
         path, self.rate, self.loop = values["bag"], values["rate"], values["loop"]
-        topics, remap, start_offset, clock = values["topics"], values["remap"], values["start_offset"], values["clock"]
+        topics, remap = values["topics"], parse_remap(values["remap"])
         self.wait_s, self.subscribers = values["wait_for_subscribers"], values["subscribers"]
         self.priority = values["realtime_priority"]
         if not path:
             raise ValueError("parameter 'bag' is required")
-        self.plan = build_plan(read_bag(path, keep_raw=True), topics, parse_remap(remap), start_offset, clock)
+        self.plan = build_plan(read_bag(path, keep_raw=True), topics, remap, values["start_offset"],
+                               values["clock"])
         # The recorded depth (10 000): a keep-last writer drops what a slow subscriber has not
         # acknowledged beyond it (at 100, a lock-step actuator_plant fed at ×5 lost 7 939 of the
         # 18 850 commands, and a recorder 4 % of a replay as fast as possible).
         self._publishers = [
-            self.create_publisher(message_class(msgtype), topic,
-                                  (LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS).to_rclpy())
+            self.create_publisher(message_class(msgtype), topic, qos_of(msgtype).to_rclpy())
             for topic, msgtype in zip(self.plan.topics, self.plan.msgtypes)
         ]
 
@@ -125,9 +127,8 @@ class BagPlayer(Node):
                 set_realtime_priority(self.priority, this_thread_only=True)
             except PermissionError as exc:
                 self.get_logger().warning(
-                    f"SCHED_FIFO {self.priority} not granted ({exc}): replaying at normal scheduling, "
-                    f"less punctually (lateness p99 0.3-0.4 ms instead of ~0.2 ms on a 2-core VM); "
-                    f"realtime_priority:=0 asks for normal scheduling")
+                    f"SCHED_FIFO {self.priority} not granted ({exc}): replaying at normal "
+                    f"scheduling, less punctually; realtime_priority:=0 asks for normal scheduling")
         publishers = [p.publish for p in self._publishers]
         stats = play(
             self.plan,
@@ -192,20 +193,24 @@ def add_play_arguments(parser: argparse.ArgumentParser) -> None:
         Parser to extend.
     """
     parser.add_argument("bag", help="bag directory or .mcap file")
-    parser.add_argument("--rate", type=float, default=1.0, help="speed factor; 0 = as fast as possible")
-    parser.add_argument("--topics", nargs="+", default=[], help="recorded topics to replay (default all)")
+    parser.add_argument("--rate", type=float, default=1.0,
+                        help="speed factor; 0 = as fast as possible")
+    parser.add_argument("--topics", nargs="+", default=[],
+                        help="recorded topics to replay (default all)")
     parser.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="rename topics")
     parser.add_argument("--loop", action="store_true", help="replay until Ctrl-C")
-    parser.add_argument("--start-offset", type=float, default=0.0, metavar="SECONDS", help="skip the bag's start")
+    parser.add_argument("--start-offset", type=float, default=0.0, metavar="SECONDS",
+                        help="skip the bag's start")
     parser.add_argument("--no-clock", action="store_true", help="do not publish /clock")
     parser.add_argument("--wait", type=float, default=2.0, metavar="SECONDS",
                         help="wait up to this long for subscribers before starting (default 2)")
     parser.add_argument("--subscribers", type=int, default=1, metavar="N",
-                        help="subscribers each topic waits for (default 1; e.g. 2 for a plant and a recorder)")
+                        help="subscribers each topic waits for (default 1; e.g. 2 for a plant and "
+                             "a recorder)")
     parser.add_argument("--rt-priority", type=int, default=DEFAULT_PRIORITY, metavar="P",
-                        help=f"SCHED_FIFO priority of the publishing thread while pacing (default "
-                             f"{DEFAULT_PRIORITY}; needs root or CAP_SYS_NICE, else a warning and normal "
-                             f"scheduling; 0: normal scheduling)")
+                        help=f"SCHED_FIFO priority of the publishing thread while pacing "
+                             f"(default {DEFAULT_PRIORITY}; needs root or CAP_SYS_NICE, else a "
+                             f"warning and normal scheduling; 0: normal scheduling)")
 
 
 def run_play(args: argparse.Namespace) -> int:

@@ -2,9 +2,10 @@
 
 Subscriptions are ``raw=True``: rclpy hands over the CDR bytes, which go to the bag
 unchanged (no deserialization). The recorder takes what arrived every
-:data:`POLL_PERIOD_S` in one batch instead of waking for each message, and stamps each
-message with the time DDS received it, so batching changes no stamp; the batch is
-written in order of receipt.
+:data:`~hysteresis_control.nodes.raw_intake.POLL_PERIOD_S` in one batch instead of waking
+for each message (:class:`~hysteresis_control.nodes.raw_intake.RawIntake`), and stamps each
+message with the time DDS received it, so batching changes no stamp; the batch is written in
+order of receipt.
 
 With ``use_sim_time:=true`` (a lock-step run) a message is stamped with the step it
 belongs to: the last ``/clock`` published before it, looked up by the message's own
@@ -22,128 +23,80 @@ Parameters: :data:`RECORDER_PARAMETERS` (``--help`` and the README print them). 
 ``batch_scheduling`` (the default) every thread, DDS's included, runs under SCHED_BATCH: a
 recorder thread woken by a message does not preempt the loop node running on that CPU,
 but waits until it blocks and then takes every message that arrived meanwhile, instead of
-a wake-up each. Beside the three-process real-time loop it cost 11.7–14.3 % of a core
-against 14.4–17.1 % at normal scheduling (5 runs each, interleaved; its receive thread
-woke 4 600–5 800 instead of 6 200 times a second), with the loop's stale ticks no worse.
-SCHED_BATCH keeps a normal share of a busy CPU, so the recorder is not starved. Only the
-``bag_recorder`` process is moved; a recorder created inside another process (tests,
-tools) is not.
-
-Measured in benchmarks/bench_bag.py at 9 topics × 1 kHz on the 2-core machine: taking in
-batches costs 7–12 % of a core (about half of it Fast DDS's receive thread, and 2.4 µs per
-message rclpy's take), a callback per message 17 % on rclpy's EventsExecutor (the recorder's
-executor before), and its SingleThreadedExecutor fell behind until keep-last queues
-overflowed. Beside the real loop it costs more: there each message arrives on its own, and
-Fast DDS's receive thread wakes for most of them (hence ``batch_scheduling``).
+a wake-up each. SCHED_BATCH keeps a normal share of a busy CPU, so the recorder is not
+starved. Only the ``bag_recorder`` process is moved; a recorder created inside another
+process (tests, tools) is not. What the recorder costs beside the loop, and how it was
+measured: docs/benchmarks.md (benchmarks/bench_bag.py).
 
 On SIGINT or SIGTERM the recorder stops, takes what is already queued in its
 subscriptions, then closes the bag (metadata.yaml + MCAP summary). QoS: reliable,
-volatile, keep-last 10 000 (see :data:`hysteresis_control.topics.LOOP_QOS`): 10 s of messages may
-wait between two batches.
+volatile, keep-last 10 000 (see :data:`hysteresis_control.topics.LOOP_QOS`): 10 s of
+messages may wait between two batches.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 import operator
 import os
-import sys
 import time
 from bisect import bisect_right
 from pathlib import Path
 from typing import Any
 
-import rclpy
-from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import ParameterException
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
-from rclpy.subscription import Subscription
 
 from hysteresis_control.bag.cdr import clock_ns
 from hysteresis_control.bag.errors import BagError
+from hysteresis_control.bag.writer import BagTopic, BagWriter, default_bag_path
+from hysteresis_control.nodes.base import declare_spec
+from hysteresis_control.nodes.dds_profiles import slow_acknack_environment
+from hysteresis_control.nodes.raw_intake import POLL_PERIOD_S, BatchedNode, run_batched
+from hysteresis_control.params import ParameterSpec
 from hysteresis_control.topics import (
     AFTER_THE_STEP,
     APPLIED_TOPIC,
+    CLOCK_QOS,
     CLOCK_TOPIC,
     LOOP_STATS_TOPIC,
-    LATCHED_QOS,
-    LOOP_QOS,
     LOOP_TOPICS,
-    TopicQos,
+    qos_of,
     topic_type,
 )
-from hysteresis_control.bag.writer import BagTopic, BagWriter, default_bag_path
-from hysteresis_control.nodes.base import declare_spec
-from hysteresis_control.nodes.executor import freeze_startup_heap, set_batch_scheduling
-from hysteresis_control.nodes.dds_profiles import slow_acknack_environment
-from hysteresis_control.nodes.shutdown import stop_on_signals
-from hysteresis_control.nodes.usage import help_requested, help_text
-from hysteresis_control.params import ParameterSpec
 
-__all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "RECORDER_PARAMETERS", "main", "message_class"]
+__all__ = ["BagRecorder", "ClockHistory", "DEFAULT_TOPICS", "RECORDER_PARAMETERS", "main"]
 
 DEFAULT_TOPICS = (*LOOP_TOPICS, APPLIED_TOPIC, LOOP_STATS_TOPIC, CLOCK_TOPIC)
 RECORDER_PARAMETERS = (
-    ParameterSpec("topics", DEFAULT_TOPICS, "topics to record (relative names resolve in the node's "
-                  "namespace): by default the loop topics, u_applied (real time), loop_stats and /clock "
-                  "(lock-step). Quote names on the command line (-p \"topics:=['y','u']\"): YAML reads a bare "
-                  "y as true", item=str),
+    ParameterSpec("topics", DEFAULT_TOPICS, "topics to record (relative names resolve in the "
+                  "node's namespace): by default the loop topics, u_applied (real time), "
+                  "loop_stats and /clock (lock-step). Quote names on the command line "
+                  "(-p \"topics:=['y','u']\"): YAML reads a bare y as true", item=str),
     ParameterSpec("output_dir", "bags", "parent folder of the bag"),
-    ParameterSpec("run_name", "", "bag folder name (empty: run_<date>_<time>); an existing bag is never "
-                  "overwritten"),
-    ParameterSpec("metadata_json", "{}", "JSON object describing the run (mode, config file, every node's "
-                  "parameters, …), stored in the bag's custom_data and /run_info"),
-    ParameterSpec("batch_scheduling", True, "run every thread under SCHED_BATCH: a message that arrives while "
-                  "a loop node runs waits for it to block and is taken with the others, instead of preempting "
-                  "it (beside the three-process loop 11.7-14.3 % of a core against 14.4-17.1 %); no privilege "
-                  "needed"),
+    ParameterSpec("run_name", "", "bag folder name (empty: run_<date>_<time>); an existing bag "
+                  "is never overwritten"),
+    ParameterSpec("metadata_json", "{}", "JSON object describing the run (mode, config file, "
+                  "every node's parameters, …), stored in the bag's custom_data and /run_info"),
+    ParameterSpec("batch_scheduling", True, "run every thread under SCHED_BATCH: a message that "
+                  "arrives while a loop node runs waits for it to block and is taken with the "
+                  "others, instead of preempting it; no privilege needed"),
     ParameterSpec("chunk_duration", 0.5, "a chunk of the bag is written to disk once its oldest "
                   "message is this old (or at 1 MiB), so a recorder killed with SIGKILL loses at "
                   "most this much of each topic; shorter chunks compress less", unit="s",
                   low=0.05, high=60.0),
 )
-POLL_PERIOD_S = 0.02
-"""The recorder takes its subscriptions' messages this often. Each poll costs a wake-up and a
-take on every subscription: at 5 ms the recorder cost 9.0–10.6 % of a core, at 20 ms
-7.5–10.3 % (interleaved pairs, benchmarks/bench_bag.py)."""
-SERVICE_PERIOD_S = 0.05
-"""…and serves its parameter services this often."""
 SETTLE_NS = 1_000_000
 """Messages younger than this wait for the next batch (see :meth:`BagRecorder.record`)."""
 DRAIN_IDLE_S = 0.05
 """After a stop signal, the bag closes once no message arrived for this long…"""
 DRAIN_LIMIT_S = 2.0
 """…or after this long, if publishers are still running."""
-_ORDER_STAMP = operator.itemgetter(0)   # of a batch's (stamp, connection, data)
+Record = tuple[int, BagTopic | None, bytes]
+"""A message taken: its order stamp (ns), its bag topic (None: not recorded), its CDR."""
+_ORDER_STAMP = operator.itemgetter(0)
 
 
-def message_class(msgtype: str) -> type:
-    """Python class of a ROS message type name such as ``std_msgs/msg/Float64``."""
-    package, kind, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
-
-
-class _TakenByRecorder(CallbackGroup):
-    """Keeps executors off the recorded subscriptions: :meth:`BagRecorder.record` takes them."""
-
-    def can_execute(self, entity: Any) -> bool:
-        return False
-
-    def beginning_execution(self, entity: Any) -> bool:
-        return False
-
-    def ending_execution(self, entity: Any) -> None:
-        pass
-
-
-def _not_called(message: Any) -> None:  # pragma: no cover - the executor never runs the group
-    raise AssertionError("recorded subscriptions are taken by BagRecorder.record")
-
-
-class BagRecorder(Node):
+class BagRecorder(BatchedNode):
     """Node writing every message of its topics to one bag.
 
     Parameters
@@ -159,7 +112,7 @@ class BagRecorder(Node):
         values = {spec.name: declare_spec(self, spec) for spec in RECORDER_PARAMETERS}
         topics, output_dir, run_name = values["topics"], values["output_dir"], values["run_name"]
         metadata = json.loads(values["metadata_json"])
-        self.batch_scheduling = values["batch_scheduling"]
+        self.scheduling = "batch" if values["batch_scheduling"] else "normal"
         resolved = [self.resolve_topic_name(topic) for topic in topics]
         metadata.setdefault("recorder", {"topics": resolved, "namespace": self.get_namespace()})
         self.path = default_bag_path(run_name or None, Path(output_dir))
@@ -168,7 +121,7 @@ class BagRecorder(Node):
         self._sim_time = self.get_parameter("use_sim_time").value
         self._clocks = ClockHistory()
         self._order = "source_timestamp" if self._sim_time else "received_timestamp"
-        self._held: list[tuple[int, BagTopic | None, bytes]] = []
+        self._held: list[Record] = []
         # Checked once a poll: flushing a poll early keeps every message within the bound.
         self._chunk_ns = round((values["chunk_duration"] - 2 * POLL_PERIOD_S) * 1e9)
         self._unflushed_since: int | None = None   # order stamp of the oldest unflushed message
@@ -178,22 +131,19 @@ class BagRecorder(Node):
         # /run_info is stamped with the start of the recording, so the bag's time span is the run's.
         self._bag = BagWriter(self.path, metadata, metadata.get("ts"),
                               start_ns=self.get_clock().now().nanoseconds).__enter__()
-        group = _TakenByRecorder()
-        self._readers: list[tuple[Subscription, BagTopic | None, bool]] = []
+        # Per subscription, in the intake's order: its bag topic (None: /clock for time only)
+        # and whether its samples go into the clock history (lock-step /clock).
+        self._readers: list[tuple[BagTopic | None, bool]] = []
         for topic in resolved:
             msgtype = topic_type(topic)
-            qos = LATCHED_QOS if msgtype.endswith("/String") else LOOP_QOS
-            self._subscribe(topic, msgtype, self._bag.add_topic(topic, msgtype, qos), qos, group)
+            qos = qos_of(msgtype)
+            self.intake.subscribe(topic, msgtype, qos.to_rclpy())
+            clock = self._sim_time and topic == CLOCK_TOPIC
+            self._readers.append((self._bag.add_topic(topic, msgtype, qos), clock))
         if self._sim_time and CLOCK_TOPIC not in resolved:
-            self._subscribe(CLOCK_TOPIC, topic_type(CLOCK_TOPIC), None, LOOP_QOS, group)  # time, not recorded
+            self.intake.subscribe(CLOCK_TOPIC, topic_type(CLOCK_TOPIC), CLOCK_QOS.to_rclpy())
+            self._readers.append((None, True))
         self.get_logger().info(f"recording {len(resolved)} topics to {self.path}")
-
-    def _subscribe(self, topic: str, msgtype: str, connection: BagTopic | None, qos: TopicQos,
-                   group: CallbackGroup) -> None:
-        subscription = self.create_subscription(message_class(msgtype), topic, _not_called, qos.to_rclpy(),
-                                                callback_group=group, raw=True)
-        # In lock-step every /clock sample goes into the history that stamps the others.
-        self._readers.append((subscription, connection, self._sim_time and topic == CLOCK_TOPIC))
 
     def record(self, final: bool = False) -> int:
         """Take every message that has arrived and write it, in order.
@@ -219,13 +169,11 @@ class BagRecorder(Node):
         cutoff = time.time_ns() - SETTLE_NS
         batch, order = self._held, self._order
         taken = -len(batch)
-        for subscription, connection, clock in self._readers:
-            with subscription.handle:
-                take, msgtype = subscription.handle.take_message, subscription.msg_type
-                while (message := take(msgtype, True)) is not None:
-                    batch.append((message[1][order], connection, message[0]))
-                    if clock:
-                        self._clocks.add(message[1][order], clock_ns(message[0]))
+        for (connection, clock), samples in zip(self._readers, self.intake.take()):
+            batch += [(info[order], connection, data) for data, info in samples]
+            if clock:
+                for data, info in samples:
+                    self._clocks.add(info[order], clock_ns(data))
         taken += len(batch)
         batch.sort(key=_ORDER_STAMP)
         if self._sim_time and not final:
@@ -237,12 +185,13 @@ class BagRecorder(Node):
         self._held = batch[ready:]
         if records and self._unflushed_since is None:
             self._unflushed_since = batch[0][0]
-        if self._unflushed_since is not None and time.time_ns() - self._unflushed_since >= self._chunk_ns:
+        since = self._unflushed_since
+        if since is not None and time.time_ns() - since >= self._chunk_ns:
             self._bag.flush()
             self._unflushed_since = None
         return taken
 
-    def _sim_stamped(self, batch: list[tuple[int, BagTopic | None, bytes]]) -> list[tuple[int, BagTopic, bytes]]:
+    def _sim_stamped(self, batch: list[Record]) -> list[tuple[int, BagTopic, bytes]]:
         """The batch's recorded messages, each stamped with its step (see the module docstring)."""
         clocks, last, step, records = self._clocks, self._last_stamp, self._step_ns, []
         for published, topic, data in batch:
@@ -258,7 +207,9 @@ class BagRecorder(Node):
             records.append((stamp, topic, data))
         return records
 
-    def drain(self) -> None:
+    poll = record
+
+    def finish(self) -> None:
         """Write what is still queued: take until the topics fall quiet (bounded)."""
         deadline = time.monotonic() + DRAIN_LIMIT_S
         while self.record() and time.monotonic() < deadline:
@@ -267,11 +218,13 @@ class BagRecorder(Node):
 
     def close(self) -> None:
         """Close the bag (idempotent)."""
+        super().close()
         self._bag.close()
         self.get_logger().info(f"closed {self.path} after {self.received} messages")
         if self.unknown_step:
             self.get_logger().warning(f"{self.unknown_step} messages published before the first "
-                                      "/clock this recorder received were left out: their step is unknown")
+                                      "/clock this recorder received were left out: their step "
+                                      "is unknown")
 
 
 class ClockHistory:
@@ -323,54 +276,11 @@ class ClockHistory:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console entry point: record until SIGINT/SIGTERM, then close the bag.
-
-    Parameters
-    ----------
-    args : list of str, optional
-        Command line (``--ros-args …``); default ``sys.argv``.
-
-    Returns
-    -------
-    int
-        0 on a clean stop, 2 when the bag cannot be created or a parameter is invalid.
-    """
-    if help_requested(args):
-        print(help_text(__doc__, [BagRecorder.NAME]))
-        return 0
-    # Not rclpy's handlers: they would shut the context down at once, and messages already
-    # queued in the subscriptions could no longer be taken.
+    """Console entry point: record until SIGINT/SIGTERM, then close the bag; exit status 2
+    when the bag cannot be created or a parameter is invalid (:func:`run_batched`)."""
+    # Its readers answer the writers' heartbeats after 50 ms, not at once: fewer wake-ups.
     os.environ.update(slow_acknack_environment())
-    with stop_on_signals() as stop:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        node = None
-        try:
-            node = BagRecorder()
-            if node.batch_scheduling:
-                set_batch_scheduling()
-            executor = SingleThreadedExecutor()   # parameter services only
-            executor.add_node(node)
-            freeze_startup_heap()
-            serve_every = round(SERVICE_PERIOD_S / POLL_PERIOD_S)
-            polls = 0
-            while not stop.is_set():
-                time.sleep(POLL_PERIOD_S)
-                node.record()
-                polls += 1
-                if polls % serve_every == 0:
-                    executor.spin_once(timeout_sec=0)
-            node.drain()
-            return 0
-        except (BagError, ValueError, ParameterException) as exc:
-            print(f"bag_recorder: error: {exc}", file=sys.stderr)
-            return 2
-        except KeyboardInterrupt:   # a second signal: close what is written
-            return 0
-        finally:
-            if node is not None:
-                node.close()
-                node.destroy_node()
-            rclpy.try_shutdown()
+    return run_batched(BagRecorder, args, (BagError, ValueError, ParameterException), __doc__)
 
 
 if __name__ == "__main__":

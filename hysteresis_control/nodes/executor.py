@@ -44,7 +44,7 @@ from rclpy.service import Service
 from rclpy.timer import Timer
 
 __all__ = ["EXECUTOR_KINDS", "ExecutorKind", "LeanExecutor", "freeze_startup_heap", "make_executor",
-           "set_batch_scheduling", "set_realtime_priority", "spin_node"]
+           "set_batch_scheduling", "set_idle_scheduling", "set_realtime_priority", "spin_node"]
 
 ExecutorKind = Literal["events", "lean", "default"]
 EXECUTOR_KINDS: tuple[ExecutorKind, ...] = ("events", "lean", "default")
@@ -179,6 +179,17 @@ def set_batch_scheduling() -> None:
     inherit the policy from their creator.
     """
     _set_scheduler(os.SCHED_BATCH, 0, this_thread_only=False)
+
+
+def set_idle_scheduling() -> None:
+    """Move every thread of this process (DDS threads included) to SCHED_IDLE.
+
+    For a process that may lose samples but must never take CPU time from the loop (the
+    live view): its threads run only when a CPU has nothing else to run. Unlike SCHED_BATCH,
+    a busy machine can starve it. No privilege is needed; call it as
+    :func:`set_batch_scheduling`.
+    """
+    _set_scheduler(os.SCHED_IDLE, 0, this_thread_only=False)
 
 
 def _set_scheduler(policy: int, priority: int, this_thread_only: bool) -> None:

@@ -1,7 +1,8 @@
-"""What a Foxglove channel of a loop topic carries: the topic's ROS 2 type and its schema.
+"""What a Foxglove channel of one of our topics announces: its ROS 2 schema.
 
 The loop's samples are forwarded as the CDR bytes DDS delivered, so a channel announces
-the ``ros2msg`` definition of the ROS type (the one our bags store, from
+the ``ros2msg`` definition of the topic's ROS type (type names:
+:func:`hysteresis_control.topics.topic_type`; definitions: the ones our bags store, from
 :mod:`hysteresis_control.bag.msgtypes`) and Foxglove decodes them as it decodes a bag.
 """
 
@@ -10,31 +11,11 @@ from __future__ import annotations
 import foxglove
 
 from hysteresis_control.bag.msgtypes import message_type
-from hysteresis_control.topics import topic_type
 
-__all__ = ["DIAGNOSTICS_TOPIC", "DIAGNOSTICS", "MESSAGE_ENCODING", "channel_schema", "viewer_type"]
+__all__ = ["MESSAGE_ENCODING", "channel_schema"]
 
-DIAGNOSTICS_TOPIC = "/diagnostics"
-"""Where every loop node reports its counters and state once a second (``nodes.health``)."""
-DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
 MESSAGE_ENCODING = "cdr"
-
-
-def viewer_type(topic: str) -> str:
-    """ROS type name of a topic the viewer serves.
-
-    Parameters
-    ----------
-    topic : str
-        Topic name, relative or absolute.
-
-    Returns
-    -------
-    str
-        ``diagnostic_msgs/msg/DiagnosticArray`` for ``/diagnostics``, else the type our
-        bags give the topic (:func:`~hysteresis_control.topics.topic_type`).
-    """
-    return DIAGNOSTICS if topic == DIAGNOSTICS_TOPIC else topic_type(topic)
+"""Encoding of a channel's messages: serialized ROS 2 messages, as DDS carries them."""
 
 
 def channel_schema(msgtype: str) -> foxglove.Schema:

@@ -16,9 +16,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from hysteresis_control.bag.writer import write_trajectory
-
 from bag_ros_helpers import ros_env, start_context
+from hysteresis_control.bag.writer import write_trajectory
 
 STEPS = 300
 
@@ -27,7 +26,8 @@ STEPS = 300
 def bag(tmp_path_factory):
     rng = np.random.default_rng(3)
     trajectory = {"y": rng.normal(size=STEPS), "u": rng.normal(size=STEPS)}
-    return write_trajectory(tmp_path_factory.mktemp("play") / "run", trajectory, 1e-3, {}), trajectory
+    path = write_trajectory(tmp_path_factory.mktemp("play") / "run", trajectory, 1e-3, {})
+    return path, trajectory
 
 
 class Listener:
@@ -54,13 +54,15 @@ class Listener:
 
 def replay(bag_path, *params):
     command = [sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
-               "-p", f"bag:={bag_path}", "-p", "wait_for_subscribers:=20.0", *sum((["-p", p] for p in params), [])]
+               "-p", f"bag:={bag_path}", "-p", "wait_for_subscribers:=20.0",
+               *sum((["-p", p] for p in params), [])]
     done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("rate, priority", [("0.0", 0), ("1.0", 0), ("1.0", 10)], ids=["fast", "x1", "x1-fifo"])
+@pytest.mark.parametrize("rate, priority", [("0.0", 0), ("1.0", 0), ("1.0", 10)],
+                         ids=["fast", "x1", "x1-fifo"])
 def test_replay_reproduces_the_recorded_sequence(bag, rate, priority):
     path, trajectory = bag
     listener = Listener({"/y": Float64, "/renamed_u": Float64, "/clock": Clock})
@@ -87,12 +89,14 @@ def test_replay_reproduces_the_recorded_sequence(bag, rate, priority):
                     reason="needs root and setpriv to take CAP_SYS_NICE away")
 def test_default_priority_refused_warns_and_replays_at_normal_scheduling(bag):
     # SCHED_FIFO 10 is the default; without CAP_SYS_NICE (and RLIMIT_RTPRIO 0) it is refused.
-    command = ["setpriv", "--bounding-set=-sys_nice", "--inh-caps=-sys_nice", "--", sys.executable, "-m",
-               "hysteresis_control.nodes.bag_player", "--ros-args", "-p", f"bag:={bag[0]}", "-p", "rate:=1.0"]
+    command = ["setpriv", "--bounding-set=-sys_nice", "--inh-caps=-sys_nice", "--",
+               sys.executable, "-m", "hysteresis_control.nodes.bag_player", "--ros-args",
+               "-p", f"bag:={bag[0]}", "-p", "rate:=1.0"]
     done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert "SCHED_FIFO 10 not granted" in done.stderr
-    assert json.loads(done.stdout.strip().splitlines()[-1])["messages"] == 3 * STEPS + 1  # + /run_info
+    replayed = json.loads(done.stdout.strip().splitlines()[-1])["messages"]
+    assert replayed == 3 * STEPS + 1  # + /run_info
 
 
 @pytest.mark.parametrize("setting, reason", [
@@ -104,7 +108,8 @@ def test_bad_parameter_exits_2_naming_it(bag, setting, reason):
                "-p", f"bag:={bag[0]}", "-p", setting]
     done = subprocess.run(command, env=ros_env(), capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
-    assert all(text in done.stderr for text in reason) and "Traceback" not in done.stderr, done.stderr
+    assert all(text in done.stderr for text in reason), done.stderr
+    assert "Traceback" not in done.stderr, done.stderr
 
 
 def test_unusable_bag_exits_2_with_the_reason(tmp_path):

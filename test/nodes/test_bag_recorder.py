@@ -41,11 +41,13 @@ def start_recorder(tmp_path, run_name, env, *ros_args):
     command = [
         sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args",
         "-p", f"output_dir:={tmp_path}", "-p", f"run_name:={run_name}",
-        "-p", f"topics:=[{','.join(repr(t) for t in TOPICS)}]",  # quoted: YAML reads a bare y as true
+        # quoted: YAML reads a bare y as true
+        "-p", f"topics:=[{','.join(repr(t) for t in TOPICS)}]",
         "-p", "metadata_json:='{\"mode\": \"real-time\"}'",  # quoted: a JSON object is YAML too
         *ros_args,
     ]
-    return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
 
 
 def stop(process, signum, timeout=20.0):
@@ -99,7 +101,8 @@ def test_clean_stop_keeps_every_message(tmp_path, ros_context, signum):
 
 @pytest.mark.parametrize("batch", [True, False], ids=["default", "batch_scheduling:=false"])
 def test_every_recorder_thread_is_batch_scheduled_unless_told_not_to(tmp_path, batch):
-    process = start_recorder(tmp_path, "sched", ros_env(), *([] if batch else ["-p", "batch_scheduling:=false"]))
+    process = start_recorder(tmp_path, "sched", ros_env(),
+                             *([] if batch else ["-p", "batch_scheduling:=false"]))
     for line in process.stdout:   # logged once the node, and so every DDS thread, exists
         if "recording 3 topics" in line:
             break
@@ -107,8 +110,9 @@ def test_every_recorder_thread_is_batch_scheduled_unless_told_not_to(tmp_path, b
     policies = thread_policies(process.pid)
     rc, output = stop(process, signal.SIGINT)
     assert rc == 0, output
-    assert any(name.startswith("dds.shm") for name in policies), policies   # Fast DDS's receive thread
-    assert set(policies.values()) == ({3} if batch else {0}), policies      # SCHED_BATCH / SCHED_OTHER
+    # Fast DDS's receive thread among them, every one SCHED_BATCH (3) or SCHED_OTHER (0)
+    assert any(name.startswith("dds.shm") for name in policies), policies
+    assert set(policies.values()) == ({3} if batch else {0}), policies
 
 
 def test_parameters_describe_themselves_as_ros2_param_describe_shows_them(tmp_path, ros_context):
@@ -127,27 +131,33 @@ def test_parameters_describe_themselves_as_ros2_param_describe_shows_them(tmp_pa
         node.destroy_node()
         rc, output = stop(process, signal.SIGINT)
     assert rc == 0, output
-    assert "SCHED_BATCH" in batch.description and batch.read_only and batch.type == ParameterType.PARAMETER_BOOL
-    assert "any list of strings" in topics.description and topics.type == ParameterType.PARAMETER_STRING_ARRAY
+    assert "SCHED_BATCH" in batch.description and batch.read_only
+    assert batch.type == ParameterType.PARAMETER_BOOL
+    assert "any list of strings" in topics.description
+    assert topics.type == ParameterType.PARAMETER_STRING_ARRAY
 
 
 def test_wrongly_typed_parameter_exits_2_naming_it(tmp_path):
     process = start_recorder(tmp_path, "typed", ros_env(), "-p", "batch_scheduling:=3")
     output, _ = process.communicate(timeout=60)
     assert process.returncode == 2, output
-    assert "bag_recorder: error:" in output and "'batch_scheduling'" in output and "Traceback" not in output
+    assert "bag_recorder: error:" in output and "'batch_scheduling'" in output
+    assert "Traceback" not in output
 
 
 def test_sim_time_stamps_each_message_with_the_last_clock_before_it(tmp_path, ros_context):
     process = subprocess.Popen([
         sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args",
         "-p", f"output_dir:={tmp_path}", "-p", "run_name:=sim", "-p", "use_sim_time:=true",
-        "-p", "topics:=['/clock','y']"], env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        "-p", "topics:=['/clock','y']"], env=ros_env(), stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True)
     node = rclpy.create_node("sim_publisher", context=ros_context)
-    clock, y = node.create_publisher(Clock, "/clock", LOOP_QOS.to_rclpy()), node.create_publisher(Float64, "y", LOOP_QOS.to_rclpy())
+    clock = node.create_publisher(Clock, "/clock", LOOP_QOS.to_rclpy())
+    y = node.create_publisher(Float64, "y", LOOP_QOS.to_rclpy())
     try:
         deadline = time.monotonic() + 30
-        while min(clock.get_subscription_count(), y.get_subscription_count()) < 1 and time.monotonic() < deadline:
+        while (min(clock.get_subscription_count(), y.get_subscription_count()) < 1
+               and time.monotonic() < deadline):
             time.sleep(0.05)
         time.sleep(0.5)   # as CountingPublisher.wait_for_subscribers
         for k in range(1, 301):
@@ -176,7 +186,7 @@ def test_clock_history_stamps_by_publication_time_whatever_the_arrival_order():
         clocks.add(published, sim)
     # A message published at 15 and delivered after the clock of 30 still belongs to 1000.
     assert [clocks.at(t) for t in (9, 10, 15, 20, 29, 31)] == [0, 1000, 1000, 2000, 2000, 3000]
-    clocks.add(25, 2500)                          # a clock delivered late goes where it was published
+    clocks.add(25, 2500)   # a clock delivered late goes where it was published
     assert [clocks.at(24), clocks.at(26), clocks.at(30)] == [2000, 2500, 3000]
     for published in range(40, 80, 10):           # past 2 * keep samples the oldest are dropped
         clocks.add(published, published * 100)
@@ -190,7 +200,8 @@ def test_sigkill_loses_at_most_half_a_second_and_repair_makes_the_bag_whole(tmp_
     publisher = CountingPublisher(ros_context, TOPICS)
     listener = rclpy.create_node("second_subscriber", context=ros_context)
     heard: list[tuple[float, int]] = []
-    listener.create_subscription(Float64, "y", lambda m: heard.append((m.data, time.time_ns())), LOOP_QOS.to_rclpy())
+    listener.create_subscription(Float64, "y", lambda m: heard.append((m.data, time.time_ns())),
+                                 LOOP_QOS.to_rclpy())
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(listener)
     sender = threading.Thread(target=publisher.publish, args=(4000,), kwargs={"period": 0.001})
@@ -220,7 +231,8 @@ def test_sigkill_loses_at_most_half_a_second_and_repair_makes_the_bag_whole(tmp_
     assert recovered == publisher.sent["y"][: len(recovered)]
     lost = [at for value, at in heard if at <= killed_at and value not in set(recovered)]
     assert lost, "the kill came after every message was on disk: nothing measured"
-    assert (killed_at - min(lost)) * 1e-9 <= 0.5, f"lost the last {(killed_at - min(lost)) * 1e-9:.3f} s"
+    lost_s = (killed_at - min(lost)) * 1e-9
+    assert lost_s <= 0.5, f"lost the last {lost_s:.3f} s"
     repaired = repair_bag(bag_dir).output
     counts = {name: topic["count"] for name, topic in report["summary"]["topics"].items()}
     assert anyreader_counts(repaired) == indexed_mcap_counts(repaired) == counts

@@ -17,13 +17,19 @@ from pathlib import Path
 import pytest
 import rclpy
 from rclpy.node import Node
-from std_msgs.msg import Float64
 
+from hysteresis_control.nodes.raw_intake import RawIntake
 from hysteresis_control.params import LIVE_VIEW_PARAMETERS
-from hysteresis_control.topics import LOOP_QOS, LOOP_TOPICS, decode
+from hysteresis_control.topics import (
+    DIAGNOSTICS_TOPIC,
+    FLOAT64,
+    LOOP_QOS,
+    LOOP_TOPICS,
+    decode,
+    topic_type,
+)
 from hysteresis_control.view.client import FoxgloveClient, MessageData
 from hysteresis_control.view.decimation import Decimator
-from hysteresis_control.view.schemas import DIAGNOSTICS_TOPIC, viewer_type
 from loop_harness import CONFIG, start, stop
 
 RATE_HZ = 100.0
@@ -61,24 +67,22 @@ class DirectListener:
         rclpy.init(context=self.context)
         self.node = Node("test_direct_listener", context=self.context)
         self.samples: dict[str, list[float]] = {topic: [] for topic in LOOP_TOPICS}
-        subscribe = self.node.create_subscription
-        qos = LOOP_QOS.to_rclpy()
-        self._handles = {topic: subscribe(Float64, topic, print, qos, raw=True).handle
-                         for topic in LOOP_TOPICS}
+        self._intake = RawIntake(self.node)
+        for topic in LOOP_TOPICS:
+            self._intake.subscribe(topic, FLOAT64, LOOP_QOS.to_rclpy())
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._take)
         self._thread.start()
 
     def _take(self) -> None:
         while not self._stop.wait(0.02):
-            for topic, handle in self._handles.items():
-                with handle:
-                    while (message := handle.take_message(Float64, True)) is not None:
-                        self.samples[topic].append(decode(message[0]))
+            for topic, samples in zip(LOOP_TOPICS, self._intake.take()):
+                self.samples[topic] += [decode(data) for data, _ in samples]
 
     def close(self) -> None:
         self._stop.set()
         self._thread.join()
+        self._intake.close()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)
 
@@ -152,7 +156,7 @@ def test_a_channel_with_the_ros_schema_for_every_topic(live_run):
     assert set(watcher.topics) == expected
     for channel in watcher.client.channels.values():
         assert channel["encoding"] == "cdr" and channel["schemaEncoding"] == "ros2msg"
-        assert channel["schemaName"] == viewer_type(channel["topic"])
+        assert channel["schemaName"] == topic_type(channel["topic"])
     y = next(c for c in watcher.client.channels.values() if c["topic"] == "/y")
     assert y["schema"] == "float64 data\n"
 

@@ -8,8 +8,8 @@ from hysteresis_control.bag.msgtypes import message_type
 from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.cli import main
 from hysteresis_control.params import LIVE_VIEW_PARAMETERS
+from hysteresis_control.topics import DIAGNOSTICS_TOPIC, topic_type
 from hysteresis_control.view.layout import layout_path, load_layout, panel_ids, topic_references
-from hysteresis_control.view.schemas import DIAGNOSTICS_TOPIC, viewer_type
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "example_7_1.yaml"
 LIVE_ONLY = {DIAGNOSTICS_TOPIC}
@@ -51,7 +51,7 @@ def test_layout_reads_topics_and_fields_a_recorded_bag_has(bag):
             continue
         assert topic in bag.topics, f"{topic} is not in a recorded bag"
         msgtype = bag.topics[topic].msgtype
-        assert msgtype == viewer_type(topic), "the bag and the live view give it one type"
+        assert msgtype == topic_type(topic), "the bag and the live view give it one type"
         assert read <= fields(msgtype), (topic, read)
 
 
