@@ -169,7 +169,7 @@ def build_drnn(p: Mapping[str, Any]):
             n_hidden=p["drnn.n_hidden"], identifier_hidden=p["drnn.identifier_hidden"],
             theta=p["drnn.input_scale"], mu=min(p["drnn.mu"], 1.0), init_weight=p["drnn.init_weight"],
             weight_limit=p["drnn.weight_limit"], du_max=p["drnn.du_max"], **monitor)
-    from hysteresis_control.core.compensator import DRNNCompensator
+    from hysteresis_control.core.drnn_compensator import DRNNCompensator
     kw = {k: v for k, v in _section(p, "drnn").items()
           if k not in ("learning_rule", "identifier_hidden", "trust", "s_min", "input_scale",
                        "forgetting")}

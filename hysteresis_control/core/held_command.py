@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import abc
 import math
-from typing import Iterable, Mapping
+from collections.abc import Iterable, Mapping
 
 from .compensator import Compensator
 

@@ -8,12 +8,14 @@ whatever its caller sends) and optional output limits clamp v (a saturating stag
 
 from __future__ import annotations
 
-import math
 import enum
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+
+from .duhem import duhem_output, one_sided_slope
 
 __all__ = [
     "Limits",
@@ -96,7 +98,8 @@ def _slot(index: int, doc: str) -> property:
 
 
 def _limits_slots(low: int, attr: str, doc: str) -> property:
-    """A :class:`Limits` kept in ``attr`` and, for the kernels, as the slots ``low``, ``low + 1``."""
+    """A :class:`Limits` kept in ``attr`` and, for the kernels, as the slots ``low``,
+    ``low + 1``."""
     def get(self) -> Limits:
         return getattr(self, attr)
 
@@ -137,13 +140,14 @@ class HystereticActuator:
     slew_limit = _slot(_SLEW, "largest |u(k) − u(k−1)| (may be changed while running)")
     u_applied = _slot(_U_APPLIED, "the last command the model saw, after the limits")
 
-    command_limits = _limits_slots(_U_LOW, "_command_limits", "limits on u, applied before the model "
-                                   "sees it (may be replaced while running)")
+    command_limits = _limits_slots(_U_LOW, "_command_limits", "limits on u, applied before the "
+                                   "model sees it (may be replaced while running)")
     output_limits = _limits_slots(_V_LOW, "_output_limits", "limits on v (a saturating stage)")
 
     saturation = _slot(_SATURATION, "the limits active at the last step as one number: 0 none "
-                       "(and after reset()), else ± the sum of the :class:`Saturation` flags, + when "
-                       "the upper limit (or the rising side of the slew limit) acted, − the lower one")
+                       "(and after reset()), else ± the sum of the :class:`Saturation` flags, "
+                       "+ when the upper limit (or the rising side of the slew limit) acted, "
+                       "− the lower one")
 
     @property
     def saturated(self) -> Saturation:
@@ -172,9 +176,7 @@ _ALPHA, _C, _B1, _U_PREV, _V_PREV = range(_SHELL, _SHELL + 5)
 def _duhem_step(x, u):
     """(4.2) on the guarded command; v(k) clamped to the output limits."""
     u = _guard(x, u)
-    u_prev, v_prev = x[_U_PREV], x[_V_PREV]
-    du = u - u_prev
-    v = v_prev + x[_ALPHA] * abs(du) * (x[_C] * u_prev - v_prev) + x[_B1] * du
+    v = duhem_output(u, x[_U_PREV], x[_V_PREV], x[_ALPHA], x[_C], x[_B1])
     v = _note_output(x, min(x[_V_HIGH], max(x[_V_LOW], v)))
     x[_U_PREV], x[_V_PREV] = u, v
     return v
@@ -232,12 +234,14 @@ class DuhemHysteresis(HystereticActuator):
         return _duhem_step(self._x, float(u))
 
     def sensitivity(self, du_sign: float) -> float:
-        r"""One-sided slope :math:`\partial v(k)/\partial u(k)` of (4.2) for a move of sign ``du_sign``.
+        r"""One-sided slope :math:`\partial v(k)/\partial u(k)` of (4.2) for a move of sign
+        ``du_sign``.
 
         :math:`\alpha\,\mathrm{sgn}(\Delta u)(c\,u(k-1)-v(k-1)) + B_1`; the two sides differ,
         and right after a reversal the slope of the new direction can be negative.
         """
-        return self.alpha * math.copysign(1.0, du_sign) * (self.c * self.u_prev - self.v_prev) + self.b1
+        return one_sided_slope(self.c * self.u_prev - self.v_prev, math.copysign(1.0, du_sign),
+                               self.alpha, self.b1)
 
 
 class Backlash(HystereticActuator):
@@ -284,7 +288,8 @@ class Backlash(HystereticActuator):
 
     def _advance(self, u: float) -> float:
         half = 0.5 * self.width
-        v = self.output_limits.clamp(max(self.slope * (u - half), min(self.slope * (u + half), self.v_prev)))
+        v = self.output_limits.clamp(max(self.slope * (u - half),
+                                         min(self.slope * (u + half), self.v_prev)))
         self.v_prev = v
         return v
 

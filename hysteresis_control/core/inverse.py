@@ -8,42 +8,19 @@ The other baselines have modules of their own: the exact inverses of Prandtl–I
 ``DuhemInverse`` knows α, c, B1 of :class:`~hysteresis_control.core.hysteresis.DuhemHysteresis`
 and tracks the model state from the measured v. It is the upper bound for any learned inverse.
 
-Solving (4.2) for u(k)
-----------------------
-With z = c u(k−1) − v(k−1) and d = w(k) − v(k−1), a move of sign s gives
-Δv = (α s z + B1) Δu, so each direction has one candidate Δu_s = d / (α s z + B1), valid when
-sgn(Δu_s) = s. Hence 0, 1 or 2 solutions:
-
-* |α z| < B1: exactly one (the "natural" direction s = sgn d);
-* α z sgn(d) > B1: two — the natural one and a *reversal* one (u moves against d while v still
-  moves with it, and |z| shrinks);
-* α z sgn(d) < −B1: none — v cannot move towards w this step.
-
-Branch choice (turning points). After a long up-branch, z ≫ B1/α and v cannot fall until z has
-been brought down to B1/α; doing so on the reversal branch raises v by
-
-    R(ζ) = (ζ − B1/α) − (c/α) ln((α ζ + c − B1)/c),   ζ = z sgn(d) >= B1/α,
-
-(the integral of dv/dz along that branch). So the inverse takes the reversal branch — reverses u
-early while w still rises — as soon as the predicted remaining travel of w before its turning
-point, ẇ²/(2|ẅ|) from the last three samples, is <= R(ζ) + margin; z then reaches B1/α when w
-peaks and v follows w over the top without overshoot. Once on the reversal branch the choice is
-latched until that branch is no longer available or d changes sign (no chattering). Reversing too
-early costs nothing (v still equals w; z merely reaches B1/α early and the natural branch resumes).
-
-No solution: move u towards w (sign of d) by the step that brings |z| back to the feasible
-boundary (B1 − 2 slope_min)/α, in steps of at most ``du_recover`` — the only way to regain control — clamped to ``du_max``.
+It solves (4.2) for u(k) each step, taking the branch that anticipates the turning points
+of w (the case analysis is in :mod:`~hysteresis_control.core.duhem`), and predicts
+v(k) from the model until the measurement replaces it.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
+from .compensator import Compensator, predicted_travel
+from .duhem import duhem_branch_step, duhem_output
 
-from .compensator import Compensator, duhem_branch_step, predicted_travel, reversal_rise
-
-__all__ = ["DuhemInverse", "PassThrough", "reversal_rise"]  # reversal_rise re-exported
+__all__ = ["DuhemInverse", "PassThrough"]
 
 
 class PassThrough(Compensator):
@@ -149,7 +126,8 @@ class DuhemInverse(Compensator):
         du = max(-self.du_max, min(self.du_max, du))
         self.u = self.u_prev + du
         # open-loop model prediction; learn() replaces it with the measurement
-        self._v_model = self.v_prev + self.alpha * abs(du) * z + self.b1 * du
+        self._v_model = duhem_output(self.u, self.u_prev, self.v_prev, self.alpha, self.c,
+                                     self.b1)
         return self.u
 
     def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:

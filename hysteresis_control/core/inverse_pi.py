@@ -1,4 +1,4 @@
-r"""The exact inverse of the Prandtl–Ishlinskii operator: another PI operator (Krejčí & Kuhnen 2001).
+r"""The exact inverse of the Prandtl–Ishlinskii operator (Krejčí & Kuhnen 2001): a PI operator.
 
 The package's operator (:class:`~hysteresis_control.core.hysteresis.PrandtlIshlinskii`) is
 
@@ -31,8 +31,8 @@ monotone stretch depends only on its end points.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from numba import njit
@@ -133,6 +133,7 @@ class PrandtlIshlinskiiInverse(HeldCommandCompensator):
     def load_state_dict(self, state: dict) -> None:
         plays = np.asarray(state.get("plays", ()), dtype=float)
         if plays.shape != self.plays.shape or not np.all(np.isfinite(plays)):
-            raise ValueError(f"plays must be {self.plays.size} finite numbers, got {plays.tolist()}")
+            raise ValueError(f"plays must be {self.plays.size} finite numbers, "
+                             f"got {plays.tolist()}")
         (self.u,) = finite_state(state, ("u",))
         self.plays = plays

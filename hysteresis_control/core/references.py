@@ -7,13 +7,13 @@ arrays, so a node, the simulator and a plot all sample the same curve.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
-__all__ = ["Reference", "Sine", "SumOfSines", "SmoothedSteps", "Chirp", "BandLimitedRandom", "Triangle",
-           "AmplitudeModulatedSine", "FadeIn", "make_reference", "REFERENCE_KINDS"]
+__all__ = ["Reference", "Sine", "SumOfSines", "SmoothedSteps", "Chirp", "BandLimitedRandom",
+           "Triangle", "AmplitudeModulatedSine", "FadeIn", "make_reference", "REFERENCE_KINDS"]
 
 
 class Reference:
@@ -43,7 +43,8 @@ class Sine(Reference):
         self.period = 2.0 * math.pi / self.omega
 
     def value(self, t):
-        return self.amplitude * np.sin(self.omega * np.asarray(t, dtype=float) + self.phase) + self.offset
+        t = np.asarray(t, dtype=float)
+        return self.amplitude * np.sin(self.omega * t + self.phase) + self.offset
 
 
 @dataclass
@@ -108,13 +109,15 @@ class SmoothedSteps(Reference):
         t = np.asarray(t, dtype=float)
         out = np.full(t.shape, self.levels[0])
         for i in range(1, len(self.levels)):
-            out = out + (self.levels[i] - self.levels[i - 1]) * _smoothstep((t - i * self.dwell) / self.rise)
+            step = self.levels[i] - self.levels[i - 1]
+            out = out + step * _smoothstep((t - i * self.dwell) / self.rise)
         return out
 
 
 @dataclass
 class Chirp(Reference):
-    """Linear chirp A sin(2π(f0 t + (f1 − f0) t²/(2T))) from f0 to f1 Hz over T s, then held at f1."""
+    """Linear chirp A sin(2π(f0 t + (f1 − f0) t²/(2T))) from f0 to f1 Hz over T s, then held
+    at f1."""
 
     amplitude: float = 1.0
     f0: float = 0.05
@@ -135,7 +138,8 @@ class Chirp(Reference):
 
 @dataclass
 class BandLimitedRandom(Reference):
-    """Deterministic band-limited noise: ``components`` sines, random phases, up to ``bandwidth`` rad/s.
+    """Deterministic band-limited noise: ``components`` sines, random phases, up to
+    ``bandwidth`` rad/s.
 
     The amplitudes are scaled so the peak value is at most ``amplitude``.
     """
@@ -247,5 +251,6 @@ def make_reference(kind: str, **kwargs) -> Reference:
     try:
         cls = REFERENCE_KINDS[kind]
     except KeyError:
-        raise ValueError(f"unknown reference kind {kind!r}; choose one of {sorted(REFERENCE_KINDS)}") from None
+        raise ValueError(f"unknown reference kind {kind!r}; "
+                         f"choose one of {sorted(REFERENCE_KINDS)}") from None
     return cls(**kwargs)

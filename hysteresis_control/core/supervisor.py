@@ -1,7 +1,7 @@
 """Safe mode for a learning compensator that runs away.
 
 When the wrapped compensator reports ``diverged`` (its residual or weights ran away,
-see :class:`~hysteresis_control.core.compensator.DRNNCompensator`), the loop falls
+see :class:`~hysteresis_control.core.drnn_compensator.DRNNCompensator`), the loop falls
 back to pass-through (u = w, clipped to the learner's ``command_limit``: the controller's
 sliding term alone fights the hysteresis, as in Fig. 2.2), the learner is reset to its
 initial weights, and after ``holdoff_steps`` it takes over again and relearns. The simulator

@@ -62,8 +62,10 @@ def identify(
     reference, and a command without one is judged on its last fifth.
     """
     from hysteresis_control.bag.loop_metrics import dominant_period
-    from hysteresis_control.core.compensator import DRNNCompensator, SlopeEstimator, compensate
+    from hysteresis_control.core.compensator import compensate
     from hysteresis_control.core.drnn import DRNNIdentifier
+    from hysteresis_control.core.drnn_compensator import DRNNCompensator
+    from hysteresis_control.core.duhem_rls import DuhemParameterRLS
     from hysteresis_control.core.hysteresis import DuhemHysteresis
 
     if passes < 1:
@@ -90,7 +92,7 @@ def identify(
     v_range = float(np.ptp(v[moving])) or 1.0
     ident_error = float(np.max(np.abs(v[window] - y_m[window])))
 
-    slopes = SlopeEstimator()
+    slopes = DuhemParameterRLS()
     for k in range(1, n):
         slopes.update(u[k] - u[k - 1], u[k - 1], v[k - 1], v[k] - v[k - 1])
     alpha, c, b1 = slopes.params()

@@ -68,7 +68,8 @@ def test_triangle_and_modulated_sine():
     speed = np.abs(np.diff(tri)) / 1e-3
     assert tri.max() == pytest.approx(2.5, abs=1e-3) and tri.min() == pytest.approx(-1.5, abs=1e-3)
     assert np.median(speed) == pytest.approx(4.0 / math.pi, rel=1e-6)  # 2Aω/π between corners
-    am = AmplitudeModulatedSine(amplitude=1.0, omega=2.0, modulation_omega=0.25, modulation_depth=0.6)
+    am = AmplitudeModulatedSine(amplitude=1.0, omega=2.0, modulation_omega=0.25,
+                                modulation_depth=0.6)
     assert am.period == pytest.approx(8 * math.pi)
     near_trough = np.abs(am.value(4 * math.pi + np.linspace(-1.6, 1.6, 3201)))
     assert near_trough.max() == pytest.approx(0.4, abs=0.01)  # envelope A(1 − d) at ω_m t = π

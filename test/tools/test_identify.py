@@ -3,7 +3,7 @@
 import numpy as np
 
 from hysteresis_control.core.checkpoint import load_checkpoint, save_checkpoint
-from hysteresis_control.core.compensator import DRNNCompensator
+from hysteresis_control.core.drnn_compensator import DRNNCompensator
 from hysteresis_control.core.hysteresis import DuhemHysteresis
 from hysteresis_control.tools.identify import identify
 

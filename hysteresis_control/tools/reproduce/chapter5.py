@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...core.compensator import DRNNCompensator
+from ...core.drnn_compensator import DRNNCompensator
 from ...core.hysteresis import DuhemHysteresis
 from ...core.inverse import DuhemInverse, PassThrough
 from ...core.references import Sine, SumOfSines
