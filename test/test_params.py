@@ -90,3 +90,17 @@ def test_markdown_table_lists_every_parameter_once():
         spec_for("gnnc_controller", "gnnc.k_d").live
         and not spec_for("gnnc_controller", "gnnc.order").live
     )
+
+
+def test_params_check_exits_2_naming_the_bad_value_and_0_for_a_good_file(tmp_path, capsys):
+    from pathlib import Path
+
+    from hysteresis_control.cli import main
+
+    bad = write(tmp_path, "gnnc_controller:\n  ros__parameters:\n    ts: -1.0\n")
+    assert main(["params", "--check", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "'ts' = -1.0" in err and "out of range" in err
+    good = Path(__file__).parents[1] / "config" / "example_7_1.yaml"
+    assert main(["params", "--check", str(good)]) == 0
+    assert "OK" in capsys.readouterr().out

@@ -24,7 +24,7 @@ import numpy as np
 import yaml
 import zstandard
 from mcap.exceptions import InvalidMagic, McapError
-from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
@@ -197,7 +197,7 @@ def _stream_file(path: Path, scan: _Scan, first_sequence: int) -> int:
     """
     channels: dict[int, _Channel] = {}
     schemas: dict[int, Schema] = {}
-    footer, good, sequence = False, 0, first_sequence
+    good, sequence = 0, first_sequence
     with path.open("rb") as file:
         # Sniffed here: on a file shorter than the magic mcap raises a bare struct.error.
         if file.read(len(MAGIC)) != MAGIC:
@@ -224,7 +224,6 @@ def _stream_file(path: Path, scan: _Scan, first_sequence: int) -> int:
                         yaml.safe_load(record.metadata.get("offered_qos_profiles", "")) or [])
                 elif isinstance(record, Metadata) and record.name == "rosbag2":
                     scan.rosbag2_metadata = yaml.safe_load(record.metadata["serialized_metadata"])
-                footer = footer or isinstance(record, Footer)
         except InvalidMagic:   # the closing one: the opening one was checked above
             scan.problems.append(f"{path.name}: footer is not followed by the closing MCAP magic")
         except KeyError as exc:
