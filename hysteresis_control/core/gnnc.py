@@ -11,11 +11,10 @@ Two objects, one job each:
   (step 11).
 
 Each equation is written once, in a numba kernel, on named state: numpy structured records
-(:data:`LATTICE`, :data:`CONTROLLER`: :data:`GAINS` and :data:`STATE`) that the Python
-objects own and the kernels
-read and write field by field, so nothing is copied or kept in sync. Run with
-``NUMBA_DISABLE_JIT=1``, the same kernels are the plain-Python reference the tests pin the
-compiled ones to.
+(:data:`LATTICE`; :data:`CONTROLLER`, made of :data:`GAINS` and :data:`STATE`) that the
+Python objects own and the kernels read and write field by field, so nothing is copied or
+kept in sync. Run with ``NUMBA_DISABLE_JIT=1``, the same kernels are the plain-Python
+reference that the tests pin the compiled ones to.
 """
 
 from __future__ import annotations
@@ -174,7 +173,8 @@ class GaussianLattice:
     weights : ndarray, shape (N,)
         The output weights ĉ_i, in the C order of the node grid (:meth:`nodes`).
     geometry : ndarray of :data:`LATTICE`, shape (1,)
-        The lattice as the kernel reads it.
+        The lattice as the kernel reads it, built once from the parameters; the sizing
+        attributes (``delta``, ``shape``, ``size``, ...) describe it and are not to be set.
     """
 
     def __init__(self, dimension: int = 2, beta: float = 2.0, theta: float = 2.0,
@@ -280,7 +280,7 @@ def _push(past, sample, length):
 
 
 @numba.njit(cache=True, nogil=True)
-def _derivative(past, j, seen, ts):
+def _backward_derivative(past, j, seen, ts):
     r"""The j-th backward difference quotient of step 1,
     :math:`\nabla^j v(k)/t_s^j = t_s^{-j}\sum_{i=0}^{j} (-1)^i \binom{j}{i} v(k-i)`,
     from the newest-first samples ``past``; 0 until j + 1 samples have been ``seen`` (an
@@ -300,7 +300,7 @@ def _derivative(past, j, seen, ts):
 
 @numba.njit(cache=True, nogil=True)
 def _dot(a, b):
-    """aᵀb, summed from the first component on."""
+    """aᵀb of two vectors of equal length, summed in index order."""
     total = a[0] * b[0]
     for j in range(1, len(a)):
         total += a[j] * b[j]
@@ -312,38 +312,39 @@ def _gnnc_step(controller, lattice, c_hat, x_d, y, adapt):
     """Steps 1–11 of section 6.4 on the :data:`CONTROLLER` record's gains and state; returns
     w(k) (see :class:`GaussianNetworkController`). Without ``adapt``, steps 10 and 11 are
     skipped: ĉ and ĥ stay as they are."""
-    p, st = controller[0]["gains"], controller[0]["state"]
+    gains, state = controller[0]["gains"], controller[0]["state"]
     if not (math.isfinite(x_d) and math.isfinite(y)):
-        return st["w"]
-    n, ts = p["order"], p["ts"]
-    y_past, x_d_past = st["y_past"], st["x_d_past"]
+        return state["w"]
+    n, ts, Lambda, w_inv = gains["order"], gains["ts"], gains["Lambda"], gains["w_inv"]
+    k_d, k_a, k_sl, phi, psi = gains["k_d"], gains["k_a"], gains["k_sl"], gains["phi"], gains["psi"]
+    y_past, x_d_past, x, x_tilde = state["y_past"], state["x_d_past"], state["x"], state["x_tilde"]
     _push(y_past, y, n)
     _push(x_d_past, x_d, n + 1)
-    seen = st["seen"] = min(st["seen"] + 1, n + 1)
+    seen = state["seen"] = min(state["seen"] + 1, n + 1)
     # Step 1: x = [y, ∇y/t_s, …, ∇^(n−1)y/t_s^(n−1)], likewise x_d; x̃ = x − x_d.
-    x, x_tilde = st["x"], st["x_tilde"]
     for j in range(n):
-        x[j] = _derivative(y_past, j, seen, ts)
-        x_tilde[j] = x[j] - _derivative(x_d_past, j, seen, ts)
-    x_d_n = _derivative(x_d_past, n, seen, ts)                       # x_d^(n)
-    Lambda, phi = p["Lambda"], p["phi"]
-    s = _dot(Lambda[:n], x_tilde[:n])                                # step 2, (6.6)
-    a_r = _dot(Lambda[:n - 1], x_tilde[1:n]) - x_d_n                 # (6.11), λ_v = [0, Λ…]
-    r = abs(x[0]) * p["w_inv"][0]                                    # (6.21), p = ∞, x₀ = 0
+        x[j] = _backward_derivative(y_past, j, seen, ts)
+        x_tilde[j] = x[j] - _backward_derivative(x_d_past, j, seen, ts)
+    x_d_n = _backward_derivative(x_d_past, n, seen, ts)          # x_d^(n)
+    s = _dot(Lambda[:n], x_tilde[:n])                            # step 2, (6.6)
+    a_r = _dot(Lambda[:n - 1], x_tilde[1:n]) - x_d_n             # (6.11), λ_v = [0, Λ_0, …]
+    r = abs(x[0]) * w_inv[0]                                     # (6.21): p = ∞, x₀ = 0
     for j in range(1, n):
-        r = max(r, abs(x[j]) * p["w_inv"][j])
-    s_delta = s - phi * _sat(s / phi)                                # step 3, (6.25)
-    m = max(0.0, _sat((r - 1.0) / p["psi"]))                         # step 4, (6.19)
-    u_sl = -p["k_sl"] * _sat(s / phi)                                # step 5, (6.18)
-    rate = -ts * p["k_a"] * (1.0 - m) * s_delta if adapt else 0.0   # step 10, (6.32)
-    u_ad = _evaluate_and_adapt(c_hat, lattice, x, rate)              # step 6, (6.22)
-    h_hat = st["h_hat"]
-    u_pd = -p["k_d"] * s - h_hat * a_r                               # step 7, (6.16)
-    w = u_pd + (1.0 - m) * u_ad + m * u_sl                           # step 8, (6.15)
-    if adapt:                                                        # step 11, (6.17)
-        st["h_hat"] = _clip(h_hat + ts * p["gamma"] * s_delta * a_r, p["h_min"], p["h_max"])
-    st["w"], st["s"], st["s_delta"], st["r"], st["m"] = w, s, s_delta, r, m
-    st["u_pd"], st["u_ad"], st["u_sl"], st["a_r"] = u_pd, u_ad, u_sl, a_r
+        r = max(r, abs(x[j]) * w_inv[j])
+    s_delta = s - phi * _sat(s / phi)                            # step 3, (6.25)
+    m = max(0.0, _sat((r - 1.0) / psi))                          # step 4, (6.19)
+    u_sl = -k_sl * _sat(s / phi)                                 # step 5, (6.18)
+    # Steps 6 and 10 share one pass over the lattice: u_ad from ĉ(k), then ĉ(k + 1).
+    rate = -ts * k_a * (1.0 - m) * s_delta if adapt else 0.0     # step 10, (6.32)
+    u_ad = _evaluate_and_adapt(c_hat, lattice, x, rate)          # step 6, (6.22)
+    h_hat = state["h_hat"]
+    u_pd = -k_d * s - h_hat * a_r                                # step 7, (6.16)
+    w = u_pd + (1.0 - m) * u_ad + m * u_sl                       # step 8, (6.15)
+    if adapt:                                                    # step 11, (6.17)
+        h_hat = h_hat + ts * gains["gamma"] * s_delta * a_r
+        state["h_hat"] = _clip(h_hat, gains["h_min"], gains["h_max"])
+    state["w"], state["s"], state["s_delta"], state["r"], state["m"] = w, s, s_delta, r, m
+    state["u_pd"], state["u_ad"], state["u_sl"], state["a_r"] = u_pd, u_ad, u_sl, a_r
     return w
 
 
