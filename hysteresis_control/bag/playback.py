@@ -165,12 +165,12 @@ def build_plan(
     remap = remap or {}
     chosen = [bag.topics[name] for name in wanted]
     times = np.concatenate([t.log_time_ns for t in chosen])
-    order_in_file = np.concatenate([t.sequence for t in chosen])
+    position = np.concatenate([t.sequence for t in chosen])
     index = np.concatenate([np.full(t.count, i, dtype=np.int64) for i, t in enumerate(chosen)])
     data = [raw for t in chosen for raw in t.raw]
     first = int(min(t.log_time_ns.min() for t in bag.topics.values() if t.count))
     keep = times >= first + round(start_offset * 1e9)
-    times, order_in_file, index = times[keep], order_in_file[keep], index[keep]
+    times, position, index = times[keep], position[keep], index[keep]
     data = [raw for raw, kept in zip(data, keep.tolist()) if kept]
     names = [remap.get(t.name, t.name) for t in chosen]
     msgtypes = [t.msgtype for t in chosen]
@@ -179,12 +179,13 @@ def build_plan(
         names.append(remap.get(CLOCK_TOPIC, CLOCK_TOPIC))
         msgtypes.append(CLOCK)
         times = np.concatenate([times, stamps])
-        # File order -1 puts each generated /clock ahead of the messages of its stamp.
-        order_in_file = np.concatenate([order_in_file, np.full(len(stamps), -1)])
+        # Position -1 puts each generated /clock ahead of the messages of its stamp.
+        position = np.concatenate([position, np.full(len(stamps), -1)])
         index = np.concatenate([index, np.full(len(stamps), len(names) - 1)])
         data += [encode_clock(stamp) for stamp in stamps.tolist()]
-    # Bag time first, file order within equal stamps: /clock(k) stays ahead of step k.
-    order = np.lexsort((order_in_file, times))
+    # Bag time first, then the bag's order (the file's among equal stamps): /clock(k) stays
+    # ahead of step k.
+    order = np.lexsort((position, times))
     times, index, data = times[order], index[order], [data[i] for i in order.tolist()]
     return PlaybackPlan(tuple(names), tuple(msgtypes), times, index, data)
 
