@@ -161,7 +161,10 @@ def build_drnn(p: Mapping[str, Any]):
         from hysteresis_control.core.model_free import ModelFreeDRNNCompensator
         return ModelFreeDRNNCompensator(
             n_hidden=p["drnn.identifier_hidden"], s_min=p["drnn.s_min"], trust=p["drnn.trust"],
-            anticipate=p["drnn.anticipate"], safety=p["drnn.safety"], du_max=p["drnn.du_max"],
+            anticipate=p["drnn.reversal_look_ahead"], safety=p["drnn.safety"],
+            du_max=p["drnn.move_max"], correction=p["drnn.correction"],
+            excitation=p["drnn.excitation"],
+            excitation_steps=max(1, round(p["drnn.excitation_window"] / p["ts"])),
             forgetting=p["drnn.forgetting"], input_scale=p["drnn.input_scale"], **monitor)
     if rule == "identifier":
         from hysteresis_control.core.identifier_compensator import IdentifierDRNNCompensator
@@ -172,7 +175,8 @@ def build_drnn(p: Mapping[str, Any]):
     from hysteresis_control.core.drnn_compensator import DRNNCompensator
     kw = {k: v for k, v in _section(p, "drnn").items()
           if k not in ("learning_rule", "identifier_hidden", "trust", "s_min", "input_scale",
-                       "forgetting")}
+                       "forgetting", "correction", "move_max", "reversal_look_ahead",
+                       "excitation", "excitation_window")}
     # the Duhem-parametric rule keeps its historical internal name
     return DRNNCompensator(learning_rule="normalised" if rule == "duhem_rls" else rule, **kw)
 

@@ -281,13 +281,12 @@ _COMPENSATOR = (
       "mean slope) keeps the loop gain the controller was tuned for", "", 1e-6, 1e6, live=True),
     P("fallback.holdoff", 1.0, "after the DRNN runs away: time in pass-through (u = w) before the "
       "reset network takes over again", "s", 1e-3, 3600.0),
-    P("drnn.learning_rule", "duhem_rls", "duhem_rls: a Duhem-parametric inverse, (4.2) solved "
-      "with (α, c, B1) identified by recursive least squares and the DRNNC trained onto it (the "
-      "shipped examples are tuned for it); model_free: the one-step inverse of an on-line DRNN "
-      "identifier of the actuator's one-sided sensitivity, with look-ahead through it at turning "
-      "points, no hysteresis model (open loop only: closed loops behind the GNNC's sliding term "
-      "are not yet stable with it); identifier: the thesis's §5.2, a DRNNC trained by (5.9) with "
-      "y_s (5.25) of a DRNNI; thesis: the fixed rate of (5.33)/(5.34), which drops y_s",
+    P("drnn.learning_rule", "model_free", "model_free: the inverse of an on-line DRNN "
+      "identifier of the actuator's one-sided sensitivity, solved through it every step (no "
+      "hysteresis model); duhem_rls: a Duhem-parametric inverse, (4.2) solved with (α, c, B1) "
+      "identified by recursive least squares and the DRNNC trained onto it; identifier: the "
+      "thesis's §5.2, a DRNNC trained by (5.9) with y_s (5.25) of a DRNNI; thesis: the fixed "
+      "rate of (5.33)/(5.34), which drops y_s",
       choices=("duhem_rls", "model_free", "identifier", "thesis")),
     P("drnn.n_hidden", 7, "hidden neurons of the DRNNC (thesis 3×7×1; identifier, thesis and "
       "duhem_rls rules)", "", 1, 100),
@@ -303,6 +302,20 @@ _COMPENSATOR = (
       "(4.39))", "command units", 1e-6, 1e6),
     P("drnn.forgetting", 0.99999, "model_free: forgetting factor λ of the identifier's least "
       "squares", "", 0.9, 1.0),
+    P("drnn.correction", 0.5, "model_free: share λ of the last residual w(k−1) − v(k−1) that "
+      "a move corrects besides following w(k) − w(k−1) (1: dead-beat; below 1 the inner loop "
+      "w → v is slower but does not ring with a chattering w)", "", 1e-3, 1.0, live=True),
+    P("drnn.move_max", 1.0, "model_free: largest command change per step (a sliding-mode "
+      "controller's w asks for fast moves; the actuator's own slew limit acts after it)",
+      "command units", 1e-9, 1e6, live=True),
+    P("drnn.reversal_look_ahead", False, "model_free: turn u before a turning point of w where "
+      "the identifier predicts a rise of v after a reversal (needs a smooth w: open loop, not "
+      "behind the GNNC's sliding term)"),
+    P("drnn.excitation", 0.02, "model_free: the identifier learns only while u has spanned at "
+      "least this share of Θ within the last excitation_window (a loop at rest teaches "
+      "nothing, and its dither would walk the weights)", "", 0.0, 1.0, live=True),
+    P("drnn.excitation_window", 0.25, "model_free: the block over which the span of u is "
+      "taken (the test looks at this block and the last)", "s", 1e-3, 60.0),
     P("drnn.init_weight", 1e-5, "uniform initial weight (thesis 1e-5)", "", -10.0, 10.0),
     P("drnn.mu", 1.0, "normalised step μ; (5.16) needs 0 < μ < 2", "", 1e-6, 1.999, live=True),
     P("drnn.omega", 0.9, "Ω of (5.33), thesis rule", "", 1e-6, 0.999999, live=True),

@@ -60,6 +60,7 @@ from .slope_identifier import (
     head_uncertainty,
     hidden_layer,
     learn_sample,
+    record,
 )
 
 __all__ = ["ModelFreeDRNNCompensator", "BRANCHES"]
@@ -72,6 +73,7 @@ PARAMETERS = np.dtype([
     ("s_min", "f8"), ("du_max", "f8"), ("safety", "f8"), ("anticipate", "b1"), ("trust", "f8"),
     ("roll_step", "f8"), ("roll_steps", "i8"), ("command_limit", "f8"),
     ("diverge_residual", "f8"), ("diverge_steps", "i8"),
+    ("correction", "f8"), ("span", "f8"), ("excitation", "f8"), ("excitation_steps", "i8"),
 ])
 
 #: Step memory and the run-away test's statistics.
@@ -84,6 +86,8 @@ STATE = np.dtype([
     ("latched", "b1"),     # on the reversal move
     ("branch", "i8"), ("y_s", "f8"), ("rise", "f8"), ("residual", "f8"),
     ("w_min", "f8"), ("w_max", "f8"), ("v_min", "f8"), ("v_max", "f8"), ("n_large", "i8"),
+    # excitation: the span of u in the current block of excitation_steps samples, and the last
+    ("block_low", "f8"), ("block_high", "f8"), ("block_steps", "i8"), ("last_span", "f8"),
 ])
 
 RUNAWAY_RESIDUAL, RUNAWAY_COMMAND = 1, 2
@@ -126,6 +130,38 @@ def trusted_slope(W_I, W_o, P, X_id, X, ident, u, v, sigma, trust, fallback):
 
 
 @njit(cache=True)
+def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, fallback):
+    """How far u must move in direction σ for the identifier's v to change by d.
+
+    Integrates v(u) = v + ∫ ŷ_s(σ) du through the identifier from (u, v) in steps of
+    ``step`` until the change of v reaches d, the last step interpolated: for a small d it is
+    the local inverse d/ŷ_s(σ); across a dead band (ŷ_s = 0) or the negative slope just after
+    a reversal it is the whole way to where v reaches d. Where the identifier's uncertainty
+    exceeds ``trust`` the ``fallback`` slope stands in. Returns (distance, found); unfound
+    after ``steps`` steps, the distance is |d|/fallback.
+    """
+    head = 0 if sigma > 0.0 else 1
+    dist = 0.0
+    dv = 0.0                      # change of v so far, in the sense of d
+    need = abs(d)
+    for _ in range(steps):
+        hidden_layer(W_I, X_id, sigma, u, v, ident, X)
+        s = head_slope(W_o, head, X, ident)
+        if head_uncertainty(P, head, X, ident) > trust:
+            s = fallback
+        # d has the sign of σ here, so σ·s·step is this step's change of v towards d
+        gain = s * step
+        if gain > 0.0 and dv + gain >= need:
+            return dist + (need - dv) / s, True
+        u += sigma * step
+        v += sigma * gain
+        dist += step
+        dv += gain
+    # the identifier sees no way to d within its reach: the cautious local move
+    return need / fallback, False
+
+
+@njit(cache=True)
 def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
     """u(k) for w(k) (module docstring, "One step k"); the branch and slope go into the state.
 
@@ -137,7 +173,10 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
     st.w_max = max(st.w_max, w)
     st.stepped = True
     u0, v0 = st.u_prev, st.v_prev
-    d = w - v0
+    if math.isfinite(st.w1):
+        d = (w - st.w1) + par.correction * (st.w1 - v0)
+    else:
+        d = w - v0
     if d == 0.0:
         st.branch, st.u_command = HOLD, u0
         return u0
@@ -147,38 +186,38 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
     # (with the mean slope, y_s/k̂ reaches 2.5 on the Duhem loop and a fast controller
     # makes it oscillate).
     k_hat = max(ident.max_slope, par.s_min)
-    s_nat, _ = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, sd, par.trust, k_hat)
-    s_rev, rev_known = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, par.trust, k_hat)
-    nat_ok = s_nat >= par.s_min
+    step = par.roll_step * ident.theta
+    natural, solved = solve_move(W_I, W_o, P, X_id, X, ident, u0, v0, sd, d, step,
+                                 par.roll_steps, par.trust, k_hat)
+    # a move solved across a region of no or negative slope (beyond one integration step)
+    # goes at most span·|d|/(largest slope seen): where the identifier is wrong about that
+    # region, v is not thrown further than this
+    if natural > step:
+        natural = min(natural, par.span * abs(d) / k_hat)
+    s_nat = abs(d) / natural if natural > 0.0 else k_hat
     # a reversal move only on an actuator that has been seen to move against its command:
     # elsewhere a negative slope is the identifier extrapolating
-    rev_ok = s_rev <= -par.s_min and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
-    step = par.roll_step * ident.theta
+    rev_ok = par.anticipate and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
+    s_rev = 0.0
+    if rev_ok:
+        s_rev, rev_known = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, par.trust,
+                                         k_hat)
+        rev_ok = rev_known and s_rev <= -par.s_min
     st.rise = 0.0
-    reach = math.inf      # how far u may move against d while that still moves v towards w
+    take = False
     if rev_ok:
         reach, dv, _ = look_ahead(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, -par.s_min, step,
                                   par.roll_steps, par.trust)
         st.rise = dv * sd
-    if nat_ok and rev_ok:
         take = st.latched
-        if not take and par.anticipate and rev_known:
+        if not take:
             travel = predicted_travel(w, st.w1, st.w2, sd)
             take = travel <= (1.0 + par.safety) * st.rise + 1e-4
-        if take:
-            du, st.branch, st.y_s = -sd * min(abs(d / s_rev), reach), REVERSAL, s_rev
-        else:
-            du, st.branch, st.y_s = d / s_nat, NATURAL, s_nat
-        st.latched = take
-    elif nat_ok:
-        du, st.branch, st.y_s, st.latched = d / s_nat, NATURAL, s_nat, False
-    elif rev_ok:
+    if take:
         du, st.branch, st.y_s = -sd * min(abs(d / s_rev), reach), REVERSAL, s_rev
     else:
-        dist, _, found = look_ahead(W_I, W_o, P, X_id, X, ident, u0, v0, sd, 2.0 * par.s_min,
-                                    step, par.roll_steps, par.trust)
-        du = sd * (dist + step) if found else d / k_hat
-        st.branch, st.y_s, st.latched = INFEASIBLE, s_nat, False
+        du, st.branch, st.y_s = sd * natural, NATURAL if solved else INFEASIBLE, s_nat
+    st.latched = take
     du = min(par.du_max, max(-par.du_max, du))
     u = min(par.command_limit, max(-par.command_limit, u0 + du))
     st.u_command = u
@@ -189,7 +228,17 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
 def observe(W_I, W_o, P, X_id, X, Pphi, ident_record, par_record, st_record, v, u, adapt):
     """learn(v(k), u(k)): the identifier's sample, the step memory, the run-away code (0: none)."""
     ident, par, st = ident_record[0], par_record[0], st_record[0]
-    if adapt:
+    st.block_low = min(st.block_low, u)
+    st.block_high = max(st.block_high, u)
+    span = max(st.last_span, st.block_high - st.block_low)
+    st.block_steps += 1
+    if st.block_steps >= par.excitation_steps:
+        st.last_span = st.block_high - st.block_low
+        st.block_low = st.block_high = u
+        st.block_steps = 0
+    # a loop at rest teaches nothing: its dither, all at one state, would only walk the
+    # weights along what it does not excite
+    if adapt and span >= par.excitation * ident.theta:
         learn_sample(W_I, W_o, P, X_id, X, Pphi, ident, u - st.u_prev, st.u_prev, st.v_prev,
                      v - st.v_prev)
     st.u_prev, st.v_prev = u, v
@@ -249,18 +298,21 @@ class ModelFreeDRNNCompensator(Compensator):
                  roll_steps: int = 64, du_max: float = 0.05, command_limit: float = 1e3,
                  diverge_residual: float = 0.5, diverge_steps: int = 200,
                  forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
-                 input_scale: float = 4.0) -> None:
+                 input_scale: float = 4.0, correction: float = 1.0, span: float = 2.0,
+                 excitation: float = 0.02, excitation_steps: int = 250) -> None:
         self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale,
                                                   forgetting=forgetting, p0=p0, seed=seed)
-        self._par = np.zeros(1, dtype=PARAMETERS).view(np.recarray)
-        self._st = np.zeros(1, dtype=STATE).view(np.recarray)
+        self._par = record(PARAMETERS)
+        self._st = record(STATE)
         self._X = np.empty(self.identifier.n_hidden)
         self._Pphi = np.empty(self.identifier.n_hidden)
         for name, value in (("s_min", s_min), ("trust", trust), ("safety", safety),
                             ("roll_step", roll_step), ("roll_steps", roll_steps),
                             ("du_max", du_max), ("command_limit", command_limit),
                             ("diverge_residual", diverge_residual),
-                            ("diverge_steps", diverge_steps), ("anticipate", anticipate)):
+                            ("diverge_steps", diverge_steps), ("anticipate", anticipate),
+                            ("correction", correction), ("span", span),
+                            ("excitation", excitation), ("excitation_steps", excitation_steps)):
             setattr(self, name, value)
         self.reset()
 
@@ -288,6 +340,11 @@ class ModelFreeDRNNCompensator(Compensator):
     command_limit = _tunable("command_limit", 0.0, doc="|u| is clipped to this")
     diverge_residual = _tunable("diverge_residual", 0.0, doc="run-away test: residual fraction")
     diverge_steps = _tunable("diverge_steps", 0, kind=int, doc="run-away test: steps above it")
+    correction = _tunable("correction", 0.0, 1.0, doc="share of the last residual corrected per step")
+    span = _tunable("span", 0.0, doc="a solved move is at most span·|d|/k̂")
+    excitation = _tunable("excitation", 0.0, closed=True,
+                          doc="learning needs u to span this share of Θ over the last block")
+    excitation_steps = _tunable("excitation_steps", 0, kind=int, doc="samples in a block")
     del _tunable
 
     def reset(self) -> None:
@@ -296,8 +353,8 @@ class ModelFreeDRNNCompensator(Compensator):
         st = self._st[0]
         st["w"] = st["w1"] = st["w2"] = math.nan   # no w history: no look-ahead yet
         st["y_s"] = 1.0
-        st["w_min"] = st["v_min"] = math.inf
-        st["w_max"] = st["v_max"] = -math.inf
+        st["w_min"] = st["v_min"] = st["block_low"] = math.inf
+        st["w_max"] = st["v_max"] = st["block_high"] = -math.inf
         self.diverged = False
         self.diverge_reason = ""
         self.n_nonfinite = 0

@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import config as numba_config
 from numba import njit
 
 __all__ = ["OneSidedSlopeIdentifier", "IDENTIFIER_STATE", "UP", "DOWN"]
@@ -64,6 +65,18 @@ IDENTIFIER_STATE = np.dtype([
     ("negative_samples", "i8"),  # of which Δv/Δu < −NEGATIVE_SLOPE: the actuator can move against u
     ("max_slope", "f8"),         # the largest Δv/Δu seen
 ])
+
+def record(dtype: np.dtype) -> np.ndarray:
+    """A one-element array of ``dtype``, zeroed, for the kernels to read and write by field name.
+
+    A plain structured array: numba types it in a fraction of the time of a ``recarray`` view
+    (~0.6 against ~2.9 µs per argument per call). The plain-Python reference run
+    (``NUMBA_DISABLE_JIT``) gets the ``recarray`` view, whose elements have the attribute
+    access the kernels use.
+    """
+    array = np.zeros(1, dtype=dtype)
+    return array.view(np.recarray) if numba_config.DISABLE_JIT else array
+
 
 NEGATIVE_SLOPE = 0.02
 """A sample with Δv/Δu below −NEGATIVE_SLOPE counts as a negative sensitivity seen."""
@@ -231,7 +244,7 @@ class OneSidedSlopeIdentifier:
             raise ValueError(f"du_min = {du_min!r} is outside [0, inf)")
         self.n_hidden, self.seed = int(n_hidden), int(seed)
         self.W_I = fixed_slope_input_weights(self.n_hidden, self.seed)
-        self.state = np.zeros(1, dtype=IDENTIFIER_STATE).view(np.recarray)
+        self.state = record(IDENTIFIER_STATE)
         s = self.state[0]
         s["bias"], s["forgetting"], s["p0"] = bias, forgetting, p0
         s["mean_forgetting"], s["du_min"] = mean_forgetting, du_min

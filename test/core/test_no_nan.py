@@ -238,8 +238,8 @@ def test_runaway_falls_back_to_pass_through_and_relearns():
         assert k < 100, "the run-away was not detected"
     assert supervised.fallbacks == 1 and supervised.diagnostics()["fallback"] is True
     # The learner was reset to its initial weights ...
-    for key in ("W_I", "W_o"):
-        np.testing.assert_array_equal(supervised.state_dict()[key], initial[key])
+    for key, value in initial.items():
+        np.testing.assert_array_equal(supervised.state_dict()[key], value)
     # ... and for the hold-off u = w exactly (clipped to command_limit).
     limit = drnn["command_limit"]
     for j in range(holdoff):
@@ -251,4 +251,5 @@ def test_runaway_falls_back_to_pass_through_and_relearns():
     for j in range(20):
         supervised.step(0.1 + 0.01 * j)
         supervised.learn(0.1 + 0.01 * j)
-    assert not np.array_equal(supervised.state_dict()["W_o"], initial["W_o"])
+    after = supervised.state_dict()
+    assert any(not np.array_equal(after[key], initial[key]) for key in initial)

@@ -77,7 +77,7 @@ def test_jit_kernel_matches_its_python_source():
         args = (u[k] - u[k - 1], u[k - 1], v[k - 1], v[k] - v[k - 1])
         fast.learn(*args)
         si.learn_sample.py_func(plain.W_I, plain.W_o, plain.P, plain.X, plain._X, plain._Pphi,
-                                plain.state[0], *args)
+                                plain.state.view(np.recarray)[0], *args)
     np.testing.assert_allclose(fast.W_o, plain.W_o, rtol=0, atol=1e-9)
     np.testing.assert_allclose(fast.P, plain.P, rtol=1e-9, atol=1e-9)
     assert fast.mean_slope == pytest.approx(plain.mean_slope, rel=1e-12)
