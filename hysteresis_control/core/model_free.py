@@ -137,21 +137,25 @@ def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, 
     ``step`` until the change of v reaches d, the last step interpolated: for a small d it is
     the local inverse d/ŷ_s(σ); across a dead band (ŷ_s = 0) or the negative slope just after
     a reversal it is the whole way to where v reaches d. Where the identifier's uncertainty
-    exceeds ``trust`` the ``fallback`` slope stands in. Returns (distance, found); unfound
-    after ``steps`` steps, the distance is |d|/fallback.
+    at the start exceeds ``trust``, the local move at the ``fallback`` slope is the answer;
+    a crossing whose end is not trusted is not taken either. Returns (distance, found);
+    unfound after ``steps`` steps, the distance is |d|/fallback.
     """
     head = 0 if sigma > 0.0 else 1
     dist = 0.0
     dv = 0.0                      # change of v so far, in the sense of d
     need = abs(d)
-    for _ in range(steps):
+    for i in range(steps):
         hidden_layer(W_I, X_id, sigma, u, v, ident, X)
+        # the uncertainty costs n_h² a query: asked at the start and where the answer is taken
+        if i == 0 and head_uncertainty(P, head, X, ident) > trust:
+            return need / fallback, False
         s = head_slope(W_o, head, X, ident)
-        if head_uncertainty(P, head, X, ident) > trust:
-            s = fallback
         # d has the sign of σ here, so σ·s·step is this step's change of v towards d
         gain = s * step
         if gain > 0.0 and dv + gain >= need:
+            if i > 0 and head_uncertainty(P, head, X, ident) > trust:
+                return need / fallback, False
             return dist + (need - dv) / s, True
         u += sigma * step
         v += sigma * gain
@@ -294,11 +298,11 @@ class ModelFreeDRNNCompensator(Compensator):
     learning_rule = "model_free"
 
     def __init__(self, n_hidden: int = 16, s_min: float = 0.02, trust: float = 0.02,
-                 anticipate: bool = True, safety: float = 0.3, roll_step: float = 0.01,
-                 roll_steps: int = 64, du_max: float = 0.05, command_limit: float = 1e3,
+                 anticipate: bool = False, safety: float = 0.3, roll_step: float = 0.01,
+                 roll_steps: int = 64, du_max: float = 1.0, command_limit: float = 1e3,
                  diverge_residual: float = 0.5, diverge_steps: int = 200,
                  forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
-                 input_scale: float = 4.0, correction: float = 1.0, span: float = 2.0,
+                 input_scale: float = 4.0, correction: float = 0.5, span: float = 2.0,
                  excitation: float = 0.02, excitation_steps: int = 250) -> None:
         self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale,
                                                   forgetting=forgetting, p0=p0, seed=seed)
@@ -340,7 +344,8 @@ class ModelFreeDRNNCompensator(Compensator):
     command_limit = _tunable("command_limit", 0.0, doc="|u| is clipped to this")
     diverge_residual = _tunable("diverge_residual", 0.0, doc="run-away test: residual fraction")
     diverge_steps = _tunable("diverge_steps", 0, kind=int, doc="run-away test: steps above it")
-    correction = _tunable("correction", 0.0, 1.0, doc="share of the last residual corrected per step")
+    correction = _tunable("correction", 0.0, 1.0,
+                          doc="share of the last residual corrected per step")
     span = _tunable("span", 0.0, doc="a solved move is at most span·|d|/k̂")
     excitation = _tunable("excitation", 0.0, closed=True,
                           doc="learning needs u to span this share of Θ over the last block")
@@ -355,6 +360,7 @@ class ModelFreeDRNNCompensator(Compensator):
         st["y_s"] = 1.0
         st["w_min"] = st["v_min"] = st["block_low"] = math.inf
         st["w_max"] = st["v_max"] = st["block_high"] = -math.inf
+        self._u = 0.0      # u(k) of the last step, kept in Python for learn()
         self.diverged = False
         self.diverge_reason = ""
         self.n_nonfinite = 0
@@ -369,25 +375,27 @@ class ModelFreeDRNNCompensator(Compensator):
 
     def step(self, w: float) -> float:
         w = float(w)
-        st = self._st[0]
         if not math.isfinite(w):
             self.n_nonfinite += 1
-            st["stepped"] = False
-            return float(st["u_command"])
+            self._st[0]["stepped"] = False
+            return self._u
         idf = self.identifier
-        return command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._X, idf.state, self._par,
-                            self._st, w)
+        self._u = command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._X, idf.state, self._par,
+                               self._st, w)
+        return self._u
 
     def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:
         v = float(v)
         if not math.isfinite(v):
             self.n_nonfinite += 1
             return
-        st = self._st[0]
-        applied = float(u) if u is not None and math.isfinite(u) else float(st["u_command"])
+        applied = float(u) if u is not None and math.isfinite(u) else self._u
         idf = self.identifier
         code = observe(idf.W_I, idf.W_o, idf.P, idf.X, self._X, self._Pphi, idf.state,
                        self._par, self._st, v, applied, bool(adapt))
+        if code == 0:
+            return
+        st = self._st[0]
         if code == RUNAWAY_RESIDUAL:
             self._diverge(f"|w − v| = {abs(st['residual']):.3g} above {self.diverge_residual:g} × "
                           f"the range for {int(st['n_large'])} steps")
@@ -421,3 +429,4 @@ class ModelFreeDRNNCompensator(Compensator):
             raise ValueError(f"memory must be 3 finite values, got {mem!r}")
         st = self._st[0]
         st["u_prev"], st["v_prev"], st["u_command"] = mem
+        self._u = float(mem[2])

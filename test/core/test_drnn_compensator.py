@@ -103,6 +103,9 @@ def _loop_with_held_commands(told: bool, held: np.ndarray, after: float) -> tupl
     from hysteresis_control.core.supervisor import SupervisedCompensator
 
     config = params.node_parameters(Path(__file__).parents[2] / "config" / "example_7_1.yaml")
+    # this file's compensator (the default is the model-free rule)
+    config["drnn_compensator"] = params.validate(
+        "drnn_compensator", {**config["drnn_compensator"], "drnn.learning_rule": "duhem_rls"})
     loop = build.build_loop(config)
     comp, act, plant = loop.compensator, loop.actuator, loop.plant
     assert isinstance(comp, SupervisedCompensator)
