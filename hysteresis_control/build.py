@@ -12,11 +12,11 @@ from typing import Any, Mapping
 from hysteresis_control.core.hysteresis import (Backlash, DuhemHysteresis, HystereticActuator,
                                                 Limits, PrandtlIshlinskii)
 from hysteresis_control.core.plant import DiscreteTransferFunction
-from hysteresis_control.core.references import FadeIn, Reference, make_reference
+from hysteresis_control.core.references import FadeIn, Reference, Transition, make_reference
 
 __all__ = ["build_actuator", "build_plant", "build_reference", "build_controller",
            "build_compensator", "build_drnn", "build_identifier", "build_loop", "set_live",
-           "fit_reference"]
+           "fit_reference", "retune_reference"]
 
 _REFERENCE_FIELDS = {
     "sine": ("amplitude", "omega", "offset"),
@@ -54,6 +54,16 @@ def build_reference(p: Mapping[str, Any]) -> Reference:
     kind = p["reference.kind"]
     ref = make_reference(kind, **{f: p[f"reference.{f}"] for f in _REFERENCE_FIELDS[kind]})
     return FadeIn(ref, p["reference.fade_in"]) if p["reference.fade_in"] > 0 else ref
+
+
+def retune_reference(running: Reference, p: Mapping[str, Any], t: float) -> Reference:
+    """The reference of ``p`` that a running loop at time ``t`` changes to: blended in from
+    ``running`` over ``reference.fade_in`` s (:class:`~hysteresis_control.core.references.
+    Transition`), at once if that is 0."""
+    target = build_reference(p)
+    if p["reference.fade_in"] <= 0.0:
+        return target
+    return Transition(running, target, start=t, duration=p["reference.fade_in"])
 
 
 def _section(p: Mapping[str, Any], prefix: str) -> dict[str, Any]:

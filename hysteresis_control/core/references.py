@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["Reference", "Sine", "SumOfSines", "SmoothedSteps", "Chirp", "BandLimitedRandom",
-           "Triangle", "AmplitudeModulatedSine", "FadeIn", "make_reference", "REFERENCE_KINDS"]
+           "Triangle", "AmplitudeModulatedSine", "FadeIn", "Transition", "make_reference",
+           "REFERENCE_KINDS"]
 
 
 class Reference:
@@ -233,6 +234,32 @@ class FadeIn(Reference):
 
     def value(self, t):
         return _smoothstep(np.asarray(t, dtype=float) / self.duration) * self.reference.value(t)
+
+
+@dataclass
+class Transition(Reference):
+    """x_d(t) = r₀(t) + φ((t − t₀)/T)·(r₁(t) − r₀(t)): a running loop's change from r₀ to r₁.
+
+    A reference retuned live (``ros2 param set`` of its amplitude, ω, …) must not step: a
+    jump of x_d is a jump of the tracking error that the tracking bound takes for a run-away,
+    and the backward differences of section 6.4 turn it into a huge w. The change is blended
+    in over T from t₀ with the quintic smoothstep φ of :class:`FadeIn`, so x_d stays C².
+    """
+
+    before: Reference
+    after: Reference
+    start: float
+    duration: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not self.duration > 0.0:
+            raise ValueError(f"transition duration = {self.duration!r} is outside (0, inf)")
+        self.period = self.after.period
+
+    def value(self, t):
+        t = np.asarray(t, dtype=float)
+        weight = _smoothstep((t - self.start) / self.duration)
+        return self.before.value(t) + weight * (self.after.value(t) - self.before.value(t))
 
 
 REFERENCE_KINDS = {

@@ -148,7 +148,9 @@ class GNNCController(LoopNode):
 
     def apply_parameter(self, name: str, value: Any) -> None:
         if name.startswith(("reference.", "safety.")):
-            self.reference = build.build_reference(self.values)
+            # blended in from the running reference (a step of x_d would trip the tracking bound)
+            now = (self.k if self.k is not None else self.clock_k) * self.ts
+            self.reference = build.retune_reference(self.reference, self.values, now)
             self.supervisor.tracking_bound = build.fit_reference(
                 {**self.values, "gnnc.region_nodes": self.region_nodes}, live=True)[1]
         elif name.startswith(self.values["controller.kind"] + "."):
