@@ -145,8 +145,9 @@ _REFERENCE = (
     P("reference.kind", "sine", "reference signal shape",
       choices=("sine", "sum_of_sines", "smoothed_steps", "chirp", "band_limited_random", "triangle",
                "modulated_sine")),
-    P("reference.fade_in", 2.0, "the reference is faded in from rest over this time (0: start at "
-      "full amplitude; the thesis's sin(t) then asks for a huge first command)", "s", 0.0, 1e4),
+    P("reference.fade_in", 2.0, "the reference is faded in from rest over this time, and a live "
+      "change of it blended in over the same time (0: start at full amplitude, change at once; "
+      "the thesis's sin(t) then asks for a huge first command)", "s", 0.0, 1e4),
     P("reference.amplitude", 1.0, "amplitude A of the reference",
       "plant output units", -100.0, 100.0, live=True),
     P("reference.omega", 1.0, "angular frequency of 'sine', 'triangle' and the carrier of "

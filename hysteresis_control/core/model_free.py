@@ -1,47 +1,52 @@
-r"""Model-free DRNN inverse compensator: the command is the inverse of a learnt DRNN identifier.
+r"""Model-free DRNN inverse compensator: each command is solved through a learnt DRNN identifier.
 
 Structure (fig. 5.2, "with identifier"): a DRNN identifier learns the actuator on-line
 (:class:`~hysteresis_control.core.slope_identifier.OneSidedSlopeIdentifier`: the sensitivity
 y_s of each direction of motion at the current state), and every step the compensator solves
-the identifier for the command that brings the predicted output onto the target — the
-specialised inverse learning of Psaltis et al. through a forward model (Jordan & Rumelhart's
-distal teacher), with no parametric hysteresis model anywhere. All the knowledge of the
-hysteresis is in the identifier's weights: frozen after training, it still linearises a
-signal it has not seen.
+the identifier for the command that brings the predicted output onto the target: inverse
+learning through a forward model (Jordan & Rumelhart's distal teacher), with no parametric
+hysteresis model anywhere. The solve is an inner feedback loop w → v closed at every sample
+(the correction term below), so the command does not rest on the identifier alone: with the
+identifier frozen at its prior (ŷ_s = k̂ = 1) it still linearises a Prandtl–Ishlinskii
+operator, and what the identifier adds is the size of the move where the slope is far from
+its mean (dead bands, the negative slope after a reversal, the start of a branch).
 
 One step k
 ----------
-With the target w(k), the last applied command u(k−1) and output v(k−1), d = w(k) − v(k−1)
-and σ_d = sgn d. The identifier gives the slope of a move towards d, ŷ_s(σ_d), and of a
-move against it, ŷ_s(−σ_d), each trusted only where its uncertainty is at most ``trust``
-(elsewhere the largest slope seen stands in: a move that cannot overshoot). A move
-of sign σ is a solution of v(k−1) + ŷ_s(σ)Δu = w(k) when Δu = d/ŷ_s(σ) has sign σ:
+With the target w(k), the last applied command u(k−1) and output v(k−1), the change of v
+the move is to make is
 
-* the *natural* move, σ = σ_d, exists when ŷ_s(σ_d) >= s_min;
-* the *reversal* move, σ = −σ_d, exists when ŷ_s(−σ_d) <= −s_min: u turns back while v
-  still moves on (right after a reversal of the Duhem model (4.2) with c > B1, the new
-  direction's slope is negative). Only once the actuator has been seen to do that
-  (``MIN_NEGATIVE_SAMPLES`` samples with Δv/Δu < −0.02): on a backlash or a
-  Prandtl–Ishlinskii operator a negative slope can only be the identifier extrapolating.
+    d = [w(k) − w(k−1)] + λ [w(k−1) − v(k−1)],   σ = sgn d,
 
-Turning points, by looking ahead through the identifier. When both moves exist, the reversal
-is taken once the remaining travel of w before it turns, ẇ²/(2|ẅ|) from w(k), w(k−1),
-w(k−2), is at most (1 + safety) R + 10⁻⁴, where R is the rise of v that the identifier
-predicts along the reversal: its slope ŷ_s(−σ_d) integrated in steps of ``roll_step``·Θ
-from the current state until it is no longer negative. u then turns early, v follows w over
-its peak, and the slope of the new direction is positive when w comes back. The choice is
-latched until the reversal move no longer exists, and a reversal move goes no further than
-the look-ahead's end (beyond it, moving against d moves v against d too).
+the target's own change plus the share λ (``correction``) of the last residual: λ = 1 is
+dead-beat; λ < 1 makes the inner loop a first-order lag of pole 1 − λ (at an exact slope),
+which does not ring when a sliding-mode controller's w chatters.
 
-When neither move exists (inside a backlash's dead band, or after a reversal that came too
-late), the identifier is rolled forward in the direction of d to where its slope reaches
-2 s_min, and u jumps there (at most ``du_max``): the dead band is crossed in one step where
-the identifier knows its width; where it does not, the move is d / (largest slope seen).
+*The natural move* (:func:`solve_move`) is the distance x >= 0 along σ at which the
+identifier's v has changed by d: ∫₀ˣ ŷ_s(σ; u(k−1) + σξ, v(ξ)) dξ = |d|, a left Riemann sum
+in steps of ``roll_step``·Θ. A small d ends in the first step (x = |d|/ŷ_s, the local
+inverse); across a dead band (ŷ_s ≈ 0) or the negative slope right after a reversal of the
+Duhem model (4.2) the sum runs on to where v reaches d. Such a crossing goes at most
+``span``·|d|/k_max (k_max the largest slope seen), so an identifier wrong about that region
+cannot throw v further than a gain-matched step would; where its uncertainty at the start
+or at the end exceeds ``trust`` the move is the cautious |d|/k_max.
+
+*The reversal move* (only with ``anticipate``, for a smooth w) turns u before a turning point
+of w: once the remaining travel of w, ẇ²/(2|ẅ|) from w(k), w(k−1), w(k−2), is at most
+(1 + safety) R + 10⁻⁴, where R is the rise of v the identifier predicts along a reversal
+(its slope ŷ_s(−σ) integrated until it is no longer negative), u turns early and v follows
+w over its peak. Only on an actuator seen to move against its command
+(``MIN_NEGATIVE_SAMPLES`` samples with Δv/Δu < −0.02); latched while the reversal slope stays
+negative; no further than the look-ahead's end. Behind the GNNC it is off (the default): a
+chattering w has no turning point to anticipate.
 
 Every move is clipped to ``du_max`` and u to ``command_limit``.
 
 Learning (in :meth:`learn`): each applied move Δu(k) = u(k) − u(k−1) with Δv(k) is one
-sample of the identifier (none while u rests, none with ``adapt=False``). The run-away test
+sample of the identifier — none while u rests, none with ``adapt=False``, and none while u
+has spanned less than ``excitation``·Θ over the current and the last block of
+``excitation_steps`` samples: a loop at rest teaches nothing, and its dither, all at one
+state, would walk the weights along the directions it does not excite. The run-away test
 and its flag are the same as the other DRNN compensator's: |e| above ``diverge_residual`` ×
 min(range of w, range of v) for ``diverge_steps`` steps, or u on ``command_limit``.
 """
@@ -268,7 +273,7 @@ def observe(W_I, W_o, P, X_id, X, Pphi, ident_record, par_record, st_record, v, 
 
 
 class ModelFreeDRNNCompensator(Compensator):
-    """The default compensator: the one-step inverse of an on-line DRNN identifier.
+    """The default compensator: each command solved through an on-line DRNN identifier.
 
     Parameters
     ----------
@@ -292,6 +297,13 @@ class ModelFreeDRNNCompensator(Compensator):
         The identifier's least-squares forgetting, initial covariance and weight seed.
     input_scale : float
         Initial Θ of the identifier's inputs, > 0 (it grows to the largest |u|, |v| seen).
+    correction : float
+        λ, the share of the last residual a move corrects, in (0, 1] (module docstring).
+    span : float
+        A move solved across a dead band or a negative slope goes at most span·|d|/k_max, > 0.
+    excitation, excitation_steps : float, int
+        The identifier learns only while u spans excitation·Θ over the current and the last
+        block of excitation_steps samples; excitation >= 0, excitation_steps >= 1.
     """
 
     name = "drnn"
