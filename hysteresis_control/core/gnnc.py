@@ -78,13 +78,19 @@ STATE = np.dtype([
     ("x_tilde", np.float64, MAX_DIM),
 ] + [(name, np.float64) for name in DIAGNOSTICS])
 
-#: Everything the controller kernel reads and writes but the lattice, in one record (one
-#: argument: numba's dispatch prices each structured argument, ~0.2 µs a step).
+#: Everything the controller kernel reads and writes but the lattice, in one record.
 CONTROLLER = np.dtype([("gains", GAINS), ("state", STATE)])
 
 
+def _words(record: np.ndarray) -> np.ndarray:
+    """The bytes of a record array as float64 words, the form the kernels take it in (they
+    view it back as the record): numba's dispatch types a structured array argument anew on
+    every call, ~0.15 µs a step each, and a float64 array from its cache."""
+    return record.view(np.float64)
+
+
 @numba.njit(cache=True, nogil=True)
-def _evaluate_and_adapt(c_hat, lattice, x, rate):
+def _evaluate_and_adapt(c_hat, lattice_words, x, rate):
     r"""u_ad = Σ ĉ_i g(x − ξ_i) (6.22) over the nodes within l mesh steps of x, then
     ĉ_i += rate·g(x − ξ_i) (6.32), projected onto |ĉ_i| <= c_max.
 
@@ -93,7 +99,7 @@ def _evaluate_and_adapt(c_hat, lattice, x, rate):
     box of the ∞-norm truncation (6.31) is visited as their products. u_ad uses the weights
     before the update, as step 6 precedes step 10 in section 6.4.
     """
-    geo = lattice[0]
+    geo = lattice_words.view(LATTICE)[0]
     a, radius, c_max = geo["a"], geo["radius"], geo["c_max"]
     count, low, delta = geo["count"], geo["low"], geo["delta"]
     factor = np.ones((MAX_DIM, 2 * radius + 2))        # g's factor of axis j at node first[j] + i
@@ -175,6 +181,8 @@ class GaussianLattice:
     geometry : ndarray of :data:`LATTICE`, shape (1,)
         The lattice as the kernel reads it, built once from the parameters; the sizing
         attributes (``delta``, ``shape``, ``size``, ...) describe it and are not to be set.
+    geometry_words : ndarray of float64
+        The same bytes, as the kernels take them.
     """
 
     def __init__(self, dimension: int = 2, beta: float = 2.0, theta: float = 2.0,
@@ -215,6 +223,7 @@ class GaussianLattice:
         geo["a"] = math.pi * self.sigma_v2  # the exponent of (6.23)
         geo["radius"] = self.truncation
         geo["c_max"] = self.c_max
+        self.geometry_words = _words(self.geometry)
         self.weights = np.zeros(self.size)
 
     def nodes(self) -> np.ndarray:
@@ -237,7 +246,7 @@ class GaussianLattice:
         """
         padded = np.zeros(MAX_DIM)
         padded[:self.dimension] = x
-        return _evaluate_and_adapt(self.weights, self.geometry, padded, float(scale))
+        return _evaluate_and_adapt(self.weights, self.geometry_words, padded, float(scale))
 
     def truncation_bound(self) -> float:
         r"""Upper bound on :math:`\sum_{\text{excluded } i} g(\mathbf x-\xi_i)` for any x.
@@ -308,11 +317,12 @@ def _dot(a, b):
 
 
 @numba.njit(cache=True, nogil=True)
-def _gnnc_step(controller, lattice, c_hat, x_d, y, adapt):
+def _gnnc_step(controller_words, lattice_words, c_hat, x_d, y, adapt):
     """Steps 1–11 of section 6.4 on the :data:`CONTROLLER` record's gains and state; returns
     w(k) (see :class:`GaussianNetworkController`). Without ``adapt``, steps 10 and 11 are
     skipped: ĉ and ĥ stay as they are."""
-    gains, state = controller[0]["gains"], controller[0]["state"]
+    controller = controller_words.view(CONTROLLER)[0]
+    gains, state = controller["gains"], controller["state"]
     if not (math.isfinite(x_d) and math.isfinite(y)):
         return state["w"]
     n, ts, Lambda, w_inv = gains["order"], gains["ts"], gains["Lambda"], gains["w_inv"]
@@ -336,7 +346,7 @@ def _gnnc_step(controller, lattice, c_hat, x_d, y, adapt):
     u_sl = -k_sl * _sat(s / phi)                                 # step 5, (6.18)
     # Steps 6 and 10 share one pass over the lattice: u_ad from ĉ(k), then ĉ(k + 1).
     rate = -ts * k_a * (1.0 - m) * s_delta if adapt else 0.0     # step 10, (6.32)
-    u_ad = _evaluate_and_adapt(c_hat, lattice, x, rate)          # step 6, (6.22)
+    u_ad = _evaluate_and_adapt(c_hat, lattice_words, x, rate)    # step 6, (6.22)
     h_hat = state["h_hat"]
     u_pd = -k_d * s - h_hat * a_r                                # step 7, (6.16)
     w = u_pd + (1.0 - m) * u_ad + m * u_sl                       # step 8, (6.15)
@@ -494,6 +504,7 @@ class GaussianNetworkController:
         n = int(order)
         self._controller = np.zeros(1, CONTROLLER)
         self._gains, self._state = self._controller["gains"], self._controller["state"]
+        self._controller_words = _words(self._controller)
         self.k_d, self.k_a, self.k_sl, self.phi, self.gamma = k_d, k_a, k_sl, phi, gamma
         self.lam, self.h_hat0 = float(lam), float(h_hat0)
         self.lattice = GaussianLattice(n, beta, theta, truncation, region_nodes, None, c_max)
@@ -524,8 +535,8 @@ class GaussianNetworkController:
 
     def step(self, x_d: float, y: float, adapt: bool = True) -> float:
         """One step of section 6.4: return w(k) and, if ``adapt``, adapt ĉ, ĥ for step k + 1."""
-        return _gnnc_step(self._controller, self.lattice.geometry, self.lattice.weights,
-                          float(x_d), float(y), bool(adapt))
+        return _gnnc_step(self._controller_words, self.lattice.geometry_words,
+                          self.lattice.weights, float(x_d), float(y), bool(adapt))
 
     @property
     def design_region(self) -> tuple[float, ...]:
