@@ -12,6 +12,13 @@ from std_msgs.msg import Float64
 from hysteresis_control.topics import LOOP_QOS
 from loop_harness import Collector
 
+#: ``actuator_plant`` arguments: example 7.1's plant with its unstable pole (z = 1.00257)
+#: mirrored into the unit circle, at ten times the gain. A test that holds the plant on
+#: ``safe_command`` for seconds (a rogue publisher, a dead peer) needs a plant that a constant
+#: command holds: 7.1's own leaves for |y| ~ 5e3 in 3 s, where the ±10 command cannot bring it
+#: back, and the loop's safe state then halts the plant whatever the test is about.
+STABLE_PLANT = ("-p", "plant.denominator:=[1.0, -1.98966, 0.98968]", "-p", "plant.gain:=1.0e-6")
+
 
 class Probe(Collector):
     """A :class:`Collector` that also publishes and keeps every node's diagnostics.

@@ -5,9 +5,7 @@ instead of hanging; either way the loop resumes when the node is started again."
 import os
 import signal
 
-import pytest
-
-from fault_harness import Probe, wait_until
+from fault_harness import STABLE_PLANT, Probe, wait_until
 from loop_harness import start, stop
 
 PLANT = "/actuator_plant"
@@ -24,9 +22,6 @@ def _reported(probe, level, text):
     return any(lv == level and text in msg for lv, msg, _ in probe.reports.get(PLANT, []))
 
 
-@pytest.mark.xfail(reason="open (issue 14): after the compensator is restarted the plant does not "
-                   "report 'commands resumed' within 60 s since the graph guard and stale-tick "
-                   "changes; the dead-peer half (safe_command applied) still holds", strict=False)
 def test_realtime_plant_applies_safe_command_while_the_compensator_is_dead():
     # v = clamp(u) (backlash of width 0), so v shows the command the actuator applied.
     plant_args = (
@@ -42,8 +37,9 @@ def test_realtime_plant_applies_safe_command_while_the_compensator_is_dead():
         f"safe_command:={SAFE}",
         "-p",
         "start_delay:=0.0",
+        *STABLE_PLANT,
     )
-    # no tracking bound: the dead compensator must not send the loop into its safe state
+    # No tracking bound: seconds of safe_command take y off the reference on purpose.
     loop_args = ("-p", "mode:=realtime", "-p", "compensator.kind:=none",
                  "-p", "safety.tracking_bound:=1e6")
     probe = Probe(["v"])

@@ -9,7 +9,7 @@ from types import SimpleNamespace
 
 from std_msgs.msg import Float64
 
-from fault_harness import Probe, wait_until
+from fault_harness import STABLE_PLANT, Probe, wait_until
 from hysteresis_control.nodes.graph_guard import SILENCE, GraphGuard
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.topics import LOOP_QOS
@@ -30,14 +30,6 @@ def _rogue_commands(probe, seconds):
         time.sleep(1e-3)
     probe.node.destroy_publisher(pub)
     return len(probe.samples["v"])
-
-
-#: Example 7.1's plant with its unstable pole (z = 1.00257) mirrored into the unit circle, at
-#: ten times the gain. Held on safe_command for the rogue's 3 s, 7.1's own plant leaves for
-#: |y| ~ 5e3, where the ±10 command cannot bring it back, and the loop's safe state halts the
-#: plant a few seconds later: v stops, whatever the guard does. A stable plant stays where
-#: safe_command puts it, so what this test sees is the guard's doing alone.
-STABLE_PLANT = ("-p", "plant.denominator:=[1.0, -1.98966, 0.98968]", "-p", "plant.gain:=1.0e-6")
 
 
 def _loop(allow):
