@@ -219,7 +219,9 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
                                   par.roll_steps, par.trust)
         st.rise = dv * sd
         take = st.latched
-        if not take:
+        # anticipation is for a v that follows w onto its turning point: with v away from w
+        # by more than the rise (saturated, or after a miss) a turning point says nothing
+        if not take and abs(w - v0) <= st.rise:
             travel = predicted_travel(w, st.w1, st.w2, sd)
             take = travel <= (1.0 + par.safety) * st.rise + 1e-4
     if take:
