@@ -78,3 +78,19 @@ def test_ci_targets_follow_from_the_figures(ci_report):
             assert (helps == targets.NA) == (not ex * 5 <= gm)
             if helps != targets.NA:
                 assert helps == ("met" if e <= gm / 3 else "missed")
+
+
+def test_the_default_meets_the_closed_loop_targets_and_beats_doing_nothing_open_loop(ci_report):
+    """The acceptance check on the CI cells: behind the GNNC the default compensator meets
+    every closed-loop target; open loop it is never worse than the gain-matched pass-through
+    (the 0.5 % target itself is not met on the Duhem actuator's turning points: see
+    docs/evaluation.md)."""
+    _, out = ci_report
+    doc = json.loads((out / "evaluation.json").read_text())
+    for cell in doc["cells"]:
+        runs = cell["runs"]
+        if cell["mode"] == "closed":
+            statuses = {t["name"]: t["status"] for t in cell["targets"]["drnn"]}
+            assert set(statuses.values()) <= {targets.MET, targets.NA}, (cell["id"], statuses)
+        else:
+            assert error(runs["drnn"]) <= error(runs["gain_matched"]), cell["id"]
