@@ -172,7 +172,7 @@ def build_drnn(p: Mapping[str, Any]):
         return ModelFreeDRNNCompensator(
             n_hidden=p["drnn.identifier_hidden"], s_min=p["drnn.s_min"], trust=p["drnn.trust"],
             anticipate=p["drnn.reversal_look_ahead"], safety=p["drnn.safety"],
-            du_max=p["drnn.move_max"], correction=p["drnn.correction"],
+            move_max=p["drnn.move_max"], correction=p["drnn.correction"],
             excitation=p["drnn.excitation"],
             excitation_steps=max(1, round(p["drnn.excitation_window"] / p["ts"])),
             forgetting=p["drnn.forgetting"], input_scale=p["drnn.input_scale"], **monitor)

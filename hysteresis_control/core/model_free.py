@@ -40,7 +40,7 @@ w over its peak. Only on an actuator seen to move against its command
 negative; no further than the look-ahead's end. Behind the GNNC it is off (the default): a
 chattering w has no turning point to anticipate.
 
-Every move is clipped to ``du_max`` and u to ``command_limit``.
+Every move is clipped to ``move_max`` and u to ``command_limit``.
 
 Learning (in :meth:`learn`): each applied move Δu(k) = u(k) − u(k−1) with Δv(k) is one
 sample of the identifier — none while u rests, none with ``adapt=False``, and none while u
@@ -75,7 +75,7 @@ HOLD, NATURAL, REVERSAL, INFEASIBLE = range(4)
 
 #: Live tunables, read by the kernel by name.
 PARAMETERS = np.dtype([
-    ("s_min", "f8"), ("du_max", "f8"), ("safety", "f8"), ("anticipate", "b1"), ("trust", "f8"),
+    ("s_min", "f8"), ("move_max", "f8"), ("safety", "f8"), ("anticipate", "b1"), ("trust", "f8"),
     ("roll_step", "f8"), ("roll_steps", "i8"), ("command_limit", "f8"),
     ("diverge_residual", "f8"), ("diverge_steps", "i8"),
     ("correction", "f8"), ("span", "f8"), ("excitation", "f8"), ("excitation_steps", "i8"),
@@ -229,7 +229,7 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
     else:
         du, st.branch, st.y_s = sd * natural, NATURAL if solved else INFEASIBLE, s_nat
     st.latched = take
-    du = min(par.du_max, max(-par.du_max, du))
+    du = min(par.move_max, max(-par.move_max, du))
     u = min(par.command_limit, max(-par.command_limit, u0 + du))
     st.u_command = u
     return u
@@ -289,7 +289,7 @@ class ModelFreeDRNNCompensator(Compensator):
         Turn u before a turning point of w (module docstring); safety >= 0.
     roll_step, roll_steps : float, int
         Look-ahead step (× Θ) and largest number of steps.
-    du_max : float
+    move_max : float
         Largest command change per step, > 0.
     command_limit : float
         |u| is clipped to this, > 0.
@@ -313,7 +313,7 @@ class ModelFreeDRNNCompensator(Compensator):
 
     def __init__(self, n_hidden: int = 16, s_min: float = 0.02, trust: float = 0.02,
                  anticipate: bool = False, safety: float = 0.3, roll_step: float = 0.01,
-                 roll_steps: int = 64, du_max: float = 1.0, command_limit: float = 1e3,
+                 roll_steps: int = 64, move_max: float = 1.0, command_limit: float = 1e3,
                  diverge_residual: float = 0.5, diverge_steps: int = 200,
                  forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
                  input_scale: float = 4.0, correction: float = 0.5, span: float = 2.0,
@@ -326,7 +326,7 @@ class ModelFreeDRNNCompensator(Compensator):
         self._Pphi = np.empty(self.identifier.n_hidden)
         for name, value in (("s_min", s_min), ("trust", trust), ("safety", safety),
                             ("roll_step", roll_step), ("roll_steps", roll_steps),
-                            ("du_max", du_max), ("command_limit", command_limit),
+                            ("move_max", move_max), ("command_limit", command_limit),
                             ("diverge_residual", diverge_residual),
                             ("diverge_steps", diverge_steps), ("anticipate", anticipate),
                             ("correction", correction), ("span", span),
@@ -354,7 +354,7 @@ class ModelFreeDRNNCompensator(Compensator):
     anticipate = _tunable("anticipate", 0, kind=bool, doc="turn u before a turning point of w")
     roll_step = _tunable("roll_step", 0.0, doc="look-ahead step, × Θ")
     roll_steps = _tunable("roll_steps", 0, kind=int, doc="look-ahead steps")
-    du_max = _tunable("du_max", 0.0, doc="largest command change per step")
+    move_max = _tunable("move_max", 0.0, doc="largest command change per step")
     command_limit = _tunable("command_limit", 0.0, doc="|u| is clipped to this")
     diverge_residual = _tunable("diverge_residual", 0.0, doc="run-away test: residual fraction")
     diverge_steps = _tunable("diverge_steps", 0, kind=int, doc="run-away test: steps above it")

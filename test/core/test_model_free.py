@@ -86,13 +86,13 @@ def test_a_sign_flipped_actuator_is_reported_as_a_run_away():
 
 def test_live_parameters_are_checked():
     c = ModelFreeDRNNCompensator()
-    c.du_max = 0.2
-    assert c.du_max == 0.2
+    c.move_max = 0.2
+    assert c.move_max == 0.2
     c.safety = 0.0
     with pytest.raises(ValueError, match="trust"):
         c.trust = 2.0
-    with pytest.raises(ValueError, match="du_max"):
-        c.du_max = 0.0
+    with pytest.raises(ValueError, match="move_max"):
+        c.move_max = 0.0
 
 
 _TRAJECTORY = """
@@ -115,3 +115,20 @@ def test_numba_kernels_match_their_python_source():
                              capture_output=True, text=True, timeout=600).stdout
         runs.append(np.array(json.loads(out)))
     np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-9)
+
+
+def test_every_live_parameter_of_the_rule_reaches_the_compensator():
+    """``build.set_live`` sets ``drnn.<name>`` as the attribute ``<name>``: each live drnn.*
+    parameter this rule reads must be one of its checked attributes, not a new one."""
+    from hysteresis_control import build, params
+
+    p = params.node_parameters(None)["drnn_compensator"]
+    comp = build.build_drnn(p)
+    read = ("trust", "s_min", "correction", "move_max", "excitation", "safety", "command_limit",
+            "diverge_residual", "diverge_steps")
+    for name in read:
+        spec = params.spec_for("drnn_compensator", f"drnn.{name}")
+        assert spec.live, name
+        assert isinstance(getattr(type(comp), name, None), property), name
+        build.set_live(comp, f"drnn.{name}", spec.default)
+        assert getattr(comp, name) == spec.default, name
