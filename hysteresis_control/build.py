@@ -7,10 +7,16 @@ means the same loop in both.
 from __future__ import annotations
 
 import logging
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
-from hysteresis_control.core.hysteresis import (Backlash, DuhemHysteresis, HystereticActuator,
-                                                Limits, PrandtlIshlinskii)
+from hysteresis_control.core.hysteresis import (
+    Backlash,
+    DuhemHysteresis,
+    HystereticActuator,
+    Limits,
+    PrandtlIshlinskii,
+)
 from hysteresis_control.core.plant import DiscreteTransferFunction
 from hysteresis_control.core.references import FadeIn, Reference, Transition, make_reference
 
@@ -45,7 +51,8 @@ def build_actuator(p: Mapping[str, Any]) -> HystereticActuator:
 
 def build_plant(p: Mapping[str, Any]) -> DiscreteTransferFunction:
     if p["plant.continuous"]:
-        return DiscreteTransferFunction.from_continuous(p["plant.numerator"], p["plant.denominator"], p["ts"])
+        return DiscreteTransferFunction.from_continuous(p["plant.numerator"],
+                                                        p["plant.denominator"], p["ts"])
     return DiscreteTransferFunction(p["plant.numerator"], p["plant.denominator"],
                                     delay=p["plant.delay"], gain=p["plant.gain"])
 
@@ -104,12 +111,14 @@ def fit_reference(p: Mapping[str, Any], live: bool = False) -> tuple[dict[str, A
     what = "; ".join(f"max |x_d^({j})| = {peak:.4g} > {limit:.4g}" for j, peak, limit in outside)
     if live or p["safety.envelope"] == "refuse":
         raise ValueError(
-            f"the reference leaves the GNNC lattice's region A_d ({what}): lower reference.amplitude "
+            f"the reference leaves the GNNC lattice's region A_d ({what}): lower "
+            f"reference.amplitude "
             f"or its speed (reference.omega, ...), or set gnnc.region_nodes to {list(sized)}"
             + ("" if live else " (or safety.envelope: resize)"))
     p = {**p, "gnnc.region_nodes": tuple(float(m) for m in sized)}
     size = build_controller(p).lattice.size
-    return p, bound, (f"the reference leaves the GNNC lattice's region A_d ({what}): gnnc.region_nodes "
+    return p, bound, (f"the reference leaves the GNNC lattice's region A_d ({what}): "
+                      f"gnnc.region_nodes "
                       f"sized to {list(sized)} ({size} nodes) to hold it (safety.envelope: resize)")
 
 
@@ -180,8 +189,9 @@ def build_drnn(p: Mapping[str, Any]):
         from hysteresis_control.core.identifier_compensator import IdentifierDRNNCompensator
         return IdentifierDRNNCompensator(
             n_hidden=p["drnn.n_hidden"], identifier_hidden=p["drnn.identifier_hidden"],
-            theta=p["drnn.input_scale"], mu=min(p["drnn.mu"], 1.0), init_weight=p["drnn.init_weight"],
-            weight_limit=p["drnn.weight_limit"], du_max=p["drnn.du_max"], **monitor)
+            theta=p["drnn.input_scale"], mu=min(p["drnn.mu"], 1.0),
+            init_weight=p["drnn.init_weight"], weight_limit=p["drnn.weight_limit"],
+            du_max=p["drnn.du_max"], **monitor)
     from hysteresis_control.core.drnn_compensator import DRNNCompensator
     kw = {k: v for k, v in _section(p, "drnn").items()
           if k not in ("learning_rule", "identifier_hidden", "trust", "s_min", "input_scale",
@@ -200,7 +210,8 @@ def build_identifier(p: Mapping[str, Any]):
 
 
 def build_loop(params: Mapping[str, Mapping[str, Any]]):
-    """The in-process loop of a whole parameter file (``{node: values}``, see ``params.node_parameters``)."""
+    """The in-process loop of a whole parameter file (``{node: values}``, see
+    ``params.node_parameters``)."""
     from hysteresis_control.core.simulator import ClosedLoop
 
     plant_p = params["actuator_plant"]
