@@ -148,12 +148,15 @@ def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool, batch:
     :func:`bench_recorder` understates (there 9 messages arrive together each ms).
     ``batch=False`` puts the recorder's threads back to SCHED_OTHER once it runs, as its
     ``batch_scheduling:=false`` would (bringup passes no recorder parameters). With ``tree``,
-    bringup and every node run from the package copy there (see ``--compare-with``)."""
+    bringup and every node run from the package copy there (see ``--compare-with``). The
+    tracking bound is lifted, as in the node tests: a start-up stall of this VM would send the
+    loop into its safe state, the plant would halt, and nothing would be left to record."""
     name = ("beside_" + ("composed" if composed else "three_processes")
             + ("" if batch else "_normal"))
     command = [sys.executable, "-m", "hysteresis_control", "bringup", "--mode", "realtime",
                "--duration", str(seconds), "--bag-dir", str(out), "--run-name", name,
-               *(["--composed"] if composed else [])]
+               *(["--composed"] if composed else []),
+               "--ros-args", "-p", "safety.tracking_bound:=1e6"]
     env = ENV if tree is None else dict(ENV, PYTHONPATH=str(tree))
     bringup = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL)
@@ -167,7 +170,10 @@ def bench_recorder_beside_loop(out: Path, seconds: float, composed: bool, batch:
         time.sleep(max(seconds - 8.0, 1.0))
         after, wall = _thread_stats(pid), time.perf_counter() - t0
     finally:
-        bringup.wait(timeout=120 + seconds)
+        try:
+            bringup.wait(timeout=120 + seconds)
+        except subprocess.TimeoutExpired:   # a loop that did not finish: stop it, keep the figures
+            stop(bringup)
     percent = {k: 100 * (cpu - before.get(k, (0.0, 0))[0]) / wall for k, (cpu, _) in after.items()}
     switches = {k: woke - before.get(k, (0.0, 0))[1] for k, (_, woke) in after.items()}
     return {"loop": "composed" if composed else "three processes",

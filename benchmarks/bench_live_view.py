@@ -9,6 +9,14 @@ alike. Per pair: lock-step speed (steps/s) and real-time jitter p99 and stale-ti
 viewer's CPU. Prints one JSON object; the medians and ratios go to docs/benchmarks.md.
 Everything stays on this machine (localhost discovery, :data:`DOMAIN`, the server on
 127.0.0.1).
+
+With ``--sink`` the viewer is replaced by a process that only subscribes (raw, best effort,
+as live_view does) and never takes a sample, under SCHED_IDLE: what one more DDS participant
+on the loop topics costs the loop, without any of the viewer's own work.
+
+With ``--beside-recorder`` both runs of a pair have a ``bag_recorder`` listening, and the
+viewer is the recorder's own (``view:=true``: one DDS participant for recorder and viewer)
+against a recorder alone: the cost of watching a recorded run.
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -33,14 +42,59 @@ PORT = 18000 + os.getpid() % 1000
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 
-class Viewer:
-    """live_view plus a client subscribed to all its channels, counting what arrives."""
+ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(DOMAIN))
+
+
+def start_recorder(bag_dir: str, view: bool) -> subprocess.Popen:
+    """A bag_recorder of the loop topics into ``bag_dir``, serving the viewer with ``view``."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "hysteresis_control.nodes.bag_recorder", "--ros-args",
+         "-p", f"output_dir:={bag_dir}", "-p", f"view:={str(view).lower()}", "-p", f"port:={PORT}"],
+        env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+SINK = """
+import os, signal, threading, rclpy
+from rclpy.node import Node
+from std_msgs.msg import Float64
+from hysteresis_control.nodes.executor import set_idle_scheduling
+from hysteresis_control.nodes.live_view import VIEWER_QOS
+from hysteresis_control.topics import LOOP_TOPICS
+rclpy.init()
+node = Node("sink")
+subscriptions = [node.create_subscription(Float64, t, print, VIEWER_QOS, raw=True)
+                 for t in LOOP_TOPICS]
+set_idle_scheduling()
+stop = threading.Event()
+signal.signal(signal.SIGINT, lambda *_: stop.set())
+print("ready", flush=True)
+stop.wait()
+"""
+"""The ``--sink`` process: subscriptions nobody takes from."""
+
+
+class Sink:
+    """The ``--sink`` process, started and stopped as a :class:`Viewer` is."""
 
     def __init__(self) -> None:
-        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(DOMAIN))
-        self.process = subprocess.Popen(
+        self.process = subprocess.Popen([sys.executable, "-c", SINK], env=ENV,
+                                        stdout=subprocess.PIPE, text=True)
+        self.process.stdout.readline()   # its readers exist before the loop's writers appear
+
+    def close(self, loop_wall_s: float) -> dict:
+        self.process.send_signal(2)
+        self.process.wait(timeout=30)
+        return {}
+
+
+class Viewer:
+    """live_view (or a recorder serving it) plus a client subscribed to all its channels,
+    counting what arrives."""
+
+    def __init__(self, process: subprocess.Popen | None = None) -> None:
+        self.process = process or subprocess.Popen(
             [sys.executable, "-m", "hysteresis_control.nodes.live_view", "--ros-args",
-             "-p", f"port:={PORT}"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             "-p", f"port:={PORT}"], env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.client = FoxgloveClient.when_up("127.0.0.1", PORT)
         self.client.subscribe_all(10)
         self.received = 0
@@ -76,13 +130,22 @@ class Viewer:
                 "viewer_cpu_percent": 100 * cpu / wall}
 
 
-def run_case(config: Path, mode: str, duration: float, viewed: bool) -> dict:
-    viewer = Viewer() if viewed else None
+def run_case(config: Path, mode: str, duration: float, viewed: bool, bag_dir: str | None,
+             sink: bool = False) -> dict:
+    """One run of the loop, viewed or not; beside a recorder writing into ``bag_dir`` if given;
+    with ``sink``, "viewed" by a :class:`Sink`."""
+    recorder = start_recorder(bag_dir, viewed) if bag_dir else None
+    viewer = (Sink() if sink else Viewer(recorder)) if viewed else None
+    if recorder and not viewed:
+        time.sleep(3.0)   # as a viewer's start: the recorder's readers exist before the loop's
     row: dict = {}
     try:
         row = bench_ros(config, mode, False, duration, domain_id=DOMAIN)
     finally:
         extra = viewer.close(row.get("wall_time_s") or duration) if viewer else {}
+        if recorder and not viewed:
+            recorder.send_signal(2)
+            recorder.wait(timeout=30)
     return {"mode": mode, "viewer": viewed, "status": row.get("status"),
             "x_real_time": row.get("x_real_time"),
             "steps_per_s": 1000 * row.get("x_real_time", 0.0),
@@ -96,14 +159,20 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
     parser.add_argument("--config", type=Path, default=config_dir() / DEFAULT_CONFIG)
     parser.add_argument("--modes", default="lockstep,realtime", help="comma-separated loop modes")
+    parser.add_argument("--beside-recorder", action="store_true",
+                        help="a recorder in both runs; the viewer is the recorder's (view:=true)")
+    parser.add_argument("--sink", action="store_true",
+                        help="a process that subscribes and never takes instead of the viewer")
     args = parser.parse_args()
     runs = []
-    for pair in range(args.pairs):
-        for mode in args.modes.split(","):
-            for viewed in ((True, False) if pair % 2 == 0 else (False, True)):
-                runs.append({"pair": pair, "load": os.getloadavg()[0],
-                             **run_case(args.config, mode, args.duration, viewed)})
-                print(json.dumps(runs[-1]), file=sys.stderr)
+    with tempfile.TemporaryDirectory(prefix="bench_live_view_") as bags:
+        for pair in range(args.pairs):
+            for mode in args.modes.split(","):
+                for viewed in ((True, False) if pair % 2 == 0 else (False, True)):
+                    row = run_case(args.config, mode, args.duration, viewed,
+                                   bags if args.beside_recorder else None, args.sink)
+                    runs.append({"pair": pair, "load": os.getloadavg()[0], **row})
+                    print(json.dumps(runs[-1]), file=sys.stderr)
     summary = {}
     for mode, figure in (("lockstep", "steps_per_s"), ("realtime", "jitter_p99_us"),
                          ("realtime", "stale_fraction")):
@@ -114,7 +183,9 @@ def main() -> None:
             "with_viewer_median": statistics.median(with_view) if with_view else None,
             "without_median": statistics.median(without) if without else None,
             "with_viewer": with_view, "without": without}
-    print(json.dumps({"pairs": args.pairs, "duration_s": args.duration, "summary": summary,
+    print(json.dumps({"pairs": args.pairs, "duration_s": args.duration,
+                      "beside_recorder": args.beside_recorder, "sink": args.sink,
+                      "summary": summary,
                       "runs": runs}, indent=2))
 
 

@@ -80,6 +80,10 @@ RECORDER_PARAMETERS = (
     ParameterSpec("batch_scheduling", True, "run every thread under SCHED_BATCH: a message that "
                   "arrives while a loop node runs waits for it to block and is taken with the "
                   "others, instead of preempting it; no privilege needed"),
+    ParameterSpec("view", False, "also serve the recorded loop to Foxglove from this process "
+                  "(a live_view node beside the recorder, taking its parameters host, port, rate "
+                  "and topics): one DDS participant for both, so the loop's writers deliver each "
+                  "sample once for the two instead of once more for a separate viewer"),
     ParameterSpec("chunk_duration", 0.5, "a chunk of the bag is written to disk once its oldest "
                   "message is this old (or at 1 MiB), so a recorder killed with SIGKILL loses at "
                   "most this much of each topic; shorter chunks compress less", unit="s",
@@ -144,6 +148,11 @@ class BagRecorder(BatchedNode):
             self.intake.subscribe(CLOCK_TOPIC, topic_type(CLOCK_TOPIC), CLOCK_QOS.to_rclpy())
             self._readers.append((None, True))
         self.get_logger().info(f"recording {len(resolved)} topics to {self.path}")
+        self._view: BatchedNode | None = None
+        if values["view"]:
+            from hysteresis_control.nodes.live_view import LiveView  # foxglove only when asked
+
+            self._view = LiveView(context=self.context)
 
     def record(self, final: bool = False) -> int:
         """Take every message that has arrived and write it, in order.
@@ -207,7 +216,11 @@ class BagRecorder(BatchedNode):
             records.append((stamp, topic, data))
         return records
 
-    poll = record
+    def poll(self) -> int:
+        """Record what arrived (:meth:`record`), and forward it to the viewer with ``view``."""
+        if self._view is not None:
+            self._view.poll()
+        return self.record()
 
     def finish(self) -> None:
         """Write what is still queued: take until the topics fall quiet (bounded)."""
@@ -217,7 +230,11 @@ class BagRecorder(BatchedNode):
         self.record(final=True)
 
     def close(self) -> None:
-        """Close the bag (idempotent)."""
+        """Close the bag, and stop the viewer with ``view`` (idempotent)."""
+        if self._view is not None:
+            self._view.close()
+            self._view.destroy_node()
+            self._view = None
         super().close()
         self._bag.close()
         self.get_logger().info(f"closed {self.path} after {self.received} messages")

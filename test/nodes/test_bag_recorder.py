@@ -1,6 +1,7 @@
 """The recorder as a real process: every published message in the bag after SIGINT/SIGTERM;
 after SIGKILL at most the last chunk_duration (0.5 s) is lost, and repair makes the bag whole."""
 
+import os
 import signal
 import subprocess
 import sys
@@ -236,3 +237,41 @@ def test_sigkill_loses_at_most_half_a_second_and_repair_makes_the_bag_whole(tmp_
     repaired = repair_bag(bag_dir).output
     counts = {name: topic["count"] for name, topic in report["summary"]["topics"].items()}
     assert anyreader_counts(repaired) == indexed_mcap_counts(repaired) == counts
+
+
+def test_view_serves_what_it_records_to_foxglove_from_the_recorders_own_process(
+        tmp_path, ros_context):
+    """``view:=true``: a Foxglove client of the recorder process gets the recorded topics'
+    samples (at the viewer rate) while the bag gets every one."""
+    from hysteresis_control.topics import decode
+    from hysteresis_control.view.client import FoxgloveClient, MessageData
+
+    port = 18000 + (os.getpid() * 7) % 1000
+    process = start_recorder(tmp_path, "viewed", ros_env(), "-p", "view:=true",
+                             "-p", f"port:={port}", "-p", "rate:=1000.0")   # topics: both nodes
+    client = FoxgloveClient.when_up("127.0.0.1", port)
+    publisher = CountingPublisher(ros_context, TOPICS)
+    try:
+        subscriptions = client.subscribe_all(len(TOPICS))
+        assert set(subscriptions) == {f"/{t}" for t in TOPICS}
+        publisher.wait_for_subscribers()
+        publisher.publish(200, period=0.002)
+        publisher.wait_for_acks()
+        seen: dict[int, list[float]] = {sub: [] for sub in subscriptions.values()}
+        deadline = time.monotonic() + 20
+        while min(map(len, seen.values())) < 20 and time.monotonic() < deadline:
+            message = client.receive()
+            if isinstance(message, MessageData):
+                seen[message.subscription].append(decode(message.payload))
+        rc, output = stop(process, signal.SIGINT)
+    finally:
+        client.close()
+        publisher.close()
+        if process.poll() is None:
+            process.kill()
+    assert rc == 0, output
+    for topic, sub in subscriptions.items():
+        sent = publisher.sent[topic.lstrip("/")]
+        assert len(seen[sub]) >= 20 and set(seen[sub]) <= set(sent), topic
+    bag = read_bag(tmp_path / "viewed")
+    assert {t: len(bag.topics[f"/{t}"].values) for t in TOPICS} == {t: 200 for t in TOPICS}
