@@ -60,10 +60,12 @@ from numba import njit
 
 from .compensator import Compensator, predicted_travel
 from .slope_identifier import (
+    IDENTIFIER_STATE,
     OneSidedSlopeIdentifier,
     head_slope,
     head_uncertainty,
     hidden_layer,
+    kernel_argument,
     learn_sample,
     record,
 )
@@ -75,7 +77,7 @@ HOLD, NATURAL, REVERSAL, INFEASIBLE = range(4)
 
 #: Live tunables, read by the kernel by name.
 PARAMETERS = np.dtype([
-    ("s_min", "f8"), ("move_max", "f8"), ("safety", "f8"), ("anticipate", "b1"), ("trust", "f8"),
+    ("s_min", "f8"), ("move_max", "f8"), ("safety", "f8"), ("anticipate", "i8"), ("trust", "f8"),
     ("roll_step", "f8"), ("roll_steps", "i8"), ("command_limit", "f8"),
     ("diverge_residual", "f8"), ("diverge_steps", "i8"),
     ("correction", "f8"), ("span", "f8"), ("excitation", "f8"), ("excitation_steps", "i8"),
@@ -87,8 +89,8 @@ STATE = np.dtype([
     ("v_prev", "f8"),      # v(k−1)
     ("u_command", "f8"),   # u(k): the command of the last step
     ("w", "f8"), ("w1", "f8"), ("w2", "f8"),   # w(k), w(k−1), w(k−2)
-    ("stepped", "b1"),     # a command of ours is waiting for its v
-    ("latched", "b1"),     # on the reversal move
+    ("stepped", "i8"),     # 1: a command of ours is waiting for its v
+    ("latched", "i8"),     # 1: on the reversal move
     ("branch", "i8"), ("y_s", "f8"), ("rise", "f8"), ("residual", "f8"),
     ("w_min", "f8"), ("w_max", "f8"), ("v_min", "f8"), ("v_max", "f8"), ("n_large", "i8"),
     # excitation: the span of u in the current block of excitation_steps samples, and the last
@@ -171,16 +173,17 @@ def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, 
 
 
 @njit(cache=True)
-def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
+def command_step(W_I, W_o, P, X_id, X, ident_words, par_words, st_words, w):
     """u(k) for w(k) (module docstring, "One step k"); the branch and slope go into the state.
 
     The records come as one-element arrays and are indexed here, so numba writes through.
     """
-    ident, par, st = ident_record[0], par_record[0], st_record[0]
+    ident = ident_words.view(IDENTIFIER_STATE)[0]
+    par, st = par_words.view(PARAMETERS)[0], st_words.view(STATE)[0]
     st.w2, st.w1, st.w = st.w1, st.w, w
     st.w_min = min(st.w_min, w)
     st.w_max = max(st.w_max, w)
-    st.stepped = True
+    st.stepped = 1
     u0, v0 = st.u_prev, st.v_prev
     if math.isfinite(st.w1):
         d = (w - st.w1) + par.correction * (st.w1 - v0)
@@ -206,7 +209,7 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
     s_nat = abs(d) / natural if natural > 0.0 else k_hat
     # a reversal move only on an actuator that has been seen to move against its command:
     # elsewhere a negative slope is the identifier extrapolating
-    rev_ok = par.anticipate and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
+    rev_ok = par.anticipate != 0 and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
     s_rev = 0.0
     if rev_ok:
         s_rev, rev_known = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, par.trust,
@@ -218,7 +221,7 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
         reach, dv, _ = look_ahead(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, -par.s_min, step,
                                   par.roll_steps, par.trust)
         st.rise = dv * sd
-        take = st.latched
+        take = st.latched != 0
         # anticipation is for a v that follows w onto its turning point: with v away from w
         # by more than the rise (saturated, or after a miss) a turning point says nothing
         if not take and abs(w - v0) <= st.rise:
@@ -228,7 +231,7 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
         du, st.branch, st.y_s = -sd * min(abs(d / s_rev), reach), REVERSAL, s_rev
     else:
         du, st.branch, st.y_s = sd * natural, NATURAL if solved else INFEASIBLE, s_nat
-    st.latched = take
+    st.latched = 1 if take else 0
     du = min(par.move_max, max(-par.move_max, du))
     u = min(par.command_limit, max(-par.command_limit, u0 + du))
     st.u_command = u
@@ -236,9 +239,10 @@ def command_step(W_I, W_o, P, X_id, X, ident_record, par_record, st_record, w):
 
 
 @njit(cache=True)
-def observe(W_I, W_o, P, X_id, X, Pphi, ident_record, par_record, st_record, v, u, adapt):
+def observe(W_I, W_o, P, X_id, X, Pphi, ident_words, par_words, st_words, v, u, adapt):
     """learn(v(k), u(k)): the identifier's sample, the step memory, the run-away code (0: none)."""
-    ident, par, st = ident_record[0], par_record[0], st_record[0]
+    ident = ident_words.view(IDENTIFIER_STATE)[0]
+    par, st = par_words.view(PARAMETERS)[0], st_words.view(STATE)[0]
     st.block_low = min(st.block_low, u)
     st.block_high = max(st.block_high, u)
     span = max(st.last_span, st.block_high - st.block_low)
@@ -255,9 +259,9 @@ def observe(W_I, W_o, P, X_id, X, Pphi, ident_record, par_record, st_record, v, 
     st.u_prev, st.v_prev = u, v
     st.v_min = min(st.v_min, v)
     st.v_max = max(st.v_max, v)
-    if not st.stepped:
+    if st.stepped == 0:
         return 0
-    st.stepped = False
+    st.stepped = 0
     e = st.w - v
     st.residual = e
     if not adapt:
@@ -322,6 +326,7 @@ class ModelFreeDRNNCompensator(Compensator):
                                                   forgetting=forgetting, p0=p0, seed=seed)
         self._par = record(PARAMETERS)
         self._st = record(STATE)
+        self._par_words, self._st_words = kernel_argument(self._par), kernel_argument(self._st)
         self._X = np.empty(self.identifier.n_hidden)
         self._Pphi = np.empty(self.identifier.n_hidden)
         for name, value in (("s_min", s_min), ("trust", trust), ("safety", safety),
@@ -391,11 +396,11 @@ class ModelFreeDRNNCompensator(Compensator):
         w = float(w)
         if not math.isfinite(w):
             self.n_nonfinite += 1
-            self._st[0]["stepped"] = False
+            self._st[0]["stepped"] = 0
             return self._u
         idf = self.identifier
-        self._u = command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._X, idf.state, self._par,
-                               self._st, w)
+        self._u = command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._X, idf.state_words,
+                               self._par_words, self._st_words, w)
         return self._u
 
     def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:
@@ -405,8 +410,8 @@ class ModelFreeDRNNCompensator(Compensator):
             return
         applied = float(u) if u is not None and math.isfinite(u) else self._u
         idf = self.identifier
-        code = observe(idf.W_I, idf.W_o, idf.P, idf.X, self._X, self._Pphi, idf.state,
-                       self._par, self._st, v, applied, bool(adapt))
+        code = observe(idf.W_I, idf.W_o, idf.P, idf.X, self._X, self._Pphi, idf.state_words,
+                       self._par_words, self._st_words, v, applied, bool(adapt))
         if code == 0:
             return
         st = self._st[0]

@@ -46,7 +46,8 @@ import numpy as np
 from numba import config as numba_config
 from numba import njit
 
-__all__ = ["OneSidedSlopeIdentifier", "IDENTIFIER_STATE", "UP", "DOWN"]
+__all__ = ["OneSidedSlopeIdentifier", "IDENTIFIER_STATE", "UP", "DOWN", "record",
+           "kernel_argument"]
 
 UP, DOWN = 0, 1
 """Output heads: the slope of a move up (σ = +1) and down (σ = −1)."""
@@ -69,13 +70,24 @@ IDENTIFIER_STATE = np.dtype([
 def record(dtype: np.dtype) -> np.ndarray:
     """A one-element array of ``dtype``, zeroed, for the kernels to read and write by field name.
 
-    A plain structured array: numba types it in a fraction of the time of a ``recarray`` view
-    (~0.6 against ~2.9 µs per argument per call). The plain-Python reference run
-    (``NUMBA_DISABLE_JIT``) gets the ``recarray`` view, whose elements have the attribute
-    access the kernels use.
+    Under numba a plain structured array; in the plain-Python reference run
+    (``NUMBA_DISABLE_JIT``) a ``recarray``, whose elements have the attribute access the
+    kernels use. Every field is 8 bytes, so the record is also a row of float64 words
+    (:func:`kernel_argument`).
     """
     array = np.zeros(1, dtype=dtype)
     return array.view(np.recarray) if numba_config.DISABLE_JIT else array
+
+
+def kernel_argument(records: np.ndarray) -> np.ndarray:
+    """What a kernel takes a :func:`record` as; the kernel views it back with
+    ``words.view(DTYPE)[0]``.
+
+    Under numba the record's float64 words: numba types a float64 array from its dispatch
+    cache but a structured array anew on every call (~0.35 µs an argument). In the
+    plain-Python run the recarray itself, whose ``view(DTYPE)`` stays a recarray.
+    """
+    return records if numba_config.DISABLE_JIT else records.view(np.float64)
 
 
 NEGATIVE_SLOPE = 0.02
@@ -177,18 +189,19 @@ def learn_sample(W_I, W_o, P, X_state, X, Pphi, ident, du, u_prev, v_prev, dv):
 
 
 @njit(cache=True)
-def _query(W_I, W_o, P, X_state, X, ident_record, sigma, u, v):
-    """(ŷ_s(σ), uncertainty) at (u, v); the record array is indexed here so numba writes
-    through to it (a record passed from Python would be a copy)."""
-    ident = ident_record[0]
+def _query(W_I, W_o, P, X_state, X, ident_words, sigma, u, v):
+    """(ŷ_s(σ), uncertainty) at (u, v); the record is viewed here from its words, so numba
+    writes through to it (a record passed from Python would be a copy)."""
+    ident = ident_words.view(IDENTIFIER_STATE)[0]
     hidden_layer(W_I, X_state, sigma, u, v, ident, X)
     head = 0 if sigma > 0.0 else 1
     return head_slope(W_o, head, X, ident), head_uncertainty(P, head, X, ident)
 
 
 @njit(cache=True)
-def _learn(W_I, W_o, P, X_state, X, Pphi, ident_record, du, u_prev, v_prev, dv):
-    return learn_sample(W_I, W_o, P, X_state, X, Pphi, ident_record[0], du, u_prev, v_prev, dv)
+def _learn(W_I, W_o, P, X_state, X, Pphi, ident_words, du, u_prev, v_prev, dv):
+    return learn_sample(W_I, W_o, P, X_state, X, Pphi, ident_words.view(IDENTIFIER_STATE)[0],
+                        du, u_prev, v_prev, dv)
 
 
 def fixed_slope_input_weights(n_hidden: int, seed: int) -> np.ndarray:
@@ -245,6 +258,7 @@ class OneSidedSlopeIdentifier:
         self.n_hidden, self.seed = int(n_hidden), int(seed)
         self.W_I = fixed_slope_input_weights(self.n_hidden, self.seed)
         self.state = record(IDENTIFIER_STATE)
+        self.state_words = kernel_argument(self.state)
         s = self.state[0]
         s["bias"], s["forgetting"], s["p0"] = bias, forgetting, p0
         s["mean_forgetting"], s["du_min"] = mean_forgetting, du_min
@@ -276,18 +290,18 @@ class OneSidedSlopeIdentifier:
 
     def sensitivity(self, sigma: float, u: float, v: float) -> float:
         """ŷ_s for a move of sign ``sigma`` from the state (u, v)."""
-        return float(_query(self.W_I, self.W_o, self.P, self.X, self._X, self.state, float(sigma),
-                            float(u), float(v))[0])
+        return float(_query(self.W_I, self.W_o, self.P, self.X, self._X, self.state_words,
+                            float(sigma), float(u), float(v))[0])
 
     def uncertainty(self, sigma: float, u: float, v: float) -> float:
         """φᵀPφ/(p0 φᵀφ) of the query (1: nothing seen like it)."""
-        return float(_query(self.W_I, self.W_o, self.P, self.X, self._X, self.state, float(sigma),
-                            float(u), float(v))[1])
+        return float(_query(self.W_I, self.W_o, self.P, self.X, self._X, self.state_words,
+                            float(sigma), float(u), float(v))[1])
 
     def learn(self, du: float, u_prev: float, v_prev: float, dv: float) -> bool:
         """Learn from the move Δu from (u_prev, v_prev) that gave Δv; True if it was a sample."""
-        return bool(_learn(self.W_I, self.W_o, self.P, self.X, self._X, self._Pphi, self.state,
-                           float(du), float(u_prev), float(v_prev), float(dv)))
+        return bool(_learn(self.W_I, self.W_o, self.P, self.X, self._X, self._Pphi,
+                           self.state_words, float(du), float(u_prev), float(v_prev), float(dv)))
 
     def state_dict(self) -> dict:
         s = self.state[0]
