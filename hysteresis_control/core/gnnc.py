@@ -11,7 +11,7 @@ Two objects, one job each:
   (step 11).
 
 Each equation is written once, in a numba kernel, on named state: numpy structured records
-(:data:`LATTICE`; :data:`CONTROLLER`, made of :data:`GAINS` and :data:`STATE`) that the
+(:data:`LATTICE`; :data:`CONTROLLER`, made of :data:`PARAMETERS` and :data:`STATE`) that the
 Python objects own and the kernels read and write field by field, so nothing is copied or
 kept in sync. Run with ``NUMBA_DISABLE_JIT=1``, the same kernels are the plain-Python
 reference that the tests pin the compiled ones to.
@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-__all__ = ["GaussianLattice", "GaussianNetworkController", "LATTICE", "GAINS", "STATE",
+__all__ = ["GaussianLattice", "GaussianNetworkController", "LATTICE", "PARAMETERS", "STATE",
            "CONTROLLER"]
 
 #: Records pad every per-axis field to this many axes (a padding axis has one node, mesh
@@ -48,7 +48,7 @@ LATTICE = np.dtype([
 
 #: Parameters of the controller kernel: plant order n, sample time t_s, the gains (the five
 #: live ones first), the coefficients Λ of s (6.6) and the inverse weights 1/w_i of r (6.21).
-GAINS = np.dtype([
+PARAMETERS = np.dtype([
     ("order", np.int64),
     ("ts", np.float64),
     ("k_d", np.float64),
@@ -79,7 +79,7 @@ STATE = np.dtype([
 ] + [(name, np.float64) for name in DIAGNOSTICS])
 
 #: Everything the controller kernel reads and writes but the lattice, in one record.
-CONTROLLER = np.dtype([("gains", GAINS), ("state", STATE)])
+CONTROLLER = np.dtype([("parameters", PARAMETERS), ("state", STATE)])
 
 
 def _words(record: np.ndarray) -> np.ndarray:
@@ -318,15 +318,15 @@ def _dot(a, b):
 
 @numba.njit(cache=True, nogil=True)
 def _gnnc_step(controller_words, lattice_words, c_hat, x_d, y, adapt):
-    """Steps 1–11 of section 6.4 on the :data:`CONTROLLER` record's gains and state; returns
-    w(k) (see :class:`GaussianNetworkController`). Without ``adapt``, steps 10 and 11 are
-    skipped: ĉ and ĥ stay as they are."""
+    """Steps 1–11 of section 6.4 on the :data:`CONTROLLER` record's parameters and state;
+    returns w(k) (see :class:`GaussianNetworkController`). Without ``adapt``, steps 10 and 11
+    are skipped: ĉ and ĥ stay as they are."""
     controller = controller_words.view(CONTROLLER)[0]
-    gains, state = controller["gains"], controller["state"]
+    par, state = controller["parameters"], controller["state"]
     if not (math.isfinite(x_d) and math.isfinite(y)):
         return state["w"]
-    n, ts, Lambda, w_inv = gains["order"], gains["ts"], gains["Lambda"], gains["w_inv"]
-    k_d, k_a, k_sl, phi, psi = gains["k_d"], gains["k_a"], gains["k_sl"], gains["phi"], gains["psi"]
+    n, ts, Lambda, w_inv = par["order"], par["ts"], par["Lambda"], par["w_inv"]
+    k_d, k_a, k_sl, phi, psi = par["k_d"], par["k_a"], par["k_sl"], par["phi"], par["psi"]
     y_past, x_d_past, x, x_tilde = state["y_past"], state["x_d_past"], state["x"], state["x_tilde"]
     _push(y_past, y, n)
     _push(x_d_past, x_d, n + 1)
@@ -351,15 +351,15 @@ def _gnnc_step(controller_words, lattice_words, c_hat, x_d, y, adapt):
     u_pd = -k_d * s - h_hat * a_r                                # step 7, (6.16)
     w = u_pd + (1.0 - m) * u_ad + m * u_sl                       # step 8, (6.15)
     if adapt:                                                    # step 11, (6.17)
-        h_hat = h_hat + ts * gains["gamma"] * s_delta * a_r
-        state["h_hat"] = _clip(h_hat, gains["h_min"], gains["h_max"])
+        h_hat = h_hat + ts * par["gamma"] * s_delta * a_r
+        state["h_hat"] = _clip(h_hat, par["h_min"], par["h_max"])
     state["w"], state["s"], state["s_delta"], state["r"], state["m"] = w, s, s_delta, r, m
     state["u_pd"], state["u_ad"], state["u_sl"], state["a_r"] = u_pd, u_ad, u_sl, a_r
     return w
 
 
-class _Gain:
-    """A field of the controller's :data:`GAINS` record, as an attribute of the same name.
+class _Parameter:
+    """A field of the controller's :data:`PARAMETERS` record, as an attribute of the same name.
 
     With a lower bound it is live (a ROS parameter may set it; range-checked, effective on the
     next step); without one it is fixed at construction, as the lattice and Λ are built on it.
@@ -372,13 +372,13 @@ class _Gain:
         self.name = name
 
     def __get__(self, obj, objtype=None):
-        return self if obj is None else obj._gains[self.name].item()
+        return self if obj is None else obj._parameters[self.name].item()
 
     def __set__(self, obj, value: float) -> None:
         if self.low is None:
             raise AttributeError(f"{self.name} is fixed at construction")
         _check_range(self.name, value, self.low, math.inf, low_open=self.low_open)
-        obj._gains[self.name] = float(value)
+        obj._parameters[self.name] = float(value)
 
 
 class GaussianNetworkController:
@@ -476,16 +476,16 @@ class GaussianNetworkController:
         Fixed at construction.
     """
 
-    k_d = _Gain("feedback gain k_d of (6.16)", 0.0, low_open=True)
-    k_a = _Gain("adaptation rate k_a of (6.32)", 0.0)
-    k_sl = _Gain("sliding gain k_sl of (6.18)", 0.0)
-    phi = _Gain("boundary layer Φ of (6.18), (6.25)", 0.0, low_open=True)
-    gamma = _Gain("adaptation rate γ of ĥ (6.17)", 0.0)
-    order = _Gain("plant order n")
-    ts = _Gain("sample time t_s, s")
-    psi = _Gain("transition width Ψ of the modulation (6.19)")
-    h_min = _Gain("lower projection bound of ĥ")
-    h_max = _Gain("upper projection bound of ĥ")
+    k_d = _Parameter("feedback gain k_d of (6.16)", 0.0, low_open=True)
+    k_a = _Parameter("adaptation rate k_a of (6.32)", 0.0)
+    k_sl = _Parameter("sliding gain k_sl of (6.18)", 0.0)
+    phi = _Parameter("boundary layer Φ of (6.18), (6.25)", 0.0, low_open=True)
+    gamma = _Parameter("adaptation rate γ of ĥ (6.17)", 0.0)
+    order = _Parameter("plant order n")
+    ts = _Parameter("sample time t_s, s")
+    psi = _Parameter("transition width Ψ of the modulation (6.19)")
+    h_min = _Parameter("lower projection bound of ĥ")
+    h_max = _Parameter("upper projection bound of ĥ")
 
     def __init__(self, order: int = 2, k_d: float = 100.0, k_a: float = 50.0, k_sl: float = 10.0,
                  phi: float = 0.005, lam: float = 10.0, gamma: float = 1.0, psi: float = 0.2,
@@ -503,12 +503,12 @@ class GaussianNetworkController:
         _check_range("ts", ts, 0.0, math.inf, low_open=True)
         n = int(order)
         self._controller = np.zeros(1, CONTROLLER)
-        self._gains, self._state = self._controller["gains"], self._controller["state"]
+        self._parameters, self._state = self._controller["parameters"], self._controller["state"]
         self._controller_words = _words(self._controller)
         self.k_d, self.k_a, self.k_sl, self.phi, self.gamma = k_d, k_a, k_sl, phi, gamma
         self.lam, self.h_hat0 = float(lam), float(h_hat0)
         self.lattice = GaussianLattice(n, beta, theta, truncation, region_nodes, None, c_max)
-        p = self._gains[0]
+        p = self._parameters[0]
         p["order"], p["ts"], p["psi"] = n, float(ts), float(psi)
         p["h_min"], p["h_max"] = float(h_min), float(h_max)
         # Λ = binomial coefficients of (p + λ)^(n−1), highest power of λ first (step 2);
@@ -543,7 +543,7 @@ class GaussianNetworkController:
         """Half-widths m_iΔ/(1 + Ψ) of A_d = {r <= 1} per state axis (y, ẏ, ÿ): where the
         network acts alone (m = 0) — the region a reference must stay in
         (:func:`~hysteresis_control.core.safety.region_violations`)."""
-        return tuple(1.0 / w for w in self._gains["w_inv"][0, :self.order].tolist())
+        return tuple(1.0 / w for w in self._parameters["w_inv"][0, :self.order].tolist())
 
     @property
     def s(self) -> float:
