@@ -7,12 +7,17 @@ import math
 import os
 import sys
 import threading
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -22,13 +27,18 @@ from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 
 from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from hysteresis_control.nodes.dds_profiles import LOOP_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.graph_guard import GraphGuard, Watched
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
-from hysteresis_control.nodes.dds_profiles import LOOP_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
-from hysteresis_control.params import (NODE_PARAMETERS, ParameterError, ParameterSpec,
-                                       load_parameter_file, validate)
+from hysteresis_control.params import (
+    NODE_PARAMETERS,
+    ParameterError,
+    ParameterSpec,
+    load_parameter_file,
+    validate,
+)
 
 __all__ = ["LoopNode", "run_nodes", "finite", "check_command_line", "declare_spec"]
 
@@ -47,7 +57,9 @@ def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
             from_value=-math.inf if spec.low is None else float(spec.low),
             to_value=math.inf if spec.high is None else float(spec.high), step=0.0)]
     elif spec.kind is int and spec.low is not None and spec.high is not None:
-        desc.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=0)]
+        desc.integer_range = [
+            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=0)
+        ]
     if spec.choices:
         desc.additional_constraints = "one of: " + ", ".join(spec.choices)
     return desc
@@ -55,7 +67,8 @@ def _descriptor(spec: ParameterSpec) -> ParameterDescriptor:
 
 def _ros_value(spec: ParameterSpec):
     if spec.kind is tuple and not spec.default:
-        return Parameter.Type.STRING_ARRAY if spec.item is str else Parameter.Type.DOUBLE_ARRAY   # untyped if []
+        # An empty array is untyped: say which.
+        return Parameter.Type.STRING_ARRAY if spec.item is str else Parameter.Type.DOUBLE_ARRAY
     return list(spec.default) if spec.kind is tuple else spec.default
 
 
@@ -65,9 +78,10 @@ def declare_spec(node: Node, spec: ParameterSpec) -> Any:
     try:
         value = node.declare_parameter(spec.name, _ros_value(spec), _descriptor(spec)).value
     except ParameterException as exc:
-        raise ParameterError(f"{node.get_name()}: {exc}; parameter '{spec.name}' allows "
-                             f"{spec.range_text()}") from exc
-    if value is None:   # an array declared without a value
+        raise ParameterError(
+            f"{node.get_name()}: {exc}; parameter '{spec.name}' allows {spec.range_text()}"
+        ) from exc
+    if value is None:  # an array declared without a value
         value = spec.default
     return spec.check(tuple(value) if spec.kind is tuple else value, node.get_name())
 
@@ -88,13 +102,16 @@ class LoopNode(Node):
     WHILE_INTRUDED = "reported only; the loop goes on"
 
     def __init__(self, node_name: str, bus: LocalBus | None = None, **kwargs: Any) -> None:
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)   # before Node.__init__ may make timers
+        # Before Node.__init__, which may make timers.
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         super().__init__(node_name, **kwargs)
         self.bus = bus
         if bus is not None:
             bus.attach(self)
         self.specs = {s.name: s for s in NODE_PARAMETERS[node_name]}
-        self.values: dict[str, Any] = {spec.name: declare_spec(self, spec) for spec in self.specs.values()}
+        self.values: dict[str, Any] = {
+            spec.name: declare_spec(self, spec) for spec in self.specs.values()
+        }
         problem = self.check_parameters(self.values)
         if problem:
             raise ParameterError(f"{self.get_name()}: {problem}")
@@ -102,8 +119,14 @@ class LoopNode(Node):
         self.add_post_set_parameters_callback(self._apply_change)
         self.graph_guard: GraphGuard | None = None
 
-    def create_timer(self, timer_period_sec: float, callback: Callable, callback_group: Any = None,
-                     clock: Clock | None = None, autostart: bool = True):
+    def create_timer(
+        self,
+        timer_period_sec: float,
+        callback: Callable,
+        callback_group: Any = None,
+        clock: Clock | None = None,
+        autostart: bool = True,
+    ):
         """A timer on the steady clock unless ``clock`` says otherwise.
 
         rclpy's default is ROS time: the system clock without sim time, which NTP may step
@@ -111,24 +134,29 @@ class LoopNode(Node):
         which stands still whenever nobody publishes it. The loop's periods — the real-time
         tick, the watchdog, start-up checks, reports — are wall-clock periods.
         """
-        return super().create_timer(timer_period_sec, callback, callback_group,
-                                    clock or self._steady, autostart)
+        return super().create_timer(
+            timer_period_sec, callback, callback_group, clock or self._steady, autostart
+        )
 
     def create_loop_publisher(self, topic: str, qos: Any) -> Any:
-        """A Float64 loop edge's publisher: rclpy's, or composed on a bus, a :class:`LoopPublisher`."""
+        """A Float64 loop edge's publisher: rclpy's, or composed on a bus, a
+        :class:`LoopPublisher`."""
         publisher = self.create_publisher(Float64, topic, qos)
         if self.bus is None:
             return publisher
         return LoopPublisher(publisher, self.bus, self.resolve_topic_name(topic))
 
-    def create_loop_subscription(self, topic: str, callback: Callable[[bytes], None], qos: Any) -> None:
+    def create_loop_subscription(
+        self, topic: str, callback: Callable[[bytes], None], qos: Any
+    ) -> None:
         """Take a Float64 loop edge as raw CDR: from DDS, or composed on a bus, from the bus;
         watched by the node's :class:`GraphGuard` if it has one (see the class)."""
         watched = None
         if "allow_multiple_publishers" in self.values:
             if self.graph_guard is None:
-                self.graph_guard = GraphGuard(self, self.health, self.values["allow_multiple_publishers"],
-                                              self.WHILE_INTRUDED)
+                self.graph_guard = GraphGuard(
+                    self, self.health, self.values["allow_multiple_publishers"], self.WHILE_INTRUDED
+                )
             watched = self.graph_guard.watch(self.resolve_topic_name(topic))
             callback = _noting(self.graph_guard, watched, callback)
         if self.bus is None:
@@ -138,8 +166,12 @@ class LoopNode(Node):
         else:
             self.bus.subscribe(self.resolve_topic_name(topic), self.get_name(), callback)
 
-    def join_when_matched(self, requirements: Sequence[tuple[Any, int, str | None]],
-                          join: Callable[[], None], period: float = 0.05) -> None:
+    def join_when_matched(
+        self,
+        requirements: Sequence[tuple[Any, int, str | None]],
+        join: Callable[[], None],
+        period: float = 0.05,
+    ) -> None:
         """Call ``join`` once every publisher has its loop peer and enough matched subscriptions.
 
         Each requirement is (publisher, matched subscriptions, peer node name or None).
@@ -149,11 +181,14 @@ class LoopNode(Node):
         then, and the readiness of the whole loop follows from its inputs' publishers waiting
         for it in turn.
         """
+
         def ready(pub: Any, n: int, peer: str | None) -> bool:
             topic = pub.topic_name
             return pub.get_subscription_count() >= n and (
-                peer is None or (self.bus is not None and peer in self.bus.subscribers(topic))
-                or any(i.node_name == peer for i in self.get_subscriptions_info_by_topic(topic)))
+                peer is None
+                or (self.bus is not None and peer in self.bus.subscribers(topic))
+                or any(i.node_name == peer for i in self.get_subscriptions_info_by_topic(topic))
+            )
 
         def check() -> None:
             if all(ready(*r) for r in requirements):
@@ -176,19 +211,24 @@ class LoopNode(Node):
         self.create_timer(period, refresh)
         return listened
 
-    def on_peer_return(self, topic: str, peer: str, callback: Callable[[], None],
-                       period: float = 0.2) -> None:
+    def on_peer_return(
+        self, topic: str, peer: str, callback: Callable[[], None], period: float = 0.2
+    ) -> None:
         """Call ``callback`` when node ``peer`` subscribes to ``topic`` again after it went away.
 
         A restarted node has missed the sample it was waiting for (volatile QoS): its
         upstream re-sends the pending sample, and the loop resumes where it stopped. Only
         the named peer counts, so a recorder or viewer coming and going changes nothing.
         """
+
         # By endpoint identity, not by name: the subscription of a SIGKILLed peer stays on
         # the graph until its DDS lease expires, so the restarted one overlaps it.
         def endpoints() -> set[tuple[int, ...]]:
-            return {tuple(i.endpoint_gid) for i in self.get_subscriptions_info_by_topic(topic)
-                    if i.node_name == peer}
+            return {
+                tuple(i.endpoint_gid)
+                for i in self.get_subscriptions_info_by_topic(topic)
+                if i.node_name == peer
+            }
 
         state = {"known": endpoints()}
 
@@ -202,7 +242,8 @@ class LoopNode(Node):
         self.create_timer(period, check)
 
     def setup_checkpoint(self, component: Any, kind: str) -> None:
-        """Warm-start ``component`` from ``checkpoint.file`` and save it periodically and in close()."""
+        """Warm-start ``component`` from ``checkpoint.file``; save it periodically and in
+        close()."""
         self._learner, self._learner_kind = component, kind
         path = self.values["checkpoint.file"]
         if not path:
@@ -222,8 +263,9 @@ class LoopNode(Node):
             try:
                 save_checkpoint(path, self._learner_kind, self._learner.state_dict())
             except (OSError, ValueError) as exc:  # a full disk must not stop the loop
-                self.get_logger().error(f"checkpoint {path} not saved: {exc}",
-                                        throttle_duration_sec=10.0)
+                self.get_logger().error(
+                    f"checkpoint {path} not saved: {exc}", throttle_duration_sec=10.0
+                )
 
     def close(self) -> None:
         """Called once at shutdown, before the node is destroyed."""
@@ -252,13 +294,18 @@ class LoopNode(Node):
                     continue
                 return SetParametersResult(successful=False, reason=f"unknown parameter '{p.name}'")
             if not spec.live:
-                return SetParametersResult(successful=False, reason=(
-                    f"parameter '{p.name}' is read-only while the loop runs (structural); "
-                    f"set it in the YAML file and restart the node"))
+                return SetParametersResult(
+                    successful=False,
+                    reason=(
+                        f"parameter '{p.name}' is read-only while the loop runs (structural); "
+                        f"set it in the YAML file and restart the node"
+                    ),
+                )
             try:
                 value = p.value
-                candidate[p.name] = spec.check(tuple(value) if spec.kind is tuple else value,
-                                               self.get_name())
+                candidate[p.name] = spec.check(
+                    tuple(value) if spec.kind is tuple else value, self.get_name()
+                )
             except ParameterError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
         problem = self.check_parameters(candidate)
@@ -275,7 +322,9 @@ class LoopNode(Node):
                 self.apply_parameter(p.name, value)
 
 
-def _noting(guard: GraphGuard, watched: Watched, callback: Callable[[bytes], None]) -> Callable[[bytes], None]:
+def _noting(
+    guard: GraphGuard, watched: Watched, callback: Callable[[bytes], None]
+) -> Callable[[bytes], None]:
     """``callback`` that first tells ``guard`` that a sample arrived on ``watched``."""
     heard = guard.heard
 
@@ -306,8 +355,10 @@ def check_command_line(argv: Sequence[str]) -> str:
         elif arg in ("-p", "--param"):
             name, _, value = argv[i + 1].partition(":=")
             if name not in known:
-                raise ParameterError(f"-p {argv[i + 1]}: no node has a parameter '{name}' "
-                                     f"(list them with 'hysteresis-control params')")
+                raise ParameterError(
+                    f"-p {argv[i + 1]}: no node has a parameter '{name}' "
+                    f"(list them with 'hysteresis-control params')"
+                )
             if name == "mode":
                 from_option = value
     return from_option or from_file or "lockstep"
@@ -320,12 +371,16 @@ def _spin(nodes: Sequence[Node], stop: threading.Event) -> None:
     values = getattr(nodes[0], "values", {})
     kind = values.get("executor", "auto")
     priority = values.get("realtime_priority", 0)
-    spin_node(nodes, "events" if kind == "auto" else kind, realtime_priority=priority or None,
-              stop=stop)
+    spin_node(
+        nodes, "events" if kind == "auto" else kind, realtime_priority=priority or None, stop=stop
+    )
 
 
-def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,
-              doc: str | None = None) -> int:
+def run_nodes(
+    factories: Sequence[Callable[[], Node]],
+    args: Sequence[str] | None = None,
+    doc: str | None = None,
+) -> int:
     """``main()`` body shared by the executables: init, build, spin, clean shutdown.
 
     A parameter problem at start-up is printed once, naming node, parameter, value and
@@ -336,9 +391,16 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: Sequence[str] | Non
     first node's module docstring) and the nodes' parameter tables instead
     (:mod:`hysteresis_control.nodes.usage`).
     """
-    classes = [getattr(factory, "func", factory) for factory in factories]   # a partial in composed mode
+    classes = [
+        getattr(factory, "func", factory) for factory in factories
+    ]  # a partial in composed mode
     if help_requested(args):
-        print(help_text(doc or sys.modules[classes[0].__module__].__doc__ or "", [cls.NAME for cls in classes]))
+        print(
+            help_text(
+                doc or sys.modules[classes[0].__module__].__doc__ or "",
+                [cls.NAME for cls in classes],
+            )
+        )
         return 0
     nodes: list[Node] = []
     status = 0
@@ -378,7 +440,9 @@ def _close(nodes: Sequence[Node]) -> None:
     if nodes and nodes[0].context.ok():
         pending = flush_publishers(nodes)
         if pending:
-            nodes[0].get_logger().warning(f"stopping with samples not acknowledged on {', '.join(pending)}")
+            nodes[0].get_logger().warning(
+                f"stopping with samples not acknowledged on {', '.join(pending)}"
+            )
     for node in nodes:
         node.destroy_node()
     rclpy.try_shutdown()

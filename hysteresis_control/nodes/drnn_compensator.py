@@ -29,12 +29,11 @@ from typing import Any
 
 from std_msgs.msg import Float64
 
-from hysteresis_control import build
-from hysteresis_control import topics
-from hysteresis_control.topics import LATCHED_QOS, LOOP_QOS
+from hysteresis_control import build, topics
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import CatchUp
+from hysteresis_control.topics import LATCHED_QOS, LOOP_QOS
 
 __all__ = ["DRNNCompensatorNode", "main"]
 
@@ -73,9 +72,12 @@ class DRNNCompensatorNode(LoopNode):
         # Join the loop only when the plant and any observer hear both outputs.
         n = p["observers"]
         self.u_applied: float | None = None
-        self.join_when_matched([(self.pub_u, n + 1, p["peers.plant"]), (self.pub_e, n, None)], self._join)
-        self.create_subscription(Float64, topics.SAFE_STATE_TOPIC, self._on_safe_state,
-                                 LATCHED_QOS.to_rclpy())
+        self.join_when_matched(
+            [(self.pub_u, n + 1, p["peers.plant"]), (self.pub_e, n, None)], self._join
+        )
+        self.create_subscription(
+            Float64, topics.SAFE_STATE_TOPIC, self._on_safe_state, LATCHED_QOS.to_rclpy()
+        )
 
     def _join(self) -> None:
         qos = LOOP_QOS.to_rclpy()
@@ -91,8 +93,11 @@ class DRNNCompensatorNode(LoopNode):
 
     def _on_w(self, data: bytes) -> None:
         if self.catch_up is not None and not self.catch_up.answer(time.monotonic()):
-            self.health.count("backlog_passed", f"w arrived behind a {self.catch_up.last_gap * 1e3:.0f} ms "
-                                                "stall or back to back after it; no command from it")
+            self.health.count(
+                "backlog_passed",
+                f"w arrived behind a {self.catch_up.last_gap * 1e3:.0f} ms "
+                "stall or back to back after it; no command from it",
+            )
             return
         self.pending_w.append(topics.decode(data))
         self._drain()
@@ -105,7 +110,7 @@ class DRNNCompensatorNode(LoopNode):
     def _on_saturation(self, data: bytes) -> None:
         if not self.lockstep:
             self.saturated = True
-        elif self.learned < self.stepped:   # a report of a step of ours
+        elif self.learned < self.stepped:  # a report of a step of ours
             self.reports.append(topics.decode(data))
             self._learn_pending()
 
@@ -113,8 +118,9 @@ class DRNNCompensatorNode(LoopNode):
         enter = getattr(self.compensator, "enter_safe_state", None)
         if msg.data and enter is not None:
             enter()
-            self.health.set_state(Health.WARN, "safe state (gnnc_controller): pass-through "
-                                               "(u = gain·w) until restart")
+            self.health.set_state(
+                Health.WARN, "safe state (gnnc_controller): pass-through (u = gain·w) until restart"
+            )
 
     def _on_u_applied(self, data: bytes) -> None:
         u = topics.decode(data)
@@ -165,8 +171,11 @@ class DRNNCompensatorNode(LoopNode):
         if fallbacks != self.fallbacks_seen:
             self.fallbacks_seen = fallbacks
             reason = getattr(self.compensator, "last_reason", "")
-            self.health.count("fallback", f"compensator ran away at step {self.learned} ({reason}); pass-through "
-                                          f"for {self.values['fallback.holdoff']} s, then relearning")
+            self.health.count(
+                "fallback",
+                f"compensator ran away at step {self.learned} ({reason}); pass-through "
+                f"for {self.values['fallback.holdoff']} s, then relearning",
+            )
 
     def _drain(self) -> None:
         while self.pending_w and (self.learned == self.stepped or not self.lockstep):
@@ -182,8 +191,10 @@ class DRNNCompensatorNode(LoopNode):
         in_fallback = getattr(self.compensator, "in_fallback", False)
         if in_fallback != self.in_fallback:
             self.in_fallback = in_fallback
-            self.health.set_state(self.health.WARN if in_fallback else self.health.OK,
-                                  "fallback: pass-through (u = w)" if in_fallback else "compensating")
+            self.health.set_state(
+                self.health.WARN if in_fallback else self.health.OK,
+                "fallback: pass-through (u = w)" if in_fallback else "compensating",
+            )
 
 
 def main(args: list[str] | None = None) -> int:

@@ -30,9 +30,10 @@ from __future__ import annotations
 
 import gc
 import os
+from collections.abc import Sequence
 from threading import Event
 from time import monotonic_ns
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
@@ -271,7 +272,8 @@ def spin_node(
         try:
             set_realtime_priority(realtime_priority)
         except PermissionError as error:
-            node_list[0].get_logger().warning(f"SCHED_FIFO not granted, timing will suffer: {error}")
+            node_list[0].get_logger().warning(
+                f"SCHED_FIFO not granted, timing will suffer: {error}")
     executor = make_executor(executor_kind, context=node_list[0].context)
     for node in node_list:
         executor.add_node(node)

@@ -66,10 +66,16 @@ class Health:
         self.level, self.message = level, message
 
     def publish(self) -> None:
-        status = DiagnosticStatus(level=self.level, name=self.node.get_fully_qualified_name(),
-                                  message=self.message, hardware_id="hysteresis_control",
-                                  values=[KeyValue(key=k, value=str(v))
-                                          for k, v in sorted({**self.figures, **self.counts}.items())])
+        status = DiagnosticStatus(
+            level=self.level,
+            name=self.node.get_fully_qualified_name(),
+            message=self.message,
+            hardware_id="hysteresis_control",
+            values=[
+                KeyValue(key=k, value=str(v))
+                for k, v in sorted({**self.figures, **self.counts}.items())
+            ],
+        )
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.node.get_clock().now().to_msg()
         self._pub.publish(msg)

@@ -139,9 +139,19 @@ class LoopTiming:
 
 
 def health_figures(summary: dict) -> dict[str, int]:
-    """The loop's own health for ``/diagnostics``, as whole numbers, from :meth:`LoopTiming.summary`."""
-    keys = ("ticks", "commands_received", "stale_commands", "stalls", "stall_missed_steps", "longest_stall_ms",
-            "largest_burst", "jitter_p99_us", "round_trip_p99_us")
+    """The loop's own health for ``/diagnostics``, as whole numbers, from
+    :meth:`LoopTiming.summary`."""
+    keys = (
+        "ticks",
+        "commands_received",
+        "stale_commands",
+        "stalls",
+        "stall_missed_steps",
+        "longest_stall_ms",
+        "largest_burst",
+        "jitter_p99_us",
+        "round_trip_p99_us",
+    )
     return {k: round(summary[k]) for k in keys if k in summary}
 
 
@@ -179,8 +189,8 @@ class CatchUp:
         self.passed = 0
         self.last_gap = 0.0
         self._last: float | None = None
-        self._backlog = 0   # samples the latest stall may still have queued
-        self._close = 0     # samples in a row within half a period of the previous one
+        self._backlog = 0  # samples the latest stall may still have queued
+        self._close = 0  # samples in a row within half a period of the previous one
 
     def answer(self, now: float) -> bool:
         """A sample arrived at ``now`` (s, monotonic): True to answer it, False to pass it over."""

@@ -41,26 +41,55 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="parameter YAML file (default: %(default)s)")
     parser.add_argument("--duration", type=float, default=20.0,
                         help="simulated seconds to run; 0 runs until Ctrl-C (default: %(default)s)")
-    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
-                        help="lockstep: the plant waits for each command; realtime: 1 kHz wall clock")
-    parser.add_argument("--composed", action="store_true",
-                        help="run the three nodes in one process on one executor (faster)")
-    parser.add_argument("--no-record", dest="record", action="store_false",
-                        help="do not start the bag recorder")
-    parser.add_argument("--view", action="store_true",
-                        help="also start live_view: watch the loop in Foxglove at ws://127.0.0.1:8765 "
-                             "(docs/foxglove.md); the loop does not wait for it")
-    parser.add_argument("--rt-priority", type=int, default=None, metavar="P",
-                        help="SCHED_FIFO priority 1-99 of the loop processes (realtime_priority; needs root or "
-                             "CAP_SYS_NICE). What a recorded composed real-time run needs on a small machine; "
-                             "three processes sharing two cores do worse with it (docs/benchmarks.md)")
-    parser.add_argument("--bag-dir", type=Path, default=Path("bags"), help="folder for recorded bags")
-    parser.add_argument("--on-recorder-exit", choices=("split", "stop"), default="split",
-                        help="when the recorder dies: split (default) keeps the loop running and "
-                             "records the rest into <run>_1, <run>_2, ...; stop ends the run")
-    parser.add_argument("--run-name", default=None, help="bag name (default: <config>_<mode>_<time>)")
-    parser.add_argument("--ros-args", dest="extra", nargs=argparse.REMAINDER, default=[],
-                        help="extra ROS arguments passed to every loop node (e.g. -p k_d:=120.0)")
+    parser.add_argument(
+        "--mode",
+        choices=("lockstep", "realtime"),
+        default="lockstep",
+        help="lockstep: the plant waits for each command; realtime: 1 kHz wall clock",
+    )
+    parser.add_argument(
+        "--composed",
+        action="store_true",
+        help="run the three nodes in one process on one executor (faster)",
+    )
+    parser.add_argument(
+        "--no-record", dest="record", action="store_false", help="do not start the bag recorder"
+    )
+    parser.add_argument(
+        "--view",
+        action="store_true",
+        help="also start live_view: watch the loop in Foxglove at ws://127.0.0.1:8765 "
+        "(docs/foxglove.md); the loop does not wait for it",
+    )
+    parser.add_argument(
+        "--rt-priority",
+        type=int,
+        default=None,
+        metavar="P",
+        help="SCHED_FIFO priority 1-99 of the loop processes (realtime_priority; needs root or "
+        "CAP_SYS_NICE). What a recorded composed real-time run needs on a small machine; "
+        "three processes sharing two cores do worse with it (docs/benchmarks.md)",
+    )
+    parser.add_argument(
+        "--bag-dir", type=Path, default=Path("bags"), help="folder for recorded bags"
+    )
+    parser.add_argument(
+        "--on-recorder-exit",
+        choices=("split", "stop"),
+        default="split",
+        help="when the recorder dies: split (default) keeps the loop running and "
+        "records the rest into <run>_1, <run>_2, ...; stop ends the run",
+    )
+    parser.add_argument(
+        "--run-name", default=None, help="bag name (default: <config>_<mode>_<time>)"
+    )
+    parser.add_argument(
+        "--ros-args",
+        dest="extra",
+        nargs=argparse.REMAINDER,
+        default=[],
+        help="extra ROS arguments passed to every loop node (e.g. -p k_d:=120.0)",
+    )
 
 
 def node_command(executable: str, ros_args: list[str]) -> list[str]:
@@ -81,19 +110,29 @@ def run(args: argparse.Namespace) -> int:
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     run_name = args.run_name or f"{args.config.stem}_{args.mode}_{time.strftime('%Y%m%d_%H%M%S')}"
     # The processes and their parameters: the same description as launch/loop.launch.py.
-    nodes = loop_description(mode=args.mode, duration=args.duration, record=args.record,
-                             composed=args.composed, realtime_priority=args.rt_priority,
-                             bag_dir=str(args.bag_dir), run_name=run_name)
+    nodes = loop_description(
+        mode=args.mode,
+        duration=args.duration,
+        record=args.record,
+        composed=args.composed,
+        realtime_priority=args.rt_priority,
+        bag_dir=str(args.bag_dir),
+        run_name=run_name,
+    )
 
     procs: dict[str, subprocess.Popen] = {}
     recording = None
     try:
-        if args.view:   # before the loop, so a viewer already connected sees it from the start
+        # Before the loop, so a viewer already connected sees it from the start. A recorder
+        # serves the viewer itself (view:=true): one more DDS participant on the loop topics
+        # slows a lock-step loop by about a quarter (docs/benchmarks.md, Live view).
+        if args.view and not args.record:
             procs["live_view"] = _start("live_view", [], env)
         for node in nodes:
             if node.uses_config:
-                procs[node.executable] = _start(node.executable,
-                                                ros_arguments(node, [str(args.config)], args.extra), env)
+                procs[node.executable] = _start(
+                    node.executable, ros_arguments(node, [str(args.config)], args.extra), env
+                )
             else:  # the recorder: the run's description and topics come in a file of their own
                 recording = procs[node.executable] = _Recording(node, args, run_name, params, env)
                 time.sleep(1.0)  # the recorder's readers exist before any loop writer appears
@@ -106,7 +145,9 @@ def run(args: argparse.Namespace) -> int:
     finally:
         codes = _stop_all(procs)
     failed = {name: code for name, code in codes.items() if code not in (0, -signal.SIGINT)}
-    _print_summary(stats, recording.bags if recording else [], failed, params["actuator_plant"]["ts"])
+    _print_summary(
+        stats, recording.bags if recording else [], failed, params["actuator_plant"]["ts"]
+    )
     return 1 if failed else 0
 
 
@@ -136,9 +177,21 @@ class _Recording:
         Environment of the recorder processes.
     """
 
-    def __init__(self, node: LaunchedNode, args: argparse.Namespace, run_name: str, params: dict,
-                 env: dict[str, str]) -> None:
-        self.node, self.args, self.run_name, self.params, self.env = node, args, run_name, params, env
+    def __init__(
+        self,
+        node: LaunchedNode,
+        args: argparse.Namespace,
+        run_name: str,
+        params: dict,
+        env: dict[str, str],
+    ) -> None:
+        self.node, self.args, self.run_name, self.params, self.env = (
+            node,
+            args,
+            run_name,
+            params,
+            env,
+        )
         self.bags: list[Path] = []
         self.exits: list[int] = []
         self.process = self._start()
@@ -148,7 +201,9 @@ class _Recording:
         name = self.run_name if part == 0 else f"{self.run_name}_{part}"
         node = replace(self.node, parameters={**self.node.parameters, "run_name": name})
         self.bags.append(self.args.bag_dir / name)
-        params_file = _recorder_params(self.args, name, self.params, split={"run": self.run_name, "part": part})
+        params_file = _recorder_params(
+            self.args, name, self.params, split={"run": self.run_name, "part": part}
+        )
         return _start(node.executable, ros_arguments(node, [str(params_file)]), self.env)
 
     def poll(self) -> int | None:
@@ -177,23 +232,37 @@ class _Recording:
         self.exits.append(code)
         dead = self.bags[-1]
         self.process = self._start()
-        print(f"\nwarning: bag_recorder exited (status {code}) while the loop runs: the loop goes on, "
-              f"recording continues in {self.bags[-1]} (a split of run {self.run_name}); "
-              f"{dead} is kept as it is (repair a killed one with: hysteresis-control repair {dead})",
-              file=sys.stderr)
+        print(
+            f"\nwarning: bag_recorder exited (status {code}) while the loop runs: the loop goes "
+            f"on, recording continues in {self.bags[-1]} (a split of run {self.run_name}); "
+            f"{dead} is kept as it is (repair a killed one with: hysteresis-control repair "
+            f"{dead})",
+            file=sys.stderr,
+        )
 
 
-def _recorder_params(args: argparse.Namespace, run_name: str, params: dict,
-                     split: dict[str, Any]) -> Path:
+def _recorder_params(
+    args: argparse.Namespace, run_name: str, params: dict, split: dict[str, Any]
+) -> Path:
     """A parameter file carrying the run's description into the bag (JSON in a YAML string)."""
     import tempfile
 
     from hysteresis_control import __version__
 
-    info = {"mode": args.mode, "split": split, "ts": params["actuator_plant"]["ts"], "config_file": str(args.config), "package_version": __version__,
-            "duration_s": args.duration, "composed": args.composed, "extra_ros_args": args.extra,
-            "parameters": {node: {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
-                           for node, values in params.items()}}
+    info = {
+        "mode": args.mode,
+        "split": split,
+        "ts": params["actuator_plant"]["ts"],
+        "config_file": str(args.config),
+        "package_version": __version__,
+        "duration_s": args.duration,
+        "composed": args.composed,
+        "extra_ros_args": args.extra,
+        "parameters": {
+            node: {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
+            for node, values in params.items()
+        },
+    }
     from hysteresis_control.nodes.bag_recorder import DEFAULT_TOPICS
     from hysteresis_control.topics import APPLIED_TOPIC, CLOCK_TOPIC
 
@@ -202,14 +271,26 @@ def _recorder_params(args: argparse.Namespace, run_name: str, params: dict,
     topics = [t for t in DEFAULT_TOPICS if t != absent]
     path = Path(tempfile.mkdtemp(prefix="hysteresis_bringup_")) / f"{run_name}_recorder.yaml"
     # JSON is YAML with every string quoted: rcl reads a bare y as a boolean.
-    path.write_text(json.dumps({"bag_recorder": {"ros__parameters": {"metadata_json": json.dumps(info),
-                                                                      "topics": topics}}}))
+    path.write_text(
+        json.dumps(
+            {
+                "bag_recorder": {
+                    "ros__parameters": {
+                        "metadata_json": json.dumps(info),
+                        "topics": topics,
+                        "view": bool(args.view),
+                    }
+                }
+            }
+        )
+    )
     return path
 
 
 def _shutdown_exception() -> type[BaseException]:
     """rclpy's signal handler turns Ctrl-C/SIGTERM inside spin into this exception."""
     from rclpy.executors import ExternalShutdownException
+
     return ExternalShutdownException
 
 
@@ -217,7 +298,9 @@ def _start(executable: str, ros_args: list[str], env: dict[str, str]) -> subproc
     return subprocess.Popen(node_command(executable, ros_args), env=env, start_new_session=True)
 
 
-def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], duration: float) -> dict | None:
+def _supervise(
+    plant: subprocess.Popen, procs: dict[str, subprocess.Popen], duration: float
+) -> dict | None:
     """Wait for the plant to finish (or a node to die), showing progress from ``loop_stats``;
     a dead recorder is replaced (see :class:`_Recording`)."""
     import rclpy
@@ -236,8 +319,13 @@ def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], dura
         if duration > 0 and latest.get("planned_steps"):
             frac = latest["steps"] / latest["planned_steps"]
             bar = "#" * int(30 * frac)
-            print(f"\r[{bar:<30}] {100 * frac:5.1f} %  step {latest['steps']}  "
-                  f"wall {latest.get('wall_time_s', 0):.1f} s", end="", file=sys.stderr, flush=True)
+            print(
+                f"\r[{bar:<30}] {100 * frac:5.1f} %  step {latest['steps']}  "
+                f"wall {latest.get('wall_time_s', 0):.1f} s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
 
     node.create_subscription(String, "loop_stats", on_stats, LATCHED_QOS.to_rclpy())
     try:
@@ -247,8 +335,11 @@ def _supervise(plant: subprocess.Popen, procs: dict[str, subprocess.Popen], dura
                 recording.restart_if_dead()
             dead = [n for n, p in procs.items() if p is not plant and p.poll() is not None]
             if dead:
-                print(f"\nerror: {', '.join(dead)} exited early (status "
-                      f"{', '.join(str(procs[n].returncode) for n in dead)})", file=sys.stderr)
+                print(
+                    f"\nerror: {', '.join(dead)} exited early (status "
+                    f"{', '.join(str(procs[n].returncode) for n in dead)})",
+                    file=sys.stderr,
+                )
                 break
         deadline = time.monotonic() + 1.0
         while not latest.get("final") and time.monotonic() < deadline:
@@ -276,16 +367,22 @@ def _stop_all(procs: dict[str, subprocess.Popen]) -> dict[str, int]:
     return {name: proc.returncode for name, proc in procs.items()}
 
 
-def _print_summary(stats: dict | None, bags: list[Path], failed: dict[str, int],
-                   ts: float) -> None:
+def _print_summary(stats: dict | None, bags: list[Path], failed: dict[str, int], ts: float) -> None:
     print("== loop summary ==")
     if stats:
         simulated = stats["steps"] * ts
         rt = simulated / stats["wall_time_s"] if stats.get("wall_time_s") else float("nan")
-        print(f"steps: {stats['steps']}  mode: {stats['mode']}  wall time: {stats['wall_time_s']:.2f} s  "
-              f"({rt:.2f}x real time)")
-        for key in ("round_trip_p50_us", "round_trip_p99_us", "jitter_p99_us", "stale_fraction",
-                    "rejected_commands"):
+        print(
+            f"steps: {stats['steps']}  mode: {stats['mode']}  "
+            f"wall time: {stats['wall_time_s']:.2f} s  ({rt:.2f}x real time)"
+        )
+        for key in (
+            "round_trip_p50_us",
+            "round_trip_p99_us",
+            "jitter_p99_us",
+            "stale_fraction",
+            "rejected_commands",
+        ):
             if key in stats:
                 print(f"{key}: {stats[key]:.4g}")
     from hysteresis_control.bag.errors import BagError
@@ -298,7 +395,9 @@ def _print_summary(stats: dict | None, bags: list[Path], failed: dict[str, int],
             print(f"error: {exc}")
         print(f"bag: {bag_path}")
     if len(bags) > 1:
-        print(f"the recorder died {len(bags) - 1} time(s): the run is split into "
-              f"{', '.join(str(bag) for bag in bags)}")
+        print(
+            f"the recorder died {len(bags) - 1} time(s): the run is split into "
+            f"{', '.join(str(bag) for bag in bags)}"
+        )
     for name, code in failed.items():
         print(f"error: {name} exited with status {code}")

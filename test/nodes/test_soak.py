@@ -8,7 +8,9 @@ from pathlib import Path
 
 import yaml
 
-spec = importlib.util.spec_from_file_location("soak", Path(__file__).resolve().parents[2] / "benchmarks" / "soak.py")
+spec = importlib.util.spec_from_file_location(
+    "soak", Path(__file__).resolve().parents[2] / "benchmarks" / "soak.py"
+)
 soak = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(soak)
 
@@ -19,7 +21,12 @@ def test_thirty_seconds_recorded_lockstep_loop(tmp_path):
     assert figures["bag_damage"] is None, figures["bag_damage"]
     assert figures["steps"] and figures["steps"] > 1000, figures["loop_stats"]
     assert figures["missed_steps"] == 0, (figures["loop_stats"], figures["bag_counts"])
-    assert set(figures["processes"]) >= {"actuator_plant", "gnnc_controller", "drnn_compensator", "bag_recorder"}
+    assert set(figures["processes"]) >= {
+        "actuator_plant",
+        "gnnc_controller",
+        "drnn_compensator",
+        "bag_recorder",
+    }
     for name, p in figures["processes"].items():
         assert p["rss_growth_mb"] < 10.0, (name, figures["processes"])
 
@@ -39,10 +46,17 @@ def test_thirty_seconds_recorded_realtime_loop(tmp_path):
     assert figures["bag_damage"] is None, figures["bag_damage"]
     steps = figures["steps"]
     # It ran (how punctually is the benchmarks' business: 97.5 % of 1 kHz in the 10-min soak).
-    assert steps and steps > 0.5 * figures["loop_stats"]["wall_time_s"] * 1000, figures["loop_stats"]
+    assert steps and steps > 0.5 * figures["loop_stats"]["wall_time_s"] * 1000, figures[
+        "loop_stats"
+    ]
     # What the plant published at each tick is all in the bag, however late the loop ran.
     counts = figures["bag_counts"]
-    assert counts["/y"] >= steps and counts["/v"] == steps and counts["/u_applied"] == steps, (steps, counts)
-    assert figures["stalls"]["stale_commands"] is not None and figures["stalls"]["stalls"] is not None
+    assert counts["/y"] >= steps and counts["/v"] == steps and counts["/u_applied"] == steps, (
+        steps,
+        counts,
+    )
+    assert (
+        figures["stalls"]["stale_commands"] is not None and figures["stalls"]["stalls"] is not None
+    )
     for name, p in figures["processes"].items():
         assert p["rss_growth_mb"] < 10.0, (name, figures["processes"])

@@ -33,7 +33,7 @@ def test_memory_is_bounded_over_a_long_run():
 
 def test_a_stall_of_the_plant_is_counted_with_the_periods_it_skipped():
     timing = LoopTiming(1e-3, stall_gap=0.02)
-    ticks = [k * 1e-3 for k in range(100)] + [0.399 + k * 1e-3 for k in range(100)]   # 300 ms frozen
+    ticks = [k * 1e-3 for k in range(100)] + [0.399 + k * 1e-3 for k in range(100)]  # 300 ms frozen
     for k, t in enumerate(ticks):
         timing.tick(t, fresh=k < 150)
     s = timing.summary(0.5)
@@ -49,7 +49,9 @@ def _answers(arrivals, ts=1e-3, stall_gap=0.02):
 
 
 def test_a_punctual_stream_with_jitter_is_answered_sample_for_sample():
-    arrivals = [k * 1e-3 + (9e-4 if k % 7 == 0 else 0.0) for k in range(2000)]   # late, then two close
+    arrivals = [
+        k * 1e-3 + (9e-4 if k % 7 == 0 else 0.0) for k in range(2000)
+    ]  # late, then two close
     answered, catch_up = _answers(arrivals)
     assert all(answered) and catch_up.stalls == 0 and catch_up.passed == 0
 
@@ -67,8 +69,8 @@ def test_the_backlog_behind_a_stall_of_the_node_is_passed_over_until_samples_com
 
 def test_a_preempted_catch_up_answers_the_paced_sample_and_catches_a_long_rest():
     arrivals = [k * 1e-3 for k in range(10)]
-    arrivals += [0.109 + j * 2e-5 for j in range(50)] + [0.113]          # interrupted for 2 ms
-    arrivals += [0.113 + (j + 1) * 2e-5 for j in range(50)]            # the rest of the backlog
+    arrivals += [0.109 + j * 2e-5 for j in range(50)] + [0.113]  # interrupted for 2 ms
+    arrivals += [0.113 + (j + 1) * 2e-5 for j in range(50)]  # the rest of the backlog
     arrivals += [0.115 + j * 1e-3 for j in range(20)]
     answered, _ = _answers(arrivals)
     # The paced sample ends the backlog; of the 50 back to back behind it, what comes after
@@ -80,7 +82,9 @@ def test_a_preempted_catch_up_answers_the_paced_sample_and_catches_a_long_rest()
 def test_after_a_stall_of_the_producer_one_sample_is_passed_over():
     # The producer (the plant) was frozen: nothing was queued, samples come at pace at once,
     # with jitter (every fifth late, the next one close behind it).
-    arrivals = [k * 1e-3 for k in range(10)] + [0.309 + k * 1e-3 + (8e-4 if k % 5 == 1 else 0.0) for k in range(300)]
+    arrivals = [k * 1e-3 for k in range(10)] + [
+        0.309 + k * 1e-3 + (8e-4 if k % 5 == 1 else 0.0) for k in range(300)
+    ]
     answered, catch_up = _answers(arrivals)
     assert answered.count(False) == 1 and not answered[10] and catch_up.stalls == 1
 

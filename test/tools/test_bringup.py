@@ -28,7 +28,8 @@ CONFIG = ROOT / "config" / "example_7_2.yaml"
 
 @pytest.fixture
 def loaded_cores():
-    """Two processes spinning on the CPU for as long as the test runs (the machine has two cores)."""
+    """Two processes spinning on the CPU for as long as the test runs (the machine has two
+    cores)."""
     spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
     yield
     for spinner in spinners:
@@ -37,10 +38,28 @@ def loaded_cores():
 
 
 def bringup(tmp_path: Path, steps: int, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "hysteresis_control", "bringup", "--config", str(CONFIG),
-                             "--duration", str(steps * 1e-3), "--bag-dir", str(tmp_path), "--run-name", "run",
-                             *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
-                            env=dict(os.environ))
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "hysteresis_control",
+            "bringup",
+            "--config",
+            str(CONFIG),
+            "--duration",
+            str(steps * 1e-3),
+            "--bag-dir",
+            str(tmp_path),
+            "--run-name",
+            "run",
+            *extra,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        env=dict(os.environ),
+    )
 
 
 def test_lockstep_bag_under_load_has_the_simulators_values_and_stamps(tmp_path, loaded_cores):
@@ -53,9 +72,24 @@ def test_lockstep_bag_under_load_has_the_simulators_values_and_stamps(tmp_path, 
     assert bag.damage is None
     expected = build.build_loop(node_parameters(CONFIG)).run(steps=steps)
     simulated = tmp_path / "simulated"
-    done = subprocess.run([sys.executable, "-m", "hysteresis_control", "simulate", "--config", str(CONFIG),
-                           "--duration", str(steps * 1e-3), "--bag", str(simulated), "--quiet"],
-                          capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hysteresis_control",
+            "simulate",
+            "--config",
+            str(CONFIG),
+            "--duration",
+            str(steps * 1e-3),
+            "--bag",
+            str(simulated),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     simulated_bag = read_bag(simulated)
     wrong = {}
@@ -67,7 +101,9 @@ def test_lockstep_bag_under_load_has_the_simulators_values_and_stamps(tmp_path, 
         # Step k at k·ts; v(k) and the residual, published after the step, at (k + 1)·ts.
         step = np.arange(steps) + (name in AFTER_THE_STEP)
         wrong[name] = int(np.count_nonzero(stamps != step * 1_000_000))
-        np.testing.assert_array_equal(stamps, simulated_bag.topics["/" + name].log_time_ns, err_msg=name)
+        np.testing.assert_array_equal(
+            stamps, simulated_bag.topics["/" + name].log_time_ns, err_msg=name
+        )
     assert wrong == {name: 0 for name in LOOP}
     assert bag.topics["/clock"].count == steps
     info = bag.run_info
@@ -92,7 +128,10 @@ def kill_recorder_mid_run(process: subprocess.Popen, bag: Path) -> tuple[str, st
     then wait for bringup to end; its stdout and stderr."""
     try:
         deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and sum(p.stat().st_size for p in bag.glob("*.mcap")) < 20_000:
+        while (
+            time.monotonic() < deadline
+            and sum(p.stat().st_size for p in bag.glob("*.mcap")) < 20_000
+        ):
             time.sleep(0.1)
         pid = _recorder_pid(process.pid)
         assert pid is not None
@@ -103,10 +142,13 @@ def kill_recorder_mid_run(process: subprocess.Popen, bag: Path) -> tuple[str, st
             process.kill()
 
 
-@pytest.mark.xfail(reason="flaky (issue 14): in 1 of 2 clean-clone runs one topic's count in the "
-                   "split bag differed from the others'", strict=False)
+@pytest.mark.xfail(
+    reason="flaky (issue 14): in 1 of 2 clean-clone runs one topic's count in the "
+    "split bag differed from the others'",
+    strict=False,
+)
 def test_a_killed_recorder_is_replaced_and_the_loop_runs_on_into_a_split_bag(tmp_path):
-    steps = 30000   # long enough for a new recorder to start on a loaded machine
+    steps = 30000  # long enough for a new recorder to start on a loaded machine
     first = tmp_path / "run"
     process = bringup(tmp_path, steps)
     out, err = kill_recorder_mid_run(process, first)
@@ -114,7 +156,7 @@ def test_a_killed_recorder_is_replaced_and_the_loop_runs_on_into_a_split_bag(tmp
     assert "recording continues in" in err and "run_1" in err, out + err
     killed, split = read_bag(first), read_bag(tmp_path / "run_1")
     assert killed.damage is not None and split.damage is None
-    repaired = repair_bag(first).output   # the killed part, made whole for outside readers
+    repaired = repair_bag(first).output  # the killed part, made whole for outside readers
     counts = {name: topic.count for name, topic in killed.topics.items()}
     assert anyreader_counts(repaired) == indexed_mcap_counts(repaired) == counts
     assert split.run_info["split"] == {"run": "run", "part": 1}
