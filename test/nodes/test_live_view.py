@@ -18,6 +18,7 @@ import pytest
 import rclpy
 from rclpy.node import Node
 
+from bag_ros_helpers import thread_policies
 from hysteresis_control.nodes.raw_intake import RawIntake
 from hysteresis_control.params import LIVE_VIEW_PARAMETERS
 from hysteresis_control.topics import (
@@ -121,7 +122,8 @@ class Watcher:
 @pytest.fixture(scope="module")
 def live_run():
     """Run the loop once with the viewer: (watcher, direct samples, live_view's output, port,
-    the address it listened on)."""
+    the address it listened on, the loop's stats, the scheduling policy of each viewer thread
+    after the run)."""
     port = free_port()
     direct = DirectListener()
     view = start("live_view", "-p", f"port:={port}", "-p", f"rate:={RATE_HZ}")
@@ -136,16 +138,23 @@ def live_run():
             loop_output = stop(loop)[0]
         assert loop.returncode == 0, loop_output
         time.sleep(1.0)   # the last samples on their way
+        policies = thread_policies(view.pid)
         watcher.close()
     finally:
         view_output = stop(view)[0]
         direct.close()
     stats = json.loads(loop_output.split("loop finished: ", 1)[1].splitlines()[0])
-    return watcher, direct, view_output, port, address, stats
+    return watcher, direct, view_output, port, address, stats, policies
+
+
+def test_every_viewer_thread_runs_only_on_cpu_time_the_loop_leaves(live_run):
+    policies = live_run[6]
+    assert any(name.startswith("dds.") for name in policies), policies   # Fast DDS's included
+    assert set(policies.values()) == {5}, policies   # SCHED_IDLE
 
 
 def test_server_binds_to_localhost_and_says_so(live_run):
-    _, _, output, port, address, _ = live_run
+    _, _, output, port, address, *_ = live_run
     assert address == "0100007F"   # 127.0.0.1
     assert f"ws://127.0.0.1:{port} (this machine only)" in output
 
