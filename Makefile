@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.installed
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test lint bench reproduce clean
+.PHONY: run test lint bench reproduce clean clean-numba
 
 $(STAMP): requirements.txt requirements-test.txt setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
@@ -33,5 +33,9 @@ bench: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/hysteresis-control reproduce
 
-clean:
+clean: clean-numba
 	rm -rf $(VENV) build install log *.egg-info
+
+# numba's on-disk kernel cache: stale after an edit of a kernel another module's kernel calls
+clean-numba:
+	find hysteresis_control -name '*.nbi' -delete -o -name '*.nbc' -delete
