@@ -266,10 +266,12 @@ def _into_log_time_order(channels: list[_Channel]) -> None:
     for channel in channels:
         ranks = rank[start:start + len(channel.times)]
         start += len(channel.times)
-        order = np.argsort(ranks, kind="stable")
-        channel.times = [channel.times[i] for i in order.tolist()]
-        channel.data = [channel.data[i] for i in order.tolist()]
-        channel.sequence = ranks[order].tolist()
+        if np.any(ranks[1:] < ranks[:-1]):   # this topic's stamps go back somewhere in the file
+            order = np.argsort(ranks, kind="stable")
+            channel.times = [channel.times[i] for i in order.tolist()]
+            channel.data = [channel.data[i] for i in order.tolist()]
+            ranks = ranks[order]
+        channel.sequence = ranks.tolist()
 
 
 def _bag_files(path: Path) -> tuple[Path, tuple[Path, ...], dict[str, Any] | None, list[str]]:

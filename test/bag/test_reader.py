@@ -8,10 +8,11 @@ import pytest
 from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 
+from hysteresis_control.bag.cdr import encode_float64
 from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.reader import read_bag
-from hysteresis_control.bag.writer import write_trajectory
-from hysteresis_control.topics import LOOP_TOPICS
+from hysteresis_control.bag.writer import BagWriter, write_trajectory
+from hysteresis_control.topics import FLOAT64, LOOP_QOS, LOOP_TOPICS
 from lockstep_stamps import expected_stamps
 
 
@@ -57,6 +58,28 @@ def test_complete_bag_reads_as_its_mcap_file_does_through_the_stream_reader(writ
         assert topic.sequence.tolist() == other.sequence.tolist()
         assert topic.raw == other.raw
     assert indexed.run_info == streamed.run_info
+
+
+def test_stamps_that_go_back_in_the_file_read_in_log_time_order_through_both_readers(tmp_path):
+    """Messages written out of stamp order come back sorted by stamp, the file's order among
+    equal stamps, whether rosbags (the directory) or mcap's stream reader (the lone .mcap,
+    which must reorder them itself) reads the bag."""
+    stamps = [3, 1, 2, 2, 5, 4]
+    with BagWriter(tmp_path / "bag", {}) as writer:
+        y, u = writer.add_topic("/y", FLOAT64, LOOP_QOS), writer.add_topic("/u", FLOAT64, LOOP_QOS)
+        writer.write_many((stamp * 1_000_000, topic, data)
+                          for stamp, topic, data in zip(stamps * 2, [y] * 6 + [u] * 6,
+                                                        encode_float64(np.arange(12.0))))
+    for path in (tmp_path / "bag", next((tmp_path / "bag").glob("*.mcap"))):
+        bag = read_bag(path)
+        assert bag.topics["/y"].log_time_ns.tolist() == [s * 1_000_000 for s in sorted(stamps)]
+        assert bag.topics["/y"].values.tolist() == [1, 2, 3, 0, 5, 4]   # 2 and 3 keep file order
+        assert bag.topics["/u"].values.tolist() == [7, 8, 9, 6, 11, 10]
+        # Across topics too: by stamp, and within a stamp /y's before /u's, as in the file.
+        in_order = sorted((position, name, value) for name in ("/y", "/u")
+                          for position, value in zip(bag.topics[name].sequence.tolist(),
+                                                     bag.topics[name].values.tolist()))
+        assert [value for _, _, value in in_order] == [1, 7, 2, 3, 8, 9, 0, 6, 5, 11, 4, 10]
 
 
 def _messages_before_damage(data: bytes) -> dict[str, int]:
