@@ -32,6 +32,8 @@ import threading
 import time
 from pathlib import Path
 
+import yaml
+
 from hysteresis_control.params import DEFAULT_CONFIG, config_dir
 from hysteresis_control.tools.bench import bench_ros
 from hysteresis_control.view.client import FoxgloveClient, MessageData
@@ -163,9 +165,18 @@ def main() -> None:
                         help="a recorder in both runs; the viewer is the recorder's (view:=true)")
     parser.add_argument("--sink", action="store_true",
                         help="a process that subscribes and never takes instead of the viewer")
+    parser.add_argument("--no-tracking-bound", action="store_true",
+                        help="run a copy of --config with safety.tracking_bound 1e6, as the node "
+                             "tests do: a start-up stall of a small VM would otherwise send a "
+                             "real-time loop into its safe state and halt the plant")
     args = parser.parse_args()
     runs = []
     with tempfile.TemporaryDirectory(prefix="bench_live_view_") as bags:
+        if args.no_tracking_bound:
+            config = yaml.safe_load(args.config.read_text())
+            config["/**/gnnc_controller"]["ros__parameters"]["safety.tracking_bound"] = 1.0e6
+            args.config = Path(bags) / "unbounded.yaml"
+            args.config.write_text(yaml.safe_dump(config))
         for pair in range(args.pairs):
             for mode in args.modes.split(","):
                 for viewed in ((True, False) if pair % 2 == 0 else (False, True)):
