@@ -32,9 +32,10 @@ def test_thirty_seconds_recorded_lockstep_loop(tmp_path):
 
 
 def test_thirty_seconds_recorded_realtime_loop(tmp_path):
-    # What is judged is the recording of a running loop: without a tracking bound, so that a
-    # start-up stall of this VM (which sends the loop into its safe state, docs/realtime.md)
-    # does not halt the plant after a second.
+    # What is judged is the recording of a running loop: without a tracking bound, so that
+    # stretches of commands that miss their tick on this VM (after which the real-time loop
+    # can leave its bound within seconds, docs/realtime.md "Late commands") do not halt the
+    # plant in the middle of the 30 s.
     config = yaml.safe_load((soak.ROOT / "config" / "example_7_1.yaml").read_text())
     config["/**/gnnc_controller"]["ros__parameters"]["safety.tracking_bound"] = 1.0e6
     unbounded = tmp_path / "unbounded.yaml"
