@@ -31,7 +31,9 @@ def test_duhem_rls_rule_residual_bound_short_run(amp):
     v = _loop(DRNNCompensator(), w)
     second_half = slice(len(w) // 2, None)
     span = v[second_half].max() - v[second_half].min()
-    assert np.max(np.abs(w - v)[second_half]) <= 0.005 * span
+    # the chapter-5 figure (docs/benchmarks.md) is ~2e-7 % of the range over a later period;
+    # half way through the first one it is 2e-6 % (A = 1), 1e-7 % (A = 3): bound 1e-4 %
+    assert np.max(np.abs(w - v)[second_half]) <= 1e-6 * span
 
 
 def test_bounded_weights_and_no_nan_at_a8_both_rules():

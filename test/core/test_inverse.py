@@ -18,7 +18,8 @@ def _loop(comp, w):
 def test_inverse_tracks_sine_tightly(amp):
     w = amp * np.sin(np.arange(1, 8001) * 1e-3)
     v = _loop(DuhemInverse(), w)
-    assert np.max(np.abs(w - v)) < 1e-4 * 2 * amp
+    # exact from the first sample: measured 1e-16 of the range at A = 1, 3e-7 at A = 3
+    assert np.max(np.abs(w - v)) < 1e-6 * 2 * amp
 
 
 def test_without_anticipation_the_turning_point_overshoots():
