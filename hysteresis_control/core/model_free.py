@@ -62,6 +62,7 @@ from .compensator import Compensator, predicted_travel
 from .slope_identifier import (
     IDENTIFIER_STATE,
     OneSidedSlopeIdentifier,
+    advance_state,
     head_slope,
     head_uncertainty,
     hidden_layer,
@@ -256,6 +257,8 @@ def observe(W_I, W_o, P, X_id, X, Pphi, ident_words, par_words, st_words, v, u, 
     if adapt and span >= par.excitation * ident.theta:
         learn_sample(W_I, W_o, P, X_id, X, Pphi, ident, u - st.u_prev, st.u_prev, st.v_prev,
                      v - st.v_prev)
+    else:
+        advance_state(W_I, X_id, X, ident, u - st.u_prev, st.u_prev, st.v_prev)
     st.u_prev, st.v_prev = u, v
     st.v_min = min(st.v_min, v)
     st.v_max = max(st.v_max, v)

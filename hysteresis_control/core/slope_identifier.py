@@ -141,6 +141,19 @@ def head_uncertainty(P, head, X, ident):
 
 
 @njit(cache=True)
+def advance_state(W_I, X_state, X, ident, du, u_prev, v_prev):
+    """The recurrent state after a move that is not learnt from (learning frozen, or no
+    excitation): the features of the move's start, as :func:`learn_sample` leaves them.
+
+    The hidden layer's state is the network's memory, not a weight: it follows every move
+    whether or not the weights do.
+    """
+    if abs(du) >= ident.du_min:
+        hidden_layer(W_I, X_state, 1.0 if du > 0.0 else -1.0, u_prev, v_prev, ident, X)
+        X_state[:] = X
+
+
+@njit(cache=True)
 def learn_sample(W_I, W_o, P, X_state, X, Pphi, ident, du, u_prev, v_prev, dv):
     """Learn Δv = ŷ_s(σ)Δu from one move; True if it was a sample.
 

@@ -57,6 +57,8 @@ def test_adapt_false_records_but_learns_nothing():
     u = c.step(0.3)
     c.learn(0.29, u, adapt=False)
     after = c.identifier.state_dict()
+    # the recurrent state X is the network's memory, not a weight: it follows the move
+    assert not np.array_equal(after.pop("X"), before.pop("X"))
     for key, value in before.items():
         np.testing.assert_array_equal(after[key], value)
     assert c.residual == pytest.approx(0.3 - 0.29)
