@@ -18,7 +18,8 @@ While ``u`` has a second publisher (:mod:`~hysteresis_control.nodes.graph_guard`
 ``safe_command`` in either mode. In real time, when the controller reports the loop's safe
 state (``safe_state``, latched) the plant applies ``safe_command`` and stops stepping
 (``halt_on_safe_state``): a loop that lost the plant on a starved machine cannot hold an
-open-loop unstable one at rest either, and the run ends bounded and reported instead.
+open-loop unstable one at rest either, and the run ends bounded and reported instead (a
+run with a ``duration`` finishes there: it can no longer reach it).
 """
 
 from __future__ import annotations
@@ -31,13 +32,12 @@ from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, String
 
-from hysteresis_control import build
+from hysteresis_control import build, topics
 from hysteresis_control.core.hysteresis import Limits
-from hysteresis_control import topics
-from hysteresis_control.topics import CLOCK_QOS, LATCHED_QOS, LOOP_QOS
 from hysteresis_control.nodes.base import LoopNode, finite, run_nodes
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.nodes.timing import LoopTiming, health_figures
+from hysteresis_control.topics import CLOCK_QOS, LATCHED_QOS, LOOP_QOS
 
 __all__ = ["ActuatorPlant", "main"]
 
@@ -70,28 +70,38 @@ class ActuatorPlant(LoopNode):
         self.pub_y = self.create_loop_publisher("y", LOOP_QOS.to_rclpy())
         self.pub_v = self.create_loop_publisher("v", LOOP_QOS.to_rclpy())
         self.pub_stats = self.create_publisher(String, "loop_stats", LATCHED_QOS.to_rclpy())
-        self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK_QOS.to_rclpy()) if self.lockstep else None
+        self.pub_clock = (
+            self.create_publisher(Clock, "/clock", CLOCK_QOS.to_rclpy()) if self.lockstep else None
+        )
         # In lock-step a command is applied as sent unless a limit acts: u_applied only then.
         self.pub_applied = self.create_loop_publisher("u_applied", LOOP_QOS.to_rclpy())
-        self.pub_stale = None if self.lockstep else self.create_loop_publisher("stale_tick", LOOP_QOS.to_rclpy())
+        self.pub_stale = (
+            None if self.lockstep else self.create_loop_publisher("stale_tick", LOOP_QOS.to_rclpy())
+        )
         # Before y(k+1), the actuator's saturation report (anti-windup): in lock-step every
         # step (0: free), which the controller and the compensator pair with y and v by count;
         # in real time on the steps at which a limit acted.
-        self.pub_saturation = self.create_loop_publisher(topics.SATURATION_TOPIC,
-                                                         LOOP_QOS.to_rclpy())
+        self.pub_saturation = self.create_loop_publisher(
+            topics.SATURATION_TOPIC, LOOP_QOS.to_rclpy()
+        )
         self.saturated = 0
         self.create_loop_subscription("u", self._on_u, LOOP_QOS.to_rclpy())
         self.halted = False
         if not self.lockstep and p["halt_on_safe_state"]:
-            self.create_subscription(Float64, topics.SAFE_STATE_TOPIC, self._on_safe_state, LATCHED_QOS.to_rclpy())
+            self.create_subscription(
+                Float64, topics.SAFE_STATE_TOPIC, self._on_safe_state, LATCHED_QOS.to_rclpy()
+            )
         self._clock_msg = Clock()
         # Start once the controller and the compensator (and any observer) are matched, so
         # step 0 is not published into the void.
         observers = p["observers"]
         controller, compensator = p["peers.controller"], p["peers.compensator"]
-        self.join_when_matched([(self.pub_y, 1 + observers, controller), (self.pub_v, 1 + observers, compensator)]
-                               + ([(self.pub_clock, observers, None)] if self.pub_clock else [])
-                               + [(self.pub_applied, 1, compensator)], self._ready)
+        self.join_when_matched(
+            [(self.pub_y, 1 + observers, controller), (self.pub_v, 1 + observers, compensator)]
+            + ([(self.pub_clock, observers, None)] if self.pub_clock else [])
+            + [(self.pub_applied, 1, compensator)],
+            self._ready,
+        )
         self._tick_timer = None
         if self.lockstep:
             self.create_timer(0.01, self._watchdog)
@@ -99,14 +109,17 @@ class ActuatorPlant(LoopNode):
 
     def check_parameters(self, values: dict[str, Any]) -> str | None:
         if values["actuator.command_min"] > values["actuator.command_max"]:
-            return (f"actuator.command_min = {values['actuator.command_min']} must not exceed "
-                    f"actuator.command_max = {values['actuator.command_max']}")
+            return (
+                f"actuator.command_min = {values['actuator.command_min']} must not exceed "
+                f"actuator.command_max = {values['actuator.command_max']}"
+            )
         return None
 
     def apply_parameter(self, name: str, value: Any) -> None:
         if name in ("actuator.command_min", "actuator.command_max"):
-            self.actuator.command_limits = Limits(self.values["actuator.command_min"],
-                                                  self.values["actuator.command_max"])
+            self.actuator.command_limits = Limits(
+                self.values["actuator.command_min"], self.values["actuator.command_max"]
+            )
         elif name == "actuator.slew_limit":
             self.actuator.slew_limit = value
 
@@ -120,7 +133,8 @@ class ActuatorPlant(LoopNode):
         self.create_timer(1.0, self._report_progress)
         self.get_logger().info(
             f"loop starting: {self.values['mode']}, ts = {self.ts * 1e3:g} ms, "
-            f"{'until shutdown' if self.steps is None else f'{self.steps} steps'}")
+            f"{'until shutdown' if self.steps is None else f'{self.steps} steps'}"
+        )
         self.timing.start(time.perf_counter())
         if self.lockstep:
             self._publish_state()
@@ -147,12 +161,15 @@ class ActuatorPlant(LoopNode):
         if not self.started or self.finished:
             return
         now = time.perf_counter()
-        u = topics.decode(data) if self.graph_guard.clear else self.values["safe_command"]   # neither stream's
+        # While u has a second publisher: neither stream's command.
+        u = topics.decode(data) if self.graph_guard.clear else self.values["safe_command"]
         if finite(u):
             self.command = u
         else:
             self.rejected += 1
-            self.health.count("rejected_command", f"u = {u!r} at step {self.k}; holding {self.command}")
+            self.health.count(
+                "rejected_command", f"u = {u!r} at step {self.k}; holding {self.command}"
+            )
         self.fresh = True  # the peer did answer, even if the answer was unusable
         self.last_command_time = now
         if self.timed_out:
@@ -169,8 +186,11 @@ class ActuatorPlant(LoopNode):
         silent = time.perf_counter() - max(self.last_command_time, self.timing.started_at)
         if silent > self.values["lockstep_timeout"]:
             self.timed_out = True
-            self.health.set_state(Health.ERROR, f"loop stalled at step {self.k}: no command for "
-                                  f"{silent:.2f} s (is drnn_compensator running?); waiting")
+            self.health.set_state(
+                Health.ERROR,
+                f"loop stalled at step {self.k}: no command for "
+                f"{silent:.2f} s (is drnn_compensator running?); waiting",
+            )
             self.health.count("command_timeout", f"step {self.k}")
 
     def _hold(self) -> None:
@@ -181,14 +201,19 @@ class ActuatorPlant(LoopNode):
         if not self.timed_out and silent >= self.values["command_timeout"]:
             self.timed_out = True
             self.command = self.values["safe_command"]
-            self.health.set_state(Health.ERROR, f"no command for {silent * 1e3:.0f} ms at step {self.k}: "
-                                  f"applying safe_command = {self.command}")
+            self.health.set_state(
+                Health.ERROR,
+                f"no command for {silent * 1e3:.0f} ms at step {self.k}: "
+                f"applying safe_command = {self.command}",
+            )
             self.health.count("command_timeout", f"step {self.k}")
 
     def _resend_state(self) -> None:
         """A restarted controller missed y(k): send the pending state again (lock-step)."""
         if self.lockstep and self.started and not self.finished:
-            self.health.count("peer_returned", f"gnnc_controller came back at step {self.k}; re-sending y")
+            self.health.count(
+                "peer_returned", f"gnnc_controller came back at step {self.k}; re-sending y"
+            )
             self._publish_state()
 
     def _on_safe_state(self, msg: Float64) -> None:
@@ -199,9 +224,15 @@ class ActuatorPlant(LoopNode):
         self._tick_timer.cancel()
         self.command = self.values["safe_command"]
         self.health.count("safe_state_halt", f"step {self.k}")
-        self.health.set_state(Health.ERROR, f"safe state (gnnc_controller) at step {self.k}: plant halted on "
-                              f"safe_command = {self.command}; restart the loop to leave it")
-        self._report_progress()
+        self.health.set_state(
+            Health.ERROR,
+            f"safe state (gnnc_controller) at step {self.k}: plant halted on "
+            f"safe_command = {self.command}; restart the loop to leave it",
+        )
+        if self.steps is None:
+            self._report_progress()
+        else:  # a run with a duration will never reach it: the experiment is over
+            self._finish()
 
     def tick(self) -> None:
         """One real-time period: apply the latest command, whether fresh or held; a tick that
@@ -226,14 +257,17 @@ class ActuatorPlant(LoopNode):
             self.pub_saturation.publish(topics.encode(saturation))
         if saturation:
             self.saturated += 1
-            self.health.count("saturated", f"{self.actuator.saturated.name.lower()} limit at "
-                                           f"step {self.k} (the loop's adaptation pauses)")
+            self.health.count(
+                "saturated",
+                f"{self.actuator.saturated.name.lower()} limit at "
+                f"step {self.k} (the loop's adaptation pauses)",
+            )
         self.plant.step(v)
         self.k += 1
         done = self.steps is not None and self.k >= self.steps
         if not done:
             self._publish_state()
-        if saturation or not self.lockstep:   # before v: real time pairs v with the latest one
+        if saturation or not self.lockstep:  # before v: real time pairs v with the latest one
             self.pub_applied.publish(topics.encode(self.actuator.u_applied))
         self.pub_v.publish(topics.encode(v))
         if done:
@@ -253,11 +287,17 @@ class ActuatorPlant(LoopNode):
         self.create_timer(0.1, self.context.try_shutdown)
 
     def stats(self, final: bool = True) -> dict[str, Any]:
-        return {"final": final, "steps": self.k, "planned_steps": self.steps, "mode": self.values["mode"],
-                "rejected_commands": self.rejected, "halted_on_safe_state": self.halted,
-                "saturated_steps": self.saturated,
-                "saturated_share": self.saturated / self.k if self.k else 0.0,
-                **self.timing.summary(time.perf_counter())}
+        return {
+            "final": final,
+            "steps": self.k,
+            "planned_steps": self.steps,
+            "mode": self.values["mode"],
+            "rejected_commands": self.rejected,
+            "halted_on_safe_state": self.halted,
+            "saturated_steps": self.saturated,
+            "saturated_share": self.saturated / self.k if self.k else 0.0,
+            **self.timing.summary(time.perf_counter()),
+        }
 
     def _report_progress(self) -> None:
         if not self.finished:

@@ -24,8 +24,10 @@ def _freeze(proc, seconds):
 
 
 def _final_stats(output):
-    line = next(line for line in output.splitlines() if "loop stopped: " in line)
-    return json.loads(line.split("loop stopped: ", 1)[1])
+    """The plant's final loop_stats: of a run stopped from outside, or of one that finished."""
+    marks = ("loop stopped: ", "loop finished: ")
+    line = next(line for line in output.splitlines() if any(m in line for m in marks))
+    return json.loads(line.split(next(m for m in marks if m in line), 1)[1])
 
 
 def _steps(probe):
@@ -37,9 +39,12 @@ def _steps(probe):
 def _stalled_run(node, seconds, *params):
     """The real-time loop for 4 s, ``node`` frozen for ``seconds``, 3 s more; (probe, the
     plant's final stats)."""
-    # no tracking bound: the stall itself must not send the loop into its safe state here
+    # No tracking bound: a frozen controller takes y off the reference for real, and the
+    # real-time DRNN loop of example 7.1 is not robust to commands that arrive a tick late
+    # (docs/realtime.md); what is judged here is what the nodes do with the stall.
     args = ("-p", "mode:=realtime", "-p", "safety.tracking_bound:=1e6", *params)
-    procs = {name: start(name, *args) for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")}
+    procs = {name: start(name, *args)
+             for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")}
     probe = Probe([])
     with probe:
         try:
@@ -58,7 +63,8 @@ def _stalled_run(node, seconds, *params):
 @pytest.mark.parametrize("catch_up", [True, False], ids=["catch-up", "without"])
 def test_a_stalled_controller_catches_up_without_a_burst_of_old_commands(catch_up):
     # stall_gap 10 s: no gap counts as a stall, every queued sample is answered (today's fault).
-    probe, stats = _stalled_run("gnnc_controller", 0.5, *(() if catch_up else ("-p", "stall_gap:=10.0")))
+    probe, stats = _stalled_run("gnnc_controller", 0.5,
+                                *(() if catch_up else ("-p", "stall_gap:=10.0")))
     unanswered = stats["ticks"] - stats["commands_received"]
     controller, compensator = probe.counters(CONTROLLER), probe.counters(COMPENSATOR)
     if catch_up:
@@ -68,7 +74,8 @@ def test_a_stalled_controller_catches_up_without_a_burst_of_old_commands(catch_u
         assert unanswered >= controller["backlog_passed"] - 20, (unanswered, controller, stats)
     else:
         # Every queued y was answered: the plant took the commands in bursts.
-        assert "backlog_passed" not in controller and stats["largest_burst"] >= 10, (controller, stats)
+        assert "backlog_passed" not in controller and stats["largest_burst"] >= 10, (controller,
+                                                                                      stats)
     # The ticks held through the stall taught nothing, either way: one sample of each node per
     # stale tick (less the last second's, not yet reported).
     stale = stats["stale_commands"]
@@ -88,26 +95,32 @@ def test_a_stalled_plant_skips_the_periods_it_missed_and_applies_no_safe_command
 
 @pytest.mark.parametrize("halt", [True, False], ids=["halt", "keep-stepping"])
 def test_the_real_time_plant_halts_bounded_in_the_loops_safe_state(halt):
-    # A tracking bound no loop meets: the controller enters the safe state at once.
+    # A tracking bound no loop meets: the controller enters the safe state at once. The run
+    # has a duration it cannot reach: a halted plant ends it (the process exits by itself).
     args = ("-p", "mode:=realtime")
-    procs = [start("drnn_compensator", *args), start("gnnc_controller", *args, "-p", "safety.tracking_bound:=1e-9"),
-             start("actuator_plant", *args, "-p", f"halt_on_safe_state:={str(halt).lower()}")]
+    procs = [start("drnn_compensator", *args),
+             start("gnnc_controller", *args, "-p", "safety.tracking_bound:=1e-9"),
+             start("actuator_plant", *args, "-p", f"halt_on_safe_state:={str(halt).lower()}",
+                   "-p", "duration:=600.0")]
+    plant = procs[-1]
     probe = Probe([])
     with probe:
         try:
-            entered = wait_until(lambda: any("safe state" in msg for _, msg, _ in probe.reports.get(CONTROLLER, [])), 90)
-            reported = wait_until(lambda: _steps(probe) > 0, 30)   # the plant's first report
-            time.sleep(1.5)
-            before = _steps(probe)
+            entered = wait_until(lambda: any("safe state" in msg for _, msg, _
+                                             in probe.reports.get(CONTROLLER, [])), 90)
+            reported = halt   # a plant halted in its first ticks may end before its first report
             if halt:
-                time.sleep(3.0)
-                went_on = _steps(probe) > before
+                went_on = not wait_until(lambda: plant.poll() is not None, 30)
             else:
+                reported = wait_until(lambda: _steps(probe) > 0, 30)
+                time.sleep(1.5)
+                before = _steps(probe)
                 went_on = wait_until(lambda: _steps(probe) > before + 1000, 30)
         finally:
             outputs = stop(*procs)
     assert entered and reported, (outputs[1][-2000:], outputs[-1][-2000:])
     stats = _final_stats(outputs[-1])
-    assert went_on != halt and stats["halted_on_safe_state"] == halt, (before, stats)
+    assert went_on != halt and stats["halted_on_safe_state"] == halt, stats
     if halt:
-        assert probe.counters(PLANT).get("safe_state_halt") == 1 and "plant halted" in outputs[-1]
+        assert stats["steps"] < stats["planned_steps"] and "plant halted" in outputs[-1], stats
+        assert plant.returncode == 0, outputs[-1][-2000:]
