@@ -508,15 +508,15 @@ class GaussianNetworkController:
         self.k_d, self.k_a, self.k_sl, self.phi, self.gamma = k_d, k_a, k_sl, phi, gamma
         self.lam, self.h_hat0 = float(lam), float(h_hat0)
         self.lattice = GaussianLattice(n, beta, theta, truncation, region_nodes, None, c_max)
-        p = self._parameters[0]
-        p["order"], p["ts"], p["psi"] = n, float(ts), float(psi)
-        p["h_min"], p["h_max"] = float(h_min), float(h_max)
+        par = self._parameters[0]
+        par["order"], par["ts"], par["psi"] = n, float(ts), float(psi)
+        par["h_min"], par["h_max"] = float(h_min), float(h_max)
         # Λ = binomial coefficients of (p + λ)^(n−1), highest power of λ first (step 2);
         # λ_v = [0, Λ_0 … Λ_{n−2}] follows as a_r^(n) is the derivative of a_r^(n−1) (6.8, 6.11).
-        p["Lambda"][:n] = [math.comb(n - 1, j) * self.lam ** (n - 1 - j) for j in range(n)]
+        par["Lambda"][:n] = [math.comb(n - 1, j) * self.lam ** (n - 1 - j) for j in range(n)]
         # p = ∞ weights (6.21) so that {r <= 1 + Ψ} is the lattice's box A (see above).
-        p["w_inv"][:n] = [(1.0 + self.psi) / (mi * self.lattice.delta) if mi > 0 else math.inf
-                          for mi in self.lattice.region_nodes]
+        par["w_inv"][:n] = [(1.0 + self.psi) / (mi * self.lattice.delta) if mi > 0 else math.inf
+                            for mi in self.lattice.region_nodes]
         self.reset()
 
     # -- Controller interface -------------------------------------------------------------
