@@ -8,17 +8,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from hysteresis_control.core.hysteresis import (
-    Backlash,
-    DuhemHysteresis,
-    HystereticActuator,
-    Limits,
-    PrandtlIshlinskii,
-)
-from hysteresis_control.core.plant import DiscreteTransferFunction
 from hysteresis_control.core.references import FadeIn, Reference, Transition, make_reference
+
+if TYPE_CHECKING:
+    from hysteresis_control.core.hysteresis import HystereticActuator
+    from hysteresis_control.core.plant import DiscreteTransferFunction
 
 __all__ = ["build_actuator", "build_plant", "build_reference", "build_controller",
            "build_compensator", "build_drnn", "build_identifier", "build_loop", "set_live",
@@ -37,6 +33,14 @@ _REFERENCE_FIELDS = {
 
 def build_actuator(p: Mapping[str, Any]) -> HystereticActuator:
     """The actuator of ``actuator_plant``: model plus the command limits it enforces itself."""
+    # the numba-backed modules load on first use: a bag reader asks only for the reference
+    from hysteresis_control.core.hysteresis import (
+        Backlash,
+        DuhemHysteresis,
+        Limits,
+        PrandtlIshlinskii,
+    )
+
     guard = {"command_limits": Limits(p["actuator.command_min"], p["actuator.command_max"]),
              "slew_limit": p["actuator.slew_limit"]}
     model = p["actuator.model"]
@@ -50,6 +54,8 @@ def build_actuator(p: Mapping[str, Any]) -> HystereticActuator:
 
 
 def build_plant(p: Mapping[str, Any]) -> DiscreteTransferFunction:
+    from hysteresis_control.core.plant import DiscreteTransferFunction
+
     if p["plant.continuous"]:
         return DiscreteTransferFunction.from_continuous(p["plant.numerator"],
                                                         p["plant.denominator"], p["ts"])
