@@ -9,7 +9,7 @@ The network: inputs I(k) = [w(k), v(k−1), bias], 3×7×1 by default
     — see docs/design.md ("Where the package departs from the thesis") for why it fails at
     the turning points and for A >= 3.
 
-``learning_rule="duhem_rls"`` (the default)
+``learning_rule="duhem_rls"`` (this class's default)
     A **Duhem-parametric RLS inverse, with the network trained to output it**; not the
     thesis's model-free DRNN. The command change δu* that brings v onto the target is
     computed from the Duhem model (4.2) with (α, c, B1) identified on line by recursive
