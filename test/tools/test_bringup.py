@@ -142,11 +142,6 @@ def kill_recorder_mid_run(process: subprocess.Popen, bag: Path) -> tuple[str, st
             process.kill()
 
 
-@pytest.mark.xfail(
-    reason="flaky (issue 14): in 1 of 2 clean-clone runs one topic's count in the "
-    "split bag differed from the others'",
-    strict=False,
-)
 def test_a_killed_recorder_is_replaced_and_the_loop_runs_on_into_a_split_bag(tmp_path):
     steps = 30000  # long enough for a new recorder to start on a loaded machine
     first = tmp_path / "run"
@@ -157,7 +152,9 @@ def test_a_killed_recorder_is_replaced_and_the_loop_runs_on_into_a_split_bag(tmp
     killed, split = read_bag(first), read_bag(tmp_path / "run_1")
     assert killed.damage is not None and split.damage is None
     repaired = repair_bag(first).output  # the killed part, made whole for outside readers
-    counts = {name: topic.count for name, topic in killed.topics.items()}
+    # The outside readers count the messages they iterate: a topic the recorder had announced
+    # but not yet written a message of (loop_stats, once a second) is not among theirs.
+    counts = {name: topic.count for name, topic in killed.topics.items() if topic.count}
     assert anyreader_counts(repaired) == indexed_mcap_counts(repaired) == counts
     assert split.run_info["split"] == {"run": "run", "part": 1}
     expected = build.build_loop(node_parameters(CONFIG)).run(steps=steps)
