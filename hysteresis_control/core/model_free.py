@@ -73,6 +73,7 @@ from .slope_identifier import (
 
 __all__ = ["ModelFreeDRNNCompensator", "BRANCHES"]
 
+# the names of core.duhem's inverse moves, kept here: nothing of the Duhem model is imported
 BRANCHES = ("hold", "natural", "reversal", "infeasible")
 HOLD, NATURAL, REVERSAL, INFEASIBLE = range(4)
 

@@ -1,12 +1,8 @@
 """The model-free compensator (inverse of the one-sided DRNN identifier) in open loop."""
 
-import json
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pytest
+from plain_python import run_json
 
 from hysteresis_control.core.compensator import compensate
 from hysteresis_control.core.hysteresis import Backlash, PrandtlIshlinskii
@@ -110,13 +106,8 @@ print(json.dumps(u.tolist()))
 
 def test_numba_kernels_match_their_python_source():
     """The same trajectory with the kernels compiled and run as plain Python (the reference)."""
-    runs = []
-    for disable in ("0", "1"):
-        env = dict(os.environ, NUMBA_DISABLE_JIT=disable)
-        out = subprocess.run([sys.executable, "-c", _TRAJECTORY], env=env, check=True,
-                             capture_output=True, text=True, timeout=600).stdout
-        runs.append(np.array(json.loads(out)))
-    np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-9)
+    compiled, plain = (np.array(run_json(_TRAJECTORY, jit)) for jit in (True, False))
+    np.testing.assert_allclose(compiled, plain, rtol=0, atol=1e-9)
 
 
 def test_every_live_parameter_of_the_rule_reaches_the_compensator():

@@ -6,7 +6,7 @@ pass-through, says so, and relearns.
 Boundedness, as documented in the core: the GNNC projects each ĉ_i onto [−c_max, c_max]
 and ĥ onto [h_min, h_max] (gnnc.py); the DRNN projects every weight onto
 [−weight_limit, weight_limit], limits |Δu| to du_max and |u| to command_limit
-(compensator.py); the actuator clamps u to its command limits (hysteresis.py).
+(drnn_compensator.py, model_free.py); the actuator clamps u to its command limits (hysteresis.py).
 """
 
 import math
