@@ -17,6 +17,13 @@ __all__ = ["Reference", "Sine", "SumOfSines", "SmoothedSteps", "Chirp", "BandLim
            "REFERENCE_KINDS"]
 
 
+def _period_of(omega: float) -> float:
+    """2π/ω of a wave of angular frequency ω, checked > 0 rad/s."""
+    if not omega > 0.0:
+        raise ValueError(f"omega must be > 0 rad/s, got {omega}")
+    return 2.0 * math.pi / omega
+
+
 class Reference:
     """Base: ``value(t)`` for scalar or array t (seconds); ``period`` if cyclic, else None."""
 
@@ -39,9 +46,7 @@ class Sine(Reference):
     offset: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.omega <= 0.0:
-            raise ValueError(f"omega must be > 0 rad/s, got {self.omega}")
-        self.period = 2.0 * math.pi / self.omega
+        self.period = _period_of(self.omega)
 
     def value(self, t):
         t = np.asarray(t, dtype=float)
@@ -178,9 +183,7 @@ class Triangle(Reference):
     offset: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.omega <= 0.0:
-            raise ValueError(f"omega must be > 0 rad/s, got {self.omega}")
-        self.period = 2.0 * math.pi / self.omega
+        self.period = _period_of(self.omega)
 
     def value(self, t):
         wave = np.arcsin(np.sin(self.omega * np.asarray(t, dtype=float)))

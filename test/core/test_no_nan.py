@@ -19,6 +19,7 @@ from hysteresis_control import build
 from hysteresis_control.core.simulator import DivergenceError
 from hysteresis_control.core.supervisor import SupervisedCompensator
 from hysteresis_control.params import node_parameters, spec_for, validate
+from hysteresis_control.topics import LOOP_TOPICS
 
 #: Long enough for a run-away test of up to DIVERGE_STEPS steps to fire and the hold-off
 #: (up to 0.2 s) to end within one run.
@@ -174,17 +175,7 @@ def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator, actua
         # example 7.1 has a pole at 1.0026: open loop, bounded v can still drive y far).
         assert math.isfinite(exc.value), str(exc)
         trajectory = exc.trajectory
-    for name in (
-        "reference",
-        "y",
-        "w",
-        "u",
-        "v",
-        "tracking_error",
-        "compensation_error",
-        "sliding_surface",
-        "modulation",
-    ):
+    for name in LOOP_TOPICS:      # the simulator records each loop signal under its topic's name
         _assert_finite(trajectory[name], name)
     p_c, p_d = params["gnnc_controller"], params["drnn_compensator"]
     assert np.all(np.abs(trajectory["u"]) <= p_d["drnn.command_limit"])
