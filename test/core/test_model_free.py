@@ -125,3 +125,27 @@ def test_every_live_parameter_of_the_rule_reaches_the_compensator():
         assert isinstance(getattr(type(comp), name, None), property), name
         build.set_live(comp, f"drnn.{name}", spec.default)
         assert getattr(comp, name) == spec.default, name
+
+
+def _frozen_error(compensator, actuator, train, held):
+    """Max |w − v| in % of the range of ``held`` after 5 s of it, learning frozen, once the
+    compensator has learnt on ``train``."""
+    for w, adapt in ((train, True), (held, False)):
+        v = np.empty_like(w)
+        for k, wk in enumerate(w.tolist()):
+            v[k] = actuator.step(compensator.step(wk))
+            compensator.learn(v[k], adapt=adapt)
+    return 100.0 * float(np.max(np.abs(held - v)[5000:])) / float(np.ptp(held))
+
+
+@pytest.mark.xfail(strict=True, reason="open (issue 12): the trained identifier does not carry "
+                   "the inverse to a held-out signal; the inner correction loop does the work")
+def test_frozen_after_training_it_linearises_a_held_out_signal_better_than_at_its_prior():
+    """The network carries the inverse: trained on a sine and frozen, it linearises a two-tone
+    signal with nested minor loops 3× better than the same compensator frozen untrained."""
+    t = np.arange(0.0, 30.0, 1e-3)
+    train = 1.5 * np.sin(t) * np.minimum(t / 2.0, 1.0)
+    held = 0.9 * np.sin(0.7 * t[:20000]) + 0.5 * np.sin(1.9 * t[:20000] + 1.0)
+    trained = _frozen_error(ModelFreeDRNNCompensator(), PrandtlIshlinskii(), train, held)
+    prior = _frozen_error(ModelFreeDRNNCompensator(), PrandtlIshlinskii(), train[:1], held)
+    assert trained <= prior / 3.0, (trained, prior)
