@@ -6,8 +6,6 @@ soaks are benchmarks/soak.py."""
 import importlib.util
 from pathlib import Path
 
-import yaml
-
 spec = importlib.util.spec_from_file_location(
     "soak", Path(__file__).resolve().parents[2] / "benchmarks" / "soak.py"
 )
@@ -32,19 +30,14 @@ def test_thirty_seconds_recorded_lockstep_loop(tmp_path):
 
 
 def test_thirty_seconds_recorded_realtime_loop(tmp_path):
-    # What is judged is the recording of a running loop: without a tracking bound, so that
-    # stretches of commands that miss their tick on this VM (after which the real-time loop
-    # can leave its bound within seconds, docs/realtime.md "Late commands") do not halt the
-    # plant in the middle of the 30 s.
-    config = yaml.safe_load((soak.ROOT / "config" / "example_7_1.yaml").read_text())
-    config["/**/gnnc_controller"]["ros__parameters"]["safety.tracking_bound"] = 1.0e6
-    unbounded = tmp_path / "unbounded.yaml"
-    unbounded.write_text(yaml.safe_dump(config))
+    # Example 7.1 as shipped, with its tracking bound: the 10-minute soak of docs/benchmarks.md
+    # stayed within it.
     bags = tmp_path / "bags"
     bags.mkdir()
-    figures = soak.soak(0.5, "realtime", bags, config=str(unbounded))
+    figures = soak.soak(0.5, "realtime", bags)
     assert not figures["crashed"] and figures["bringup_status"] == 0, figures["output_tail"]
     assert figures["bag_damage"] is None, figures["bag_damage"]
+    assert not figures["halted_on_safe_state"], figures["output_tail"]
     steps = figures["steps"]
     # It ran (how punctually is the benchmarks' business: 97.5 % of 1 kHz in the 10-min soak).
     assert steps and steps > 0.5 * figures["loop_stats"]["wall_time_s"] * 1000, figures[

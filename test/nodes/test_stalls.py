@@ -36,13 +36,13 @@ def _steps(probe):
     return probe.counters(PLANT).get("ticks", 0)
 
 
-def _stalled_run(node, seconds, *params):
+def _stalled_run(node, seconds, *params, bounded=False):
     """The real-time loop for 4 s, ``node`` frozen for ``seconds``, 3 s more; (probe, the
-    plant's final stats)."""
-    # No tracking bound: a frozen controller takes y off the reference for real, and the
-    # real-time DRNN loop of example 7.1 is not robust to commands that arrive a tick late
-    # (docs/realtime.md); what is judged here is what the nodes do with the stall.
-    args = ("-p", "mode:=realtime", "-p", "safety.tracking_bound:=1e6", *params)
+    plant's final stats). ``bounded``: with the default tracking bound."""
+    # A frozen peer takes y off the reference for real: what is judged then is what the
+    # nodes do with the stall, without a tracking bound.
+    bound = () if bounded else ("-p", "safety.tracking_bound:=1e6")
+    args = ("-p", "mode:=realtime", *bound, *params)
     procs = {name: start(name, *args)
              for name in ("drnn_compensator", "gnnc_controller", "actuator_plant")}
     probe = Probe([])
@@ -85,12 +85,14 @@ def test_a_stalled_controller_catches_up_without_a_burst_of_old_commands(catch_u
 
 
 def test_a_stalled_plant_skips_the_periods_it_missed_and_applies_no_safe_command():
-    # Frozen 6 s, longer than command_timeout: its peers were not silent, it was.
-    probe, stats = _stalled_run("actuator_plant", 6.0, "-p", "command_timeout:=5.0")
+    # Frozen 6 s, longer than command_timeout: its peers were not silent, it was. Its time
+    # stood still with it, so the loop keeps within its tracking bound.
+    probe, stats = _stalled_run("actuator_plant", 6.0, "-p", "command_timeout:=5.0",
+                                bounded=True)
     assert stats["stalls"] >= 1 and stats["longest_stall_ms"] >= 5900, stats
     assert stats["stall_missed_steps"] >= 5800, stats
     assert "command_timeout" not in probe.counters(PLANT), probe.counters(PLANT)
-    assert probe.counters(PLANT)["stalls"] >= 1
+    assert probe.counters(PLANT)["stalls"] >= 1 and not stats["halted_on_safe_state"], stats
 
 
 @pytest.mark.parametrize("halt", [True, False], ids=["halt", "keep-stepping"])
