@@ -63,6 +63,7 @@ from .slope_identifier import (
     IDENTIFIER_STATE,
     OneSidedSlopeIdentifier,
     advance_state,
+    mean_slope,
     head_slope,
     head_uncertainty,
     hidden_layer,
@@ -139,7 +140,8 @@ def trusted_slope(W_I, W_o, P, X_id, X, ident, u, v, sigma, trust, fallback):
 
 
 @njit(cache=True)
-def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, fallback):
+def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, fallback,
+               longest):
     """How far u must move in direction σ for the identifier's v to change by d.
 
     Integrates v(u) = v + ∫ ŷ_s(σ) du through the identifier from (u, v) in steps of
@@ -147,8 +149,8 @@ def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, 
     the local inverse d/ŷ_s(σ); across a dead band (ŷ_s = 0) or the negative slope just after
     a reversal it is the whole way to where v reaches d. Where the identifier's uncertainty
     at the start exceeds ``trust``, the local move at the ``fallback`` slope is the answer;
-    a crossing whose end is not trusted is not taken either. Returns (distance, found);
-    unfound after ``steps`` steps, the distance is |d|/fallback.
+    a crossing whose end is not trusted is not taken either. A crossing stops at ``longest``.
+    Returns (distance, found); unfound after ``steps`` steps, the distance is |d|/fallback.
     """
     head = 0 if sigma > 0.0 else 1
     dist = 0.0
@@ -160,6 +162,10 @@ def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, 
         if i == 0 and head_uncertainty(P, head, X, ident) > trust:
             return need / fallback, False
         s = head_slope(W_o, head, X, ident)
+        if i == 0 and s >= 0.2 * mean_slope(ident):
+            # a slope near the mean: the local inverse is the move (nothing to cross, and the
+            # discrete Duhem model (4.2) moves by its start slope over any step)
+            return need / s, True
         # d has the sign of σ here, so σ·s·step is this step's change of v towards d
         gain = s * step
         if gain > 0.0 and dv + gain >= need:
@@ -170,6 +176,8 @@ def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, 
         v += sigma * gain
         dist += step
         dv += gain
+        if dist >= longest:
+            return longest, True     # as far as a crossing may go
     # the identifier sees no way to d within its reach: the cautious local move
     return need / fallback, False
 
@@ -201,13 +209,14 @@ def command_step(W_I, W_o, P, X_id, X, ident_words, par_words, st_words, w):
     # makes it oscillate).
     k_hat = max(ident.max_slope, par.s_min)
     step = par.roll_step * ident.theta
-    natural, solved = solve_move(W_I, W_o, P, X_id, X, ident, u0, v0, sd, d, step,
-                                 par.roll_steps, par.trust, k_hat)
     # a move solved across a region of no or negative slope (beyond one integration step)
     # goes at most span·|d|/(largest slope seen): where the identifier is wrong about that
     # region, v is not thrown further than this
+    crossing = par.span * abs(d) / k_hat
+    natural, solved = solve_move(W_I, W_o, P, X_id, X, ident, u0, v0, sd, d, step,
+                                 par.roll_steps, par.trust, k_hat, crossing)
     if natural > step:
-        natural = min(natural, par.span * abs(d) / k_hat)
+        natural = min(natural, crossing)
     s_nat = abs(d) / natural if natural > 0.0 else k_hat
     # a reversal move only on an actuator that has been seen to move against its command:
     # elsewhere a negative slope is the identifier extrapolating
