@@ -63,12 +63,12 @@ from .slope_identifier import (
     IDENTIFIER_STATE,
     OneSidedSlopeIdentifier,
     advance_state,
-    mean_slope,
     head_slope,
     head_uncertainty,
     hidden_layer,
     kernel_argument,
     learn_sample,
+    mean_slope,
     record,
 )
 
