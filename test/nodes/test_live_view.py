@@ -195,6 +195,13 @@ def test_values_are_samples_heard_over_ros_in_order(live_run, topic):
     viewed = [decode(m.payload) for m in live_run[0].messages("/" + topic)]
     heard = live_run[1].samples[topic]
     assert len(viewed) > 2 * RATE_HZ
+    # the direct subscriber may match the loop's publishers later than the viewer does (in a
+    # clean checkout the loop's first run also compiles its kernels): what it never heard
+    # before its first sample cannot be checked
+    heard_set = set(heard)
+    first = next((i for i, value in enumerate(viewed) if value in heard_set), len(viewed))
+    viewed = viewed[first:]
+    assert len(viewed) > RATE_HZ, f"the direct subscriber heard nothing of the first {first}"
     position, unheard = 0, 0
     for value in viewed:
         try:

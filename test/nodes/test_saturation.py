@@ -10,10 +10,12 @@ from loop_harness import CONFIG, assert_lockstep_matches_simulator
 #: Every output the nodes wait for an observer on (observers:=1), and the saturation reports.
 TOPICS = ("reference", "y", "w", "u", "v", "tracking_error", "compensation_error",
           "sliding_surface", "modulation", "saturation")
-#: Example 7.1 with commands clamped to ±4 saturates from step 1291 and enters its safe state
-#: at step 1681; the compensator learns of the safe state asynchronously in the nodes, so
-#: the comparison stops before it.
-STEPS = 1650
+#: Example 7.1 with commands clamped to ±4 (an unstable plant without the authority its
+#: reference needs: every compensator's loop diverges there without the tracking bound)
+#: saturates from step 1291 and enters its safe state at step 1641 with the default
+#: compensator; the compensator learns of the safe state asynchronously in the nodes, so the
+#: comparison stops before it.
+STEPS = 1620
 
 
 def test_a_saturating_lockstep_run_matches_the_simulator_bit_for_bit(tmp_path):
