@@ -26,6 +26,8 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
+from .records import kernel_argument
+
 __all__ = ["GaussianLattice", "GaussianNetworkController", "LATTICE", "PARAMETERS", "STATE",
            "CONTROLLER"]
 
@@ -80,13 +82,6 @@ STATE = np.dtype([
 
 #: Everything the controller kernel reads and writes but the lattice, in one record.
 CONTROLLER = np.dtype([("parameters", PARAMETERS), ("state", STATE)])
-
-
-def _words(record: np.ndarray) -> np.ndarray:
-    """The bytes of a record array as float64 words, the form the kernels take it in (they
-    view it back as the record): numba's dispatch types a structured array argument anew on
-    every call, ~0.15 µs a step each, and a float64 array from its cache."""
-    return record.view(np.float64)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -223,7 +218,7 @@ class GaussianLattice:
         geo["a"] = math.pi * self.sigma_v2  # the exponent of (6.23)
         geo["radius"] = self.truncation
         geo["c_max"] = self.c_max
-        self.geometry_words = _words(self.geometry)
+        self.geometry_words = kernel_argument(self.geometry)
         self.weights = np.zeros(self.size)
 
     def nodes(self) -> np.ndarray:
@@ -504,7 +499,7 @@ class GaussianNetworkController:
         n = int(order)
         self._controller = np.zeros(1, CONTROLLER)
         self._parameters, self._state = self._controller["parameters"], self._controller["state"]
-        self._controller_words = _words(self._controller)
+        self._controller_words = kernel_argument(self._controller)
         self.k_d, self.k_a, self.k_sl, self.phi, self.gamma = k_d, k_a, k_sl, phi, gamma
         self.lam, self.h_hat0 = float(lam), float(h_hat0)
         self.lattice = GaussianLattice(n, beta, theta, truncation, region_nodes, None, c_max)

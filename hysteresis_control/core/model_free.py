@@ -59,6 +59,7 @@ import numpy as np
 from numba import njit
 
 from .compensator import Compensator, predicted_travel
+from .records import kernel_argument, record
 from .slope_identifier import (
     IDENTIFIER_STATE,
     OneSidedSlopeIdentifier,
@@ -66,10 +67,8 @@ from .slope_identifier import (
     head_slope,
     head_uncertainty,
     hidden_layer,
-    kernel_argument,
     learn_sample,
     mean_slope,
-    record,
 )
 
 __all__ = ["ModelFreeDRNNCompensator", "BRANCHES"]

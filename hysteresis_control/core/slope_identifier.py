@@ -43,11 +43,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import config as numba_config
 from numba import njit
 
-__all__ = ["OneSidedSlopeIdentifier", "IDENTIFIER_STATE", "UP", "DOWN", "record",
-           "kernel_argument"]
+from .records import kernel_argument, record
+
+__all__ = ["OneSidedSlopeIdentifier", "IDENTIFIER_STATE", "UP", "DOWN"]
 
 UP, DOWN = 0, 1
 """Output heads: the slope of a move up (σ = +1) and down (σ = −1)."""
@@ -66,29 +66,6 @@ IDENTIFIER_STATE = np.dtype([
     ("negative_samples", "i8"),  # of which Δv/Δu < −NEGATIVE_SLOPE: the actuator can move against u
     ("max_slope", "f8"),         # the largest Δv/Δu seen
 ])
-
-def record(dtype: np.dtype) -> np.ndarray:
-    """A one-element array of ``dtype``, zeroed, for the kernels to read and write by field name.
-
-    Under numba a plain structured array; in the plain-Python reference run
-    (``NUMBA_DISABLE_JIT``) a ``recarray``, whose elements have the attribute access the
-    kernels use. Every field is 8 bytes, so the record is also a row of float64 words
-    (:func:`kernel_argument`).
-    """
-    array = np.zeros(1, dtype=dtype)
-    return array.view(np.recarray) if numba_config.DISABLE_JIT else array
-
-
-def kernel_argument(records: np.ndarray) -> np.ndarray:
-    """What a kernel takes a :func:`record` as; the kernel views it back with
-    ``words.view(DTYPE)[0]``.
-
-    Under numba the record's float64 words: numba types a float64 array from its dispatch
-    cache but a structured array anew on every call (~0.35 µs an argument). In the
-    plain-Python run the recarray itself, whose ``view(DTYPE)`` stays a recarray.
-    """
-    return records if numba_config.DISABLE_JIT else records.view(np.float64)
-
 
 NEGATIVE_SLOPE = 0.02
 """A sample with Δv/Δu below −NEGATIVE_SLOPE counts as a negative sensitivity seen."""
