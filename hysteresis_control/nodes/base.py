@@ -30,7 +30,7 @@ from hysteresis_control.core.checkpoint import CheckpointError, load_checkpoint,
 from hysteresis_control.nodes.dds_profiles import LOOP_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.graph_guard import GraphGuard, Watched
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
-from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
+from hysteresis_control.nodes.shutdown import close_deadline, flush_publishers, stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import (
     NODE_PARAMETERS,
@@ -428,7 +428,8 @@ def run_nodes(
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
-            _close(nodes)
+            with close_deadline(lambda: status):
+                _close(nodes)
     return status
 
 

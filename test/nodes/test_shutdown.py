@@ -7,7 +7,10 @@ publish no final report, and samples its subscribers had not yet acknowledged we
 import json
 import os
 import signal
+import subprocess
+import sys
 import threading
+import time
 
 import pytest
 from std_msgs.msg import String
@@ -63,3 +66,30 @@ def test_sigint_mid_run_ends_cleanly_with_the_final_report_delivered():
     finally:
         stop(*procs)
         collector.close()
+
+
+STUCK_CLOSE = """
+import ctypes, time
+from hysteresis_control.nodes.shutdown import close_deadline
+with close_deadline(lambda: {status}, timeout_s=0.5):
+    {hang}
+"""
+
+
+@pytest.mark.parametrize(
+    ("hang", "status", "expected", "says"),
+    [
+        ("time.sleep(30)", 0, 0, "closing did not finish within 0.5 s"),
+        # libc's sleep called through PyDLL keeps the GIL: only the C-level backstop can act
+        ("ctypes.PyDLL(None).sleep(30)", 0, 1, "Timeout"),
+    ],
+    ids=["releases-the-gil", "holds-the-gil"],
+)
+def test_a_stuck_close_ends_the_process_with_its_stacks(hang, status, expected, says):
+    script = STUCK_CLOSE.format(status=status, hang=hang)
+    started = time.monotonic()
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=20)
+    assert done.returncode == expected, done.stderr
+    assert time.monotonic() - started < 10
+    assert says in done.stderr and "line 5" in done.stderr, done.stderr  # where it hung
