@@ -16,6 +16,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from hysteresis_control import build
+from hysteresis_control.core import safety
 from hysteresis_control.core.simulator import DivergenceError
 from hysteresis_control.core.supervisor import SupervisedCompensator
 from hysteresis_control.params import node_parameters, spec_for, validate
@@ -73,13 +74,20 @@ CONTROLLER = {
     },
     "gnnc.beta": st.floats(math.log10(0.25), 3.0).map(lambda e: 10.0**e),
     "gnnc.theta": st.floats(0.0, 3.0).map(lambda e: 10.0**e),
-    # Runs are 0.4 s long: a longer fade-in would hardly move the reference.
+    # Runs are 2 s long: a longer fade-in would hardly move the reference, and a slower sine
+    # than 0.01 rad/s is the same fade-in ramp to them (while its envelope, over one period,
+    # 6283 s at the table's 0.001 rad/s, took a second to compute).
     "reference.fade_in": st.floats(0.0, 1.0),
+    "reference.omega": st.floats(-2.0, 3.0).map(lambda e: min(10.0**e, 1e3)),
     "gnnc.truncation": st.integers(1, 5),
     "gnnc.region_nodes": st.tuples(st.integers(1, 8).map(float)),
     # A reference beyond the lattice's region is refused at start: with "resize" the lattice
     # would grow to hold amplitudes up to 100 and speeds up to 1e3 rad/s (gigabytes).
     "safety.envelope": st.just("refuse"),
+    # 0: the default bound (5 % of the reference's range), which latches most drawn loops in
+    # pass-through within their first steps; 1e6 (as the node tests run): the DRNN keeps
+    # learning, so its run-away, fallback and relearning are what the run exercises.
+    "safety.tracking_bound": st.sampled_from((0.0, 1e6)),
 }
 COMPENSATOR = {
     **{
@@ -155,19 +163,20 @@ def _inside_the_box(compensator):
     return {**compensator, "drnn.init_weight": start}
 
 
-@settings(
-    max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
-)
-@given(controller=st.fixed_dictionaries(CONTROLLER),
-       compensator=st.fixed_dictionaries(COMPENSATOR).map(_inside_the_box),
-       actuator=st.fixed_dictionaries(ACTUATOR), rate=DUHEM_RATE)
-def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator, actuator, rate):
-    try:
-        params, loop = _loop(controller, compensator, actuator, rate)
-    except ValueError as exc:  # refused at start, with the parameters to change: no run
-        assert "reference leaves the GNNC lattice" in str(exc), str(exc)
-        event("refused: reference beyond the lattice")
-        return
+def _probe(supervised):
+    """(fallbacks, hold-off steps left) after each step's learn, as the supervisor saw them."""
+    seen, learn = [], supervised.learn
+
+    def probed(*args, **kwargs):
+        learn(*args, **kwargs)
+        seen.append((supervised.fallbacks, supervised.remaining))
+
+    supervised.learn = probed   # the simulator binds compensator.learn when a run starts
+    return seen
+
+
+def _run(params, loop):
+    seen = _probe(loop.compensator)
     try:
         trajectory = loop.run(steps=STEPS)
     except DivergenceError as exc:
@@ -175,6 +184,56 @@ def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator, actua
         # example 7.1 has a pole at 1.0026: open loop, bounded v can still drive y far).
         assert math.isfinite(exc.value), str(exc)
         trajectory = exc.trajectory
+    return trajectory, seen
+
+
+def _assert_falls_back_and_relearns(params, supervised, trajectory, seen):
+    """Each fallback the supervisor counted, read from the trajectory: u = clip(g·w) for the
+    hold-off's steps; then (unless the run or the safe state ended it) the learner takes over."""
+    p_d = params["drnn_compensator"]
+    gain, limit, hold = p_d["fallback.gain"], p_d["drnn.command_limit"], supervised.holdoff_steps
+    u, w = np.asarray(trajectory["u"]), np.asarray(trajectory["w"])
+    safe = np.asarray(trajectory["safe_state"]) > 0
+    counts = [0] + [fallbacks for fallbacks, _ in seen[: len(u)]]
+    fell = [k for k in range(len(u)) if counts[k + 1] > counts[k]]
+    assert len(fell) == supervised.fallbacks == supervised.diagnostics()["fallbacks"]
+    assert not fell or supervised.last_reason, "a fallback without its reason"
+    for k in fell:
+        held = slice(k + 1, min(k + 1 + hold, len(u)))
+        np.testing.assert_array_equal(u[held], np.clip(gain * w[held], -limit, limit),
+                                      err_msg=f"not pass-through after the fallback at {k}")
+        if k + hold < len(u) and not safe[: k + hold + 1].any():
+            assert seen[k + hold][1] == 0, f"still held {hold} steps after the fallback at {k}"
+
+
+def _fitting(controller, compensator, actuator, rate):
+    """The loop, and whether the lattice refused the drawn reference, which then runs scaled
+    into the lattice's region (its envelope is linear in the amplitude)."""
+    try:
+        return (*_loop(controller, compensator, actuator, rate), False)
+    except ValueError as exc:  # refused at start, with the parameters to change
+        assert "reference leaves the GNNC lattice" in str(exc), str(exc)
+    p = validate("gnnc_controller", controller)
+    reference = build.build_reference(p)
+    window = safety.envelope_window(reference, lead_in=p["reference.fade_in"])
+    envelope = safety.reference_envelope(reference, p["gnnc.order"], p["ts"], *window)
+    outside = safety.region_violations(envelope, build.build_controller(p).design_region)
+    scale = 0.99 * min(limit / peak for _, peak, limit in outside)
+    controller = {**controller, "reference.amplitude": scale * p["reference.amplitude"]}
+    return (*_loop(controller, compensator, actuator, rate), True)
+
+
+@settings(
+    max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+@given(controller=st.fixed_dictionaries(CONTROLLER),
+       compensator=st.fixed_dictionaries(COMPENSATOR).map(_inside_the_box),
+       actuator=st.fixed_dictionaries(ACTUATOR), rate=DUHEM_RATE)
+def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator, actuator, rate):
+    params, loop, scaled = _fitting(controller, compensator, actuator, rate)
+    if scaled:
+        event("refused, then run scaled into the lattice")
+    trajectory, seen = _run(params, loop)
     for name in LOOP_TOPICS:      # the simulator records each loop signal under its topic's name
         _assert_finite(trajectory[name], name)
     p_c, p_d = params["gnnc_controller"], params["drnn_compensator"]
@@ -191,10 +250,13 @@ def test_no_nan_anywhere_and_weights_stay_bounded(controller, compensator, actua
         if key.rsplit(".", 1)[-1] in ("W_I", "W_o") and not key.startswith("identifier."):
             # the compensator network's projection (the identifiers' least squares has none)
             assert np.all(np.abs(value) <= p_d["drnn.weight_limit"]), key
-    event(f"fallbacks: {'some' if loop.compensator.fallbacks else 'none'}")
+    _assert_falls_back_and_relearns(params, loop.compensator, trajectory, seen)
+    safe = bool(np.asarray(trajectory["safe_state"]).any())
+    event(f"fallbacks: {'some' if loop.compensator.fallbacks else 'none'}"
+          f"{', safe state' if safe else ''}")
 
 
-def test_a_drawn_loop_that_runs_away_falls_back_and_stays_finite():
+def test_a_drawn_loop_that_runs_away_falls_back_relearns_and_stays_finite():
     # The property's hardest corner, fixed: the most sensitive run-away test the table
     # allows (residual above its lowest fraction for one step) fires within the run, so the
     # loop goes through fallback, hold-off and relearning, and nothing becomes NaN.
@@ -203,12 +265,9 @@ def test_a_drawn_loop_that_runs_away_falls_back_and_stays_finite():
     compensator = {"drnn.diverge_residual": lowest, "drnn.diverge_steps": 1,
                    "fallback.holdoff": 0.01}
     params, loop = _loop(controller, compensator)
-    try:
-        trajectory = loop.run(steps=STEPS)
-    except DivergenceError as exc:
-        assert math.isfinite(exc.value), str(exc)
-        trajectory = exc.trajectory
-    assert loop.compensator.fallbacks >= 1
+    trajectory, seen = _run(params, loop)
+    assert loop.compensator.fallbacks >= 2   # and so relearnt after the first
+    _assert_falls_back_and_relearns(params, loop.compensator, trajectory, seen)
     for name in ("y", "w", "u", "v", "compensation_error"):
         _assert_finite(trajectory[name], name)
 
