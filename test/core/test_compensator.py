@@ -28,7 +28,14 @@ def test_predicted_travel_of_a_sine_near_its_peak(phase):
     travel = predicted_travel(w0, w1, w2, 1.0)
     parabola = math.cos(phase) ** 2 / (2.0 * math.sin(phase))
     # ẅ is the backward second difference, first order in the step: relative error ω cot φ
-    assert travel == pytest.approx(parabola, rel=1.5 * omega / math.tan(phase))
+    # (measured 1.003-1.007 times it here; the rest is second order, ω/cot φ)
+    assert travel == pytest.approx(parabola, rel=1.02 * omega / math.tan(phase))
+    # Exactly, on a sine: ẅ = −4 sin²(ω/2) sin(φ−ω) and ẇ = (3w₀ − 4w₁ + w₂)/2 =
+    # 2 sin(ω/2) (cos(φ−ω/2) − sin(ω/2) sin(φ−ω)); left is the rounding of the differences
+    # (ε/ω² ≈ 1e-10)
+    exact = (math.cos(phase - omega / 2) - math.sin(omega / 2) * math.sin(phase - omega)) ** 2 / (
+        2.0 * math.sin(phase - omega))
+    assert travel == pytest.approx(exact, rel=1e-9)
     assert travel >= 1.0 - math.sin(phase)
 
 
