@@ -82,7 +82,9 @@ def test_replay_reproduces_the_recorded_sequence(bag, rate, priority):
     assert clock == [k * 1_000_000 for k in range(STEPS)]
     assert stats["messages"] == 3 * STEPS
     if rate == "1.0":
-        assert 0.29 <= stats["wall_s"] < 1.0
+        # Paced: no message before its due time, so the replay lasts at least the bag's span
+        # (299 ms; unpaced it takes a few). How late it ran is bench_bag.py's replay figure.
+        assert stats["wall_s"] >= 0.2989, stats
 
 
 @pytest.mark.skipif(shutil.which("setpriv") is None or os.geteuid() != 0,
