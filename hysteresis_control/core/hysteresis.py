@@ -4,6 +4,10 @@ Every model is a small stateful step object: ``step(u)`` advances one sample and
 returns v(k); ``run(u)`` maps a whole array through the same ``step``. Optional
 command limits clamp u before it reaches the model (the actuator protects itself,
 whatever its caller sends) and optional output limits clamp v (a saturating stage).
+
+An actuator's numbers live in one named record (:data:`GUARD`, extended by :data:`DUHEM`;
+see :mod:`~hysteresis_control.core.records`) that its attributes and its kernels read and
+write by field name.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from .duhem import duhem_output, one_sided_slope
+from .records import kernel_argument, record
 
 __all__ = [
     "Limits",
@@ -24,6 +29,8 @@ __all__ = [
     "DuhemHysteresis",
     "Backlash",
     "PrandtlIshlinskii",
+    "GUARD",
+    "DUHEM",
 ]
 
 
@@ -53,60 +60,91 @@ class Saturation(enum.IntFlag):
     """v(k) sat on an output limit."""
 
 
-# The shell's state vector: command limits, slew limit, the last applied command, output
-# limits, the saturation report; a model's own slots follow. One array, since a numba call
-# costs per array argument.
-_U_LOW, _U_HIGH, _SLEW, _U_APPLIED, _V_LOW, _V_HIGH, _SATURATION, _SHELL = range(8)
+#: The guard's record: command limits [u_low, u_high], the slew limit, the last applied
+#: command, output limits [v_low, v_high] and the saturation report. A model with a kernel
+#: extends it with its own fields, so that its whole state reaches the kernel as one argument
+#: (a numba call costs per argument).
+GUARD = np.dtype([
+    ("u_low", "f8"), ("u_high", "f8"), ("slew_limit", "f8"), ("u_applied", "f8"),
+    ("v_low", "f8"), ("v_high", "f8"), ("saturation", "f8"),
+])
 _AT_COMMAND, _AT_SLEW, _AT_OUTPUT = (float(f) for f in Saturation)
 
 
 @njit(cache=True)
-def _guard(x, u):
+def _guard(st, u):
     """The command the model sees: u clamped to the command limits, then to the slew limit
     around the last applied command, which it becomes. Records which limit acted, and on
-    which side, in the saturation slot (see :attr:`HystereticActuator.saturation`)."""
-    limited = min(x[_U_HIGH], max(x[_U_LOW], u))
+    which side, in ``st.saturation`` (see :attr:`HystereticActuator.saturation`).
+
+    ``st`` is a :data:`GUARD` record or one that extends it (:data:`DUHEM`)."""
+    limited = min(st.u_high, max(st.u_low, u))
     flags = _AT_COMMAND if limited != u else 0.0
     side = u - limited
-    last, slew = x[_U_APPLIED], x[_SLEW]
+    last, slew = st.u_applied, st.slew_limit
     applied = min(last + slew, max(last - slew, limited))
     if applied != limited:
         flags += _AT_SLEW
         side = side if side != 0.0 else limited - applied
-    x[_U_APPLIED] = applied
-    x[_SATURATION] = math.copysign(flags, side)
+    st.u_applied = applied
+    st.saturation = math.copysign(flags, side)
     return applied
 
 
 @njit(cache=True)
-def _note_output(x, v):
+def _note_output(st, v):
     """v(k), already clamped by the model; adds OUTPUT to the report when it sits on a limit."""
-    if v >= x[_V_HIGH] or v <= x[_V_LOW]:
-        flags = abs(x[_SATURATION]) + _AT_OUTPUT
-        side = x[_SATURATION] if x[_SATURATION] != 0.0 else v - 0.5 * (x[_V_LOW] + x[_V_HIGH])
-        x[_SATURATION] = math.copysign(flags, side)
+    if v >= st.v_high or v <= st.v_low:
+        flags = abs(st.saturation) + _AT_OUTPUT
+        side = st.saturation if st.saturation != 0.0 else v - 0.5 * (st.v_low + st.v_high)
+        st.saturation = math.copysign(flags, side)
     return v
 
 
-def _slot(index: int, doc: str) -> property:
-    def get(self) -> float:
-        return self._x.item(index)
-
-    def set_(self, value: float) -> None:
-        self._x[index] = value
-    return property(get, set_, doc=doc)
+@njit(cache=True)
+def _guard_words(words, u):
+    """:func:`_guard` for a model stepped in Python, on its :data:`GUARD` record's words."""
+    return _guard(words.view(GUARD)[0], u)
 
 
-def _limits_slots(low: int, attr: str, doc: str) -> property:
-    """A :class:`Limits` kept in ``attr`` and, for the kernels, as the slots ``low``,
-    ``low + 1``."""
-    def get(self) -> Limits:
-        return getattr(self, attr)
+@njit(cache=True)
+def _note_output_words(words, v):
+    """:func:`_note_output` for a model stepped in Python, on its :data:`GUARD` record's words."""
+    return _note_output(words.view(GUARD)[0], v)
 
-    def set_(self, limits: Limits) -> None:
-        setattr(self, attr, limits)
-        self._x[low], self._x[low + 1] = limits.low, limits.high
-    return property(get, set_, doc=doc)
+
+class _Field:
+    """The field of the actuator's record that has the attribute's name, as a float."""
+
+    def __init__(self, doc: str) -> None:
+        self.__doc__ = doc
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj, objtype=None):
+        return self if obj is None else obj._fields[self.name].item()
+
+    def __set__(self, obj, value: float) -> None:
+        obj._fields[self.name][0] = value
+
+
+class _LimitsFields:
+    """A :class:`Limits`, kept as given and, for the kernels, as the record's fields
+    ``prefix_low`` and ``prefix_high``."""
+
+    def __init__(self, prefix: str, doc: str) -> None:
+        self.low, self.high, self.__doc__ = f"{prefix}_low", f"{prefix}_high", doc
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.attr = "_" + name
+
+    def __get__(self, obj, objtype=None):
+        return self if obj is None else getattr(obj, self.attr)
+
+    def __set__(self, obj, limits: Limits) -> None:
+        setattr(obj, self.attr, limits)
+        obj._fields[self.low][0], obj._fields[self.high][0] = limits.low, limits.high
 
 
 class HystereticActuator:
@@ -118,36 +156,42 @@ class HystereticActuator:
 
     A model implements ``_advance(u)`` on the guarded command, or overrides :meth:`step`
     with a numba kernel that calls :func:`_guard` first and :func:`_note_output` last
-    (:class:`DuhemHysteresis`, on the simulator's hot path). Its own state lives in ``_x``
-    after the shell's slots.
+    (:class:`DuhemHysteresis`, on the simulator's hot path). Such a model keeps its own state
+    in the same record, after the guard's fields (:data:`DUHEM`), and names the record's dtype
+    in ``_record``.
 
     After every step the guard reports which of its limits acted: :attr:`saturated` (the
     :class:`Saturation` flags) and :attr:`saturation` (the same as one signed number, for a
     hot loop or a Float64 topic).
     """
 
-    _model_slots = 0
+    _record = GUARD
 
     def __init__(self, command_limits: Limits | None = None,
                  output_limits: Limits | None = None, slew_limit: float = math.inf) -> None:
         if not slew_limit > 0.0:
             raise ValueError(f"slew_limit must be > 0, got {slew_limit}")
-        self._x = np.zeros(_SHELL + self._model_slots)
+        self._state = record(self._record)
+        self._words = kernel_argument(self._state)
+        # one view per field: reading an attribute is then one item(), as cheap as from a flat
+        # array (a field looked up in the record on each read costs ~0.07 µs more, and the
+        # simulator reads the saturation every step)
+        self._fields = {name: self._state[name] for name in self._record.names}
         self.command_limits = command_limits or Limits()
         self.output_limits = output_limits or Limits()
         self.slew_limit = float(slew_limit)
 
-    slew_limit = _slot(_SLEW, "largest |u(k) − u(k−1)| (may be changed while running)")
-    u_applied = _slot(_U_APPLIED, "the last command the model saw, after the limits")
+    slew_limit = _Field("largest |u(k) − u(k−1)| (may be changed while running)")
+    u_applied = _Field("the last command the model saw, after the limits")
 
-    command_limits = _limits_slots(_U_LOW, "_command_limits", "limits on u, applied before the "
-                                   "model sees it (may be replaced while running)")
-    output_limits = _limits_slots(_V_LOW, "_output_limits", "limits on v (a saturating stage)")
+    command_limits = _LimitsFields("u", "limits on u, applied before the model sees it (may be "
+                                   "replaced while running)")
+    output_limits = _LimitsFields("v", "limits on v (a saturating stage)")
 
-    saturation = _slot(_SATURATION, "the limits active at the last step as one number: 0 none "
-                       "(and after reset()), else ± the sum of the :class:`Saturation` flags, "
-                       "+ when the upper limit (or the rising side of the slew limit) acted, "
-                       "− the lower one")
+    saturation = _Field("the limits active at the last step as one number: 0 none (and after "
+                        "reset()), else ± the sum of the :class:`Saturation` flags, + when the "
+                        "upper limit (or the rising side of the slew limit) acted, − the lower "
+                        "one")
 
     @property
     def saturated(self) -> Saturation:
@@ -156,7 +200,7 @@ class HystereticActuator:
 
     def step(self, u: float) -> float:
         """Apply command u(k) (clamped to the limits) and return the actuator output v(k)."""
-        return _note_output(self._x, self._advance(_guard(self._x, float(u))))
+        return _note_output_words(self._words, self._advance(_guard_words(self._words, float(u))))
 
     def run(self, u: np.ndarray) -> np.ndarray:
         """Map a whole command sequence, sample by sample, through :meth:`step`."""
@@ -169,16 +213,21 @@ class HystereticActuator:
         raise NotImplementedError
 
 
-_ALPHA, _C, _B1, _U_PREV, _V_PREV = range(_SHELL, _SHELL + 5)
+#: The Duhem actuator's record: the :data:`GUARD` fields, then α, c, B1 of (4.1) and the
+#: state u(k−1), v(k−1) of (4.2).
+DUHEM = np.dtype(GUARD.descr + [
+    ("alpha", "f8"), ("c", "f8"), ("b1", "f8"), ("u_prev", "f8"), ("v_prev", "f8"),
+])
 
 
 @njit(cache=True)
-def _duhem_step(x, u):
+def _duhem_step(words, u):
     """(4.2) on the guarded command; v(k) clamped to the output limits."""
-    u = _guard(x, u)
-    v = duhem_output(u, x[_U_PREV], x[_V_PREV], x[_ALPHA], x[_C], x[_B1])
-    v = _note_output(x, min(x[_V_HIGH], max(x[_V_LOW], v)))
-    x[_U_PREV], x[_V_PREV] = u, v
+    st = words.view(DUHEM)[0]
+    u = _guard(st, u)
+    v = duhem_output(u, st.u_prev, st.v_prev, st.alpha, st.c, st.b1)
+    v = _note_output(st, min(st.v_high, max(st.v_low, v)))
+    st.u_prev, st.v_prev = u, v
     return v
 
 
@@ -205,7 +254,7 @@ class DuhemHysteresis(HystereticActuator):
     command_limits, output_limits : Limits, optional
     """
 
-    _model_slots = 5
+    _record = DUHEM
 
     def __init__(self, alpha: float = 1.0, c: float = 3.1635, b1: float = 0.345,
                  v0: float = 0.0, u0: float = 0.0,
@@ -218,11 +267,11 @@ class DuhemHysteresis(HystereticActuator):
         self.v0, self.u0 = float(v0), float(u0)
         self.reset()
 
-    alpha = _slot(_ALPHA, "α of (4.1)")
-    c = _slot(_C, "c of (4.1)")
-    b1 = _slot(_B1, "B1 of (4.1)")
-    u_prev = _slot(_U_PREV, "u(k−1)")
-    v_prev = _slot(_V_PREV, "v(k−1)")
+    alpha = _Field("α of (4.1)")
+    c = _Field("c of (4.1)")
+    b1 = _Field("B1 of (4.1)")
+    u_prev = _Field("u(k−1) of (4.2)")
+    v_prev = _Field("v(k−1) of (4.2)")
 
     def reset(self) -> None:
         self.u_prev = self.u_applied = self.u0
@@ -231,7 +280,7 @@ class DuhemHysteresis(HystereticActuator):
 
     def step(self, u: float) -> float:
         """Apply command u(k) (clamped to the limits) and return v(k) of (4.2)."""
-        return _duhem_step(self._x, float(u))
+        return _duhem_step(self._words, float(u))
 
     def sensitivity(self, du_sign: float) -> float:
         r"""One-sided slope :math:`\partial v(k)/\partial u(k)` of (4.2) for a move of sign

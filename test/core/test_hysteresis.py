@@ -4,8 +4,15 @@ import math
 
 import numpy as np
 import pytest
+from plain_python import run_json
 
-from hysteresis_control.core.hysteresis import Backlash, DuhemHysteresis, Limits, PrandtlIshlinskii
+from hysteresis_control.core.hysteresis import (
+    Backlash,
+    DuhemHysteresis,
+    Limits,
+    PrandtlIshlinskii,
+    Saturation,
+)
 
 
 def sine_path(amplitude, cycles, samples_per_cycle):
@@ -135,3 +142,31 @@ def test_prandtl_ishlinskii_is_rate_independent_exactly():
     np.testing.assert_allclose(
         PrandtlIshlinskii().run(slow)[::2], PrandtlIshlinskii().run(fast), atol=1e-12
     )
+
+
+_GUARDED_RUN = """
+import json
+import numpy as np
+from hysteresis_control.core.hysteresis import Backlash, DuhemHysteresis, Limits
+
+u = np.cumsum(np.random.default_rng(5).normal(0.0, 0.05, 4000)) * 1.5
+guard = dict(command_limits=Limits(-1.5, 2.0), slew_limit=0.1)
+rows = {}
+for name, act in (("duhem", DuhemHysteresis(0.8, 3.0, 0.4, v0=0.3, u0=0.1,
+                                            output_limits=Limits(-4.0, 5.0), **guard)),
+                  ("backlash", Backlash(0.3, 1.2, output_limits=Limits(-1.0, 1.5), **guard))):
+    rows[name] = [[act.step(x), act.saturation, act.u_applied] for x in u.tolist()]
+print(json.dumps(rows))
+"""
+
+
+def test_actuator_kernels_equal_their_plain_python_source():
+    # The guard and (4.2) read their records by field name; as plain Python (NUMBA_DISABLE_JIT)
+    # the records are recarrays. Both runs must give the same v, report and applied command,
+    # with every limit (command, slew, output; both sides) acting somewhere in the run.
+    compiled, plain = run_json(_GUARDED_RUN, jit=True), run_json(_GUARDED_RUN, jit=False)
+    for name in ("duhem", "backlash"):
+        flags = [int(abs(s)) for _, s, _ in compiled[name]]
+        assert all(any(f & limit for f in flags) for limit in Saturation)
+        assert any(s < 0.0 for _, s, _ in compiled[name])
+        assert compiled[name] == plain[name]
