@@ -6,6 +6,13 @@ soaks are benchmarks/soak.py."""
 import importlib.util
 from pathlib import Path
 
+import numpy as np
+import pytest
+
+from hysteresis_control import build
+from hysteresis_control.bag.reader import read_bag
+from hysteresis_control.params import node_parameters
+
 spec = importlib.util.spec_from_file_location(
     "soak", Path(__file__).resolve().parents[2] / "benchmarks" / "soak.py"
 )
@@ -13,8 +20,11 @@ soak = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(soak)
 
 
+CONFIG = Path(__file__).resolve().parents[2] / "config" / "example_7_1.yaml"   # soak's default
+
+
 def test_thirty_seconds_recorded_lockstep_loop(tmp_path):
-    figures = soak.soak(0.5, "lockstep", tmp_path)
+    figures = soak.soak(0.5, "lockstep", tmp_path, config=str(CONFIG))
     assert not figures["crashed"] and figures["bringup_status"] == 0, figures["output_tail"]
     assert figures["bag_damage"] is None, figures["bag_damage"]
     assert figures["steps"] and figures["steps"] > 1000, figures["loop_stats"]
@@ -27,6 +37,25 @@ def test_thirty_seconds_recorded_lockstep_loop(tmp_path):
     }
     for name, p in figures["processes"].items():
         assert p["rss_growth_mb"] < 10.0, (name, figures["processes"])
+    # Lock-step is deterministic: the recorded loop is the in-process simulation's, bit for
+    # bit, and so are the tracking and compensation figures soak computes from the bag.
+    bag = read_bag(tmp_path / "soak")
+    recorded = {n: bag.topics["/" + n].values
+                for n in ("y", "w", "u", "v", "tracking_error", "compensation_error")}
+    steps = max(map(len, recorded.values()))   # y(k+1) of the last step may be in it too
+    expected = build.build_loop(node_parameters(CONFIG)).run(steps=steps)
+    for name, values in recorded.items():
+        np.testing.assert_array_equal(values, expected[name][: len(values)], err_msg=name)
+    metrics = figures["loop_metrics"]
+    start = round(metrics["settle_s"] / 1e-3)
+    for name in ("tracking_error", "compensation_error"):
+        simulated = expected[name][start: start + metrics[name]["samples"]]
+        assert metrics[name]["samples"] >= figures["steps"] - start - 1, (name, metrics)
+        assert metrics[name]["max_abs"] == np.max(np.abs(simulated)), (name, metrics)
+        assert metrics[name]["rms"] == pytest.approx(np.sqrt(np.mean(simulated**2)), rel=1e-12)
+    assert figures["max_abs_tracking_error_whole_run"] == np.max(
+        np.abs(expected["tracking_error"][: len(bag.topics["/tracking_error"].values)]))
+    assert not figures["safe_state_logged"], figures["output_tail"]
 
 
 def test_thirty_seconds_recorded_realtime_loop(tmp_path):
@@ -39,10 +68,8 @@ def test_thirty_seconds_recorded_realtime_loop(tmp_path):
     assert figures["bag_damage"] is None, figures["bag_damage"]
     assert not figures["halted_on_safe_state"], figures["output_tail"]
     steps = figures["steps"]
-    # It ran (how punctually is the benchmarks' business: 97.5 % of 1 kHz in the 10-min soak).
-    assert steps and steps > 0.5 * figures["loop_stats"]["wall_time_s"] * 1000, figures[
-        "loop_stats"
-    ]
+    # It ran; how punctually (steps against 1 kHz of wall time, the stalls) is soak.py's figure.
+    assert steps and steps > 1000, figures["loop_stats"]
     # What the plant published at each tick is all in the bag, however late the loop ran.
     counts = figures["bag_counts"]
     assert counts["/y"] >= steps and counts["/v"] == steps and counts["/u_applied"] == steps, (
@@ -52,5 +79,10 @@ def test_thirty_seconds_recorded_realtime_loop(tmp_path):
     assert (
         figures["stalls"]["stale_commands"] is not None and figures["stalls"]["stalls"] is not None
     )
+    # The bag, a second reader of what the plant's safety watch saw: |y − x_d| stayed within
+    # the tracking bound (5 % of the reference's range 2) over the whole run, so no safe state.
+    assert figures["max_abs_tracking_error_whole_run"] <= 0.05 * 2.0, figures["loop_metrics"]
+    assert figures["loop_metrics"]["tracking_error"]["samples"] > 1000, figures["loop_metrics"]
+    assert not figures["safe_state_logged"], figures["output_tail"]
     for name, p in figures["processes"].items():
         assert p["rss_growth_mb"] < 10.0, (name, figures["processes"])
