@@ -8,7 +8,6 @@ import sys
 import threading
 import time
 
-import numpy as np
 import pytest
 import rclpy
 from builtin_interfaces.msg import Time
@@ -89,15 +88,40 @@ def test_clean_stop_keeps_every_message(tmp_path, ros_context, signum):
     with Reader(tmp_path / "run") as reader:  # independent reader: metadata.yaml counts
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert {t: counts["/" + t] for t in TOPICS} == {t: 400 for t in TOPICS}
-    # Taken in 5 ms batches, but stamped when DDS received them: the publisher sleeps 0.5 ms
-    # between samples, so receipt stamps lie about that far apart, while stamps of the take
-    # would clump ~10 to a batch. (Only the lower bound is the claim; how much later a loaded
-    # machine delivers is a timing figure.)
-    spacing = np.diff(bag.topics["/y"].log_time_ns) * 1e-6
-    assert np.median(spacing) > 0.3, np.percentile(spacing, [1, 50, 99])
+    # Stamped when DDS received them (test_receipt_stamps_...), written in that order:
     with open(next((tmp_path / "run").glob("*.mcap")), "rb") as f:   # written in order of receipt
         in_file = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
     assert in_file == sorted(in_file)
+
+
+def test_receipt_stamps_are_the_log_times_and_set_the_order_in_the_file(tmp_path, ros_context):
+    """Taken in batches, each sample is logged at the time DDS received it (rclpy's message
+    info), not when the batch was taken; the file holds them in that order across topics."""
+    from hysteresis_control.nodes.bag_recorder import BagRecorder
+    from hysteresis_control.topics import encode
+
+    node = BagRecorder(context=ros_context, parameter_overrides=[
+        rclpy.parameter.Parameter("output_dir", value=str(tmp_path)),
+        rclpy.parameter.Parameter("run_name", value="stamps"),
+        rclpy.parameter.Parameter("topics", value=["y", "u"])])
+    # Long past (any take time is now) and interleaved: u 0.35 ms after each y.
+    received = {"y": [10_000_000 + 700_000 * k for k in range(5)],
+                "u": [10_350_000 + 700_000 * k for k in range(5)]}
+    batch = [[(encode(float(k)), {"received_timestamp": t, "source_timestamp": 0})
+              for k, t in enumerate(received[topic])] for topic in ("y", "u")]
+    try:
+        node.intake.take = lambda: batch    # one batch for both topics, as a poll takes them
+        node.record(final=True)
+    finally:
+        node.close()
+        node.destroy_node()
+    bag = read_bag(tmp_path / "stamps")
+    assert {t: bag.topics["/" + t].log_time_ns.tolist() for t in received} == received
+    with open(next((tmp_path / "stamps").glob("*.mcap")), "rb") as f:
+        in_file = [(c.topic, m.log_time) for _, c, m in make_reader(f).iter_messages(
+            log_time_order=False) if c.topic != "/run_info"]
+    assert in_file == sorted(((f"/{t}", s) for t in received for s in received[t]),
+                             key=lambda m: m[1])
 
 
 @pytest.mark.parametrize("batch", [True, False], ids=["default", "batch_scheduling:=false"])
