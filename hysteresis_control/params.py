@@ -312,7 +312,7 @@ _COMPENSATOR = (
     P("drnn.reversal_look_ahead", False, "model_free: turn u before a turning point of w where "
       "the identifier predicts a rise of v after a reversal (needs a smooth w: open loop, not "
       "behind the GNNC's sliding term)"),
-    P("drnn.excitation", 0.02, "model_free: the identifier learns only while u has spanned at "
+    P("drnn.excitation", 0.002, "model_free: the identifier learns only while u has spanned at "
       "least this share of Θ within the last excitation_window (a loop at rest teaches "
       "nothing, and its dither would walk the weights)", "", 0.0, 1.0, live=True),
     P("drnn.excitation_window", 0.25, "model_free: the block over which the span of u is "

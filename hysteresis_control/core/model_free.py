@@ -26,7 +26,9 @@ which does not ring when a sliding-mode controller's w chatters.
 identifier's v has changed by d: ∫₀ˣ ŷ_s(σ; u(k−1) + σξ, v(ξ)) dξ = |d|, a left Riemann sum
 in steps of ``roll_step``·Θ. A small d ends in the first step (x = |d|/ŷ_s, the local
 inverse); across a dead band (ŷ_s ≈ 0) or the negative slope right after a reversal of the
-Duhem model (4.2) the sum runs on to where v reaches d. Such a crossing goes at most
+Duhem model (4.2) the sum runs on to where v reaches d. Along the sum the network's recurrent
+state advances as real samples there would advance it (:func:`roll_features`), so it is asked
+about a motion in direction σ, not about the first step of one. Such a crossing goes at most
 ``span``·|d|/k_max (k_max the largest slope seen), so an identifier wrong about that region
 cannot throw v further than a gain-matched step would; where its uncertainty at the start
 or at the end exceeds ``trust`` the move is the cautious |d|/k_max.
@@ -46,8 +48,10 @@ Learning (in :meth:`learn`): each applied move Δu(k) = u(k) − u(k−1) with �
 sample of the identifier — none while u rests, none with ``adapt=False``, and none while u
 has spanned less than ``excitation``·Θ over the current and the last block of
 ``excitation_steps`` samples: a loop at rest teaches nothing, and its dither, all at one
-state, would walk the weights along the directions it does not excite. The run-away test
-and its flag are the same as the other DRNN compensator's: |e| above ``diverge_residual`` ×
+state, would walk the weights along the directions it does not excite. Behind the GNNC that
+dither spans ~10⁻⁵ in a block; the default 0.002·Θ (0.008 at Θ = 4) keeps it out and lets in
+the top of a sine of 0.4 rad/s, which ten times that threshold starved (ŷ_s half the slope).
+The run-away test and its flag are the same as the other DRNN compensator's: |e| above ``diverge_residual`` ×
 min(range of w, range of v) for ``diverge_steps`` steps, or u on ``command_limit``.
 """
 
@@ -105,18 +109,38 @@ MIN_NEGATIVE_SAMPLES = 10
 
 
 @njit(cache=True)
-def look_ahead(W_I, W_o, P, X_id, X, ident, u, v, sigma, stop_slope, step, steps, trust):
+def roll_features(W_I, X_roll, sigma, u, v, ident, X):
+    """The hidden layer at a point (u, v) of a virtual move in direction σ, into X; the
+    recurrent state X_roll then advances to it, as a real sample there would advance it.
+
+    The hidden state is the network's memory of the way the actuator has been moving
+    (3.14–3.15). The identifier learnt a reversal's slopes from samples whose state had
+    already turned with the motion, so a roll that kept the state of the motion before it
+    asks the reversal head about features it never saw. On the thesis's Duhem loop (sin 0.4t)
+    the rise of a reversal it predicted then ranged from 0.6 to 3.9 times the analytic R(ζ)
+    (10th to 90th percentile); with the state advancing, from 1.2 to 2.3 times
+    (``test_model_free``).
+    """
+    hidden_layer(W_I, X_roll, sigma, u, v, ident, X)
+    X_roll[:] = X
+
+
+@njit(cache=True)
+def look_ahead(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, stop_slope, step, steps,
+               trust):
     """Roll the identifier from (u, v) in direction σ until its slope reaches ``stop_slope``
     from below (σ·stop > 0 stops on ŷ_s >= stop_slope, the other sign on ŷ_s > stop_slope).
 
-    Returns (distance travelled by u, change of v, found). Unfound after ``steps`` steps, or
-    where the identifier's uncertainty at the stopping point exceeds ``trust``.
+    The recurrent state advances along the roll (:func:`roll_features`). Returns (distance
+    travelled by u, change of v, found). Unfound after ``steps`` steps, or where the
+    identifier's uncertainty at the stopping point exceeds ``trust``.
     """
     head = 0 if sigma > 0.0 else 1
     dist = 0.0
     dv = 0.0
+    X_roll[:] = X_id
     for _ in range(steps):
-        hidden_layer(W_I, X_id, sigma, u, v, ident, X)
+        roll_features(W_I, X_roll, sigma, u, v, ident, X)
         s = head_slope(W_o, head, X, ident)
         if s >= stop_slope:
             # the uncertainty costs n_h² a query: asked only where the answer is taken
@@ -139,8 +163,8 @@ def trusted_slope(W_I, W_o, P, X_id, X, ident, u, v, sigma, trust, fallback):
 
 
 @njit(cache=True)
-def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, fallback,
-               longest):
+def solve_move(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, d, step, steps, trust,
+               fallback, longest):
     """How far u must move in direction σ for the identifier's v to change by d.
 
     Integrates v(u) = v + ∫ ŷ_s(σ) du through the identifier from (u, v) in steps of
@@ -149,14 +173,16 @@ def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, 
     a reversal it is the whole way to where v reaches d. Where the identifier's uncertainty
     at the start exceeds ``trust``, the local move at the ``fallback`` slope is the answer;
     a crossing whose end is not trusted is not taken either. A crossing stops at ``longest``.
-    Returns (distance, found); unfound after ``steps`` steps, the distance is |d|/fallback.
+    The recurrent state advances along the roll (:func:`roll_features`). Returns (distance,
+    found); unfound after ``steps`` steps, the distance is |d|/fallback.
     """
     head = 0 if sigma > 0.0 else 1
     dist = 0.0
     dv = 0.0                      # change of v so far, in the sense of d
     need = abs(d)
+    X_roll[:] = X_id
     for i in range(steps):
-        hidden_layer(W_I, X_id, sigma, u, v, ident, X)
+        roll_features(W_I, X_roll, sigma, u, v, ident, X)
         # the uncertainty costs n_h² a query: asked at the start and where the answer is taken
         if i == 0 and head_uncertainty(P, head, X, ident) > trust:
             return need / fallback, False
@@ -182,7 +208,7 @@ def solve_move(W_I, W_o, P, X_id, X, ident, u, v, sigma, d, step, steps, trust, 
 
 
 @njit(cache=True)
-def command_step(W_I, W_o, P, X_id, X, ident_words, par_words, st_words, w):
+def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words, w):
     """u(k) for w(k) (module docstring, "One step k"); the branch and slope go into the state.
 
     The records come as one-element arrays and are indexed here, so numba writes through.
@@ -212,14 +238,17 @@ def command_step(W_I, W_o, P, X_id, X, ident_words, par_words, st_words, w):
     # goes at most span·|d|/(largest slope seen): where the identifier is wrong about that
     # region, v is not thrown further than this
     crossing = par.span * abs(d) / k_hat
-    natural, solved = solve_move(W_I, W_o, P, X_id, X, ident, u0, v0, sd, d, step,
+    natural, solved = solve_move(W_I, W_o, P, X_id, X, X_roll, ident, u0, v0, sd, d, step,
                                  par.roll_steps, par.trust, k_hat, crossing)
     if natural > step:
         natural = min(natural, crossing)
     s_nat = abs(d) / natural if natural > 0.0 else k_hat
-    # a reversal move only on an actuator that has been seen to move against its command:
-    # elsewhere a negative slope is the identifier extrapolating
-    rev_ok = par.anticipate != 0 and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
+    # a reversal move only on an actuator that has been seen to move against its command
+    # (elsewhere a negative slope is the identifier extrapolating), and from a state the
+    # identifier knows: near a command limit it has never reached, a guessed reversal made
+    # the loops of examples 7.1/7.2 at 1.4× their amplitude ring until the safe state
+    rev_ok = (par.anticipate != 0 and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
+              and solved)
     s_rev = 0.0
     if rev_ok:
         s_rev, rev_known = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, par.trust,
@@ -228,8 +257,8 @@ def command_step(W_I, W_o, P, X_id, X, ident_words, par_words, st_words, w):
     st.rise = 0.0
     take = False
     if rev_ok:
-        reach, dv, _ = look_ahead(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, -par.s_min, step,
-                                  par.roll_steps, par.trust)
+        reach, dv, _ = look_ahead(W_I, W_o, P, X_id, X, X_roll, ident, u0, v0, -sd, -par.s_min,
+                                  step, par.roll_steps, par.trust)
         st.rise = dv * sd
         take = st.latched != 0
         # anticipation is for a v that follows w onto its turning point: with v away from w
@@ -333,13 +362,14 @@ class ModelFreeDRNNCompensator(Compensator):
                  diverge_residual: float = 0.5, diverge_steps: int = 200,
                  forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
                  input_scale: float = 4.0, correction: float = 0.5, span: float = 2.0,
-                 excitation: float = 0.02, excitation_steps: int = 250) -> None:
+                 excitation: float = 0.002, excitation_steps: int = 250) -> None:
         self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale,
                                                   forgetting=forgetting, p0=p0, seed=seed)
         self._par = record(PARAMETERS)
         self._st = record(STATE)
         self._par_words, self._st_words = kernel_argument(self._par), kernel_argument(self._st)
         self._X = np.empty(self.identifier.n_hidden)
+        self._X_roll = np.empty(self.identifier.n_hidden)
         self._Pphi = np.empty(self.identifier.n_hidden)
         for name, value in (("s_min", s_min), ("trust", trust), ("safety", safety),
                             ("roll_step", roll_step), ("roll_steps", roll_steps),
@@ -411,8 +441,8 @@ class ModelFreeDRNNCompensator(Compensator):
             self._st[0]["stepped"] = 0
             return self._u
         idf = self.identifier
-        self._u = command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._X, idf.state_words,
-                               self._par_words, self._st_words, w)
+        self._u = command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._X, self._X_roll,
+                               idf.state_words, self._par_words, self._st_words, w)
         return self._u
 
     def learn(self, v: float, u: float | None = None, adapt: bool = True) -> None:

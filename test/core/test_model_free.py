@@ -5,7 +5,7 @@ import pytest
 from plain_python import run_json
 
 from hysteresis_control.core.compensator import compensate
-from hysteresis_control.core.hysteresis import Backlash, PrandtlIshlinskii
+from hysteresis_control.core.hysteresis import Backlash, DuhemHysteresis, PrandtlIshlinskii
 from hysteresis_control.core.model_free import ModelFreeDRNNCompensator
 
 T = np.arange(0.0, 20.0, 1e-3)
@@ -149,3 +149,44 @@ def test_frozen_after_training_it_linearises_a_held_out_signal_better_than_at_it
     trained = _frozen_error(ModelFreeDRNNCompensator(), PrandtlIshlinskii(), train, held)
     prior = _frozen_error(ModelFreeDRNNCompensator(), PrandtlIshlinskii(), train[:1], held)
     assert trained <= prior / 3.0, (trained, prior)
+
+
+def _natural_steps(omega, **options):
+    """(ŷ_s used, true one-sided slope, predicted reversal rise, analytic R(ζ)) of every
+    natural move over the last 10 s of 40 s of sin(ωt) through the thesis's Duhem model."""
+    from hysteresis_control.core.duhem import reversal_rise
+
+    actuator, c = DuhemHysteresis(), ModelFreeDRNNCompensator(**options)
+    t = np.arange(0.0, 40.0, 1e-3)
+    rows = []
+    for tk, wk in zip(t, np.sin(omega * t)):
+        z = actuator.c * actuator.u_prev - actuator.v_prev
+        u = c.step(wk)
+        d = c.diagnostics()
+        du = u - actuator.u_prev
+        if tk > 30.0 and d["branch"] == "natural" and abs(du) > 1e-6:
+            zeta = np.copysign(1.0, du) * z
+            rows.append((d["y_s"], actuator.sensitivity(du), d["reversal_rise"],
+                         reversal_rise(zeta, actuator.alpha, actuator.c, actuator.b1)))
+        c.learn(actuator.step(u))
+    return np.array(rows).T
+
+
+def test_the_identifiers_slope_is_the_actuators_on_a_slow_sine():
+    """y_s against the slope of (4.2) itself: at the top of a sine of 0.4 rad/s u moves
+    ~0.02 in half a second, which a learning threshold of 0.02·Θ shut out (median error 30 %)."""
+    used, true, _, _ = _natural_steps(0.4)
+    assert float(np.median(np.abs(used / true - 1.0))) <= 0.1
+
+
+@pytest.mark.parametrize("omega", [0.4, 1.0])
+def test_the_look_ahead_predicts_a_reversals_rise_within_a_factor_of_its_integral(omega):
+    """The rise of v along a reversal, rolled through the identifier, against the closed
+    form R(ζ) of (4.1) (``duhem.reversal_rise``). With the recurrent state held at the motion
+    before the reversal it scattered from 0.6 to 3.9 times R; the roll's Euler steps of 0.04
+    over a slope that falls towards zero overestimate it somewhat."""
+    _, _, rise, exact = _natural_steps(omega, anticipate=True)
+    ratio = rise[(rise > 0.0) & (exact > 0.05)] / exact[(rise > 0.0) & (exact > 0.05)]
+    assert len(ratio) > 1000
+    low, high = np.percentile(ratio, [10, 90])
+    assert 0.8 <= low and high <= 2.5, (low, high)

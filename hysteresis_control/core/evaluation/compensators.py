@@ -25,13 +25,15 @@ class Unavailable(LookupError):
     """This compensator cannot be built for this case; the message says why."""
 
 
-def _drnn(*rules: str) -> Factory:
+def _drnn(*rules: str, **options: Any) -> Factory:
     """The ``drnn_compensator`` of the case with ``compensator.kind: drnn`` and the first of
-    ``rules`` that ``drnn.learning_rule`` accepts (none given: the configured rule)."""
+    ``rules`` that ``drnn.learning_rule`` accepts (none given: the configured rule);
+    ``options`` set ``drnn.<name>`` parameters."""
     def make(actuator: HystereticActuator, nodes: Nodes) -> Compensator:
         from hysteresis_control.params import spec_for
 
-        overrides: dict[str, Any] = {"compensator.kind": "drnn"}
+        overrides: dict[str, Any] = {"compensator.kind": "drnn",
+                                     **{f"drnn.{k}": v for k, v in options.items()}}
         if rules:
             accepted = [r for r in rules if r in spec_for("drnn_compensator",
                                                           "drnn.learning_rule").choices]
@@ -84,6 +86,7 @@ def _none(actuator: HystereticActuator, nodes: Nodes) -> Compensator:
 COMPENSATORS: dict[str, Factory] = {
     "drnn": _drnn(),
     "model_free": _drnn("model_free"),
+    "look_ahead": _drnn("model_free", reversal_look_ahead=True),
     "identifier": _drnn("identifier"),
     "thesis": _drnn("thesis"),
     "duhem_rls": _drnn("duhem_rls"),
@@ -92,7 +95,7 @@ COMPENSATORS: dict[str, Factory] = {
     "none": _none,
 }
 #: The learning compensators the targets are evaluated for.
-LEARNED = ("drnn", "model_free", "identifier", "thesis", "duhem_rls")
+LEARNED = ("drnn", "model_free", "look_ahead", "identifier", "thesis", "duhem_rls")
 
 
 def make_compensator(label: str, actuator: HystereticActuator, nodes: Nodes) -> Compensator:
