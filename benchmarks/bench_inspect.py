@@ -4,13 +4,15 @@ The bag is what ``hysteresis-control simulate --bag`` writes for the default con
 (example 7.1, 20 s: 11 Float64 topics and ``/clock`` at 1 kHz and ``/run_info``, 240 001 messages;
 ``--duration 60``: 720 001). Each run is a new process, so the figure holds the interpreter's
 start, the imports and the read, as on the command line; CPU is user + system time of that
-process, the figure a loaded machine changes least. With ``--compare-with TREE`` the same
-runs alternate with the package copy in TREE (``git archive REV hysteresis_control | tar -x
--C TREE``), so that both see the same load.
+process and of the process it forks to read half of a large bag, the figure a loaded machine
+changes least; wall is what a user waits, which the second process shortens when a second
+core is free. With ``--compare-with TREE`` the same runs alternate with the package copy in
+TREE (``git archive REV hysteresis_control | tar -x -C TREE``), so that both see the same load.
 
 Run: ``.venv/bin/python benchmarks/bench_inspect.py [--duration 20] [--runs 5]
 [--compare-with TREE]``. Prints one JSON object: per tree the median and range of wall and
-CPU seconds, whether the median CPU time meets the target, and the load average at start.
+CPU seconds, whether the median CPU and wall times meet the target, and the load average at
+start.
 """
 
 from __future__ import annotations
@@ -71,8 +73,9 @@ def main() -> None:
     results["bag_duration_s"] = args.duration
     for name, runs in times.items():
         cpu = spread([cpu for _, cpu in runs])
-        results[name] = {"wall_s": spread([wall for wall, _ in runs]), "cpu_s": cpu,
-                         "target_met": cpu["median"] <= TARGET_S}
+        wall = spread([wall for wall, _ in runs])
+        results[name] = {"wall_s": wall, "cpu_s": cpu, "cpu_target_met": cpu["median"] <= TARGET_S,
+                         "wall_target_met": wall["median"] <= TARGET_S}
         if trees[name] is not None:
             results[name]["tree"] = str(trees[name])
     print(json.dumps(results, indent=2))

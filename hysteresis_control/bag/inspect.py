@@ -51,7 +51,7 @@ def sample_time(bag: BagContents) -> float:
 
 
 def inspect_bag(path: str | Path, settle: float | None = None,
-                plot_dir: Path | None = None) -> dict[str, Any]:
+                plot_dir: Path | None = None, processes: int = 1) -> dict[str, Any]:
     """Everything ``inspect`` reports, as a JSON-able dict.
 
     Parameters
@@ -62,6 +62,9 @@ def inspect_bag(path: str | Path, settle: float | None = None,
         Seconds skipped before the error metrics (default: one reference period).
     plot_dir : Path, optional
         Write PNG figures there.
+    processes : int
+        Read a large bag by up to this many processes
+        (:func:`~hysteresis_control.bag.reader.read_bag`).
 
     Returns
     -------
@@ -74,7 +77,7 @@ def inspect_bag(path: str | Path, settle: float | None = None,
     BagError
         Not a bag, or nothing readable.
     """
-    bag = read_bag(path, keep_raw=False)
+    bag = read_bag(path, keep_raw=False, processes=processes)
     ts = sample_time(bag)
     report: dict[str, Any] = {
         "summary": bag_summary(bag),

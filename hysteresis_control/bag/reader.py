@@ -3,20 +3,28 @@
 Two public readers, one result. A complete bag (``metadata.yaml``, MCAP summary and
 footer) is read through rosbags' :class:`~rosbags.highlevel.AnyReader`, which walks the
 chunk index and is the faster of the two (about half the time per message of mcap's
-stream reader). A bag that rosbags refuses, a lone ``.mcap`` and the folder of a killed
-recorder are read with mcap's :class:`~mcap.stream_reader.StreamReader` from the start:
-every record it yields is used, and where it stops before the footer (it raises on a
-cut-off record) the bag is reported as damaged, with what was lost, instead of failing.
-Float64 and Clock payloads are decoded in bulk with numpy
-(:mod:`~hysteresis_control.bag.cdr`); other types keep their CDR bytes.
+stream reader); a large one can be read by several processes at once, each a window of
+its time span (``read_bag(..., processes=2)``, as ``inspect`` does). A bag that rosbags
+refuses, a lone ``.mcap`` and the folder of a killed recorder are read with mcap's
+:class:`~mcap.stream_reader.StreamReader` from the start: every record it yields is used,
+and where it stops before the footer (it raises on a cut-off record) the bag is reported
+as damaged, with what was lost, instead of failing. Float64 and Clock payloads are
+decoded in bulk with numpy (:mod:`~hysteresis_control.bag.cdr`); other types keep their
+CDR bytes.
 """
 
 from __future__ import annotations
 
+import gc
 import json
+import multiprocessing
+import os
 import struct
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from operator import attrgetter, itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +38,11 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
+try:   # the zstd module rosbags decompresses chunks with: the standard one from Python 3.14
+    from compression.zstd import ZstdError as RosbagsZstdError
+except ImportError:
+    from backports.zstd import ZstdError as RosbagsZstdError
+
 from ..topics import CLOCK, FLOAT64, RUN_INFO_TOPIC, STRING
 from .cdr import decode_clock, decode_float64
 from .errors import BagError
@@ -41,8 +54,19 @@ MAGIC = b"\x89MCAP0\r\n"
 _BULK = {FLOAT64: decode_float64, CLOCK: decode_clock}
 CUT_OFF = (McapError, ValueError, EOFError, struct.error, zstandard.ZstdError, RuntimeError)
 """What mcap's readers raise on a file that ends inside a record (or holds a damaged one)."""
-REFUSED = (AnyReaderError, ReaderError, *CUT_OFF)
+REFUSED = (AnyReaderError, ReaderError, RosbagsZstdError, *CUT_OFF)
 """What rosbags' reader raises on a bag it cannot read whole (read as damaged instead)."""
+SPLIT_MESSAGES = 100_000
+"""Messages per process at least when a complete bag is read by several
+(:func:`_read_complete`): a second process costs about 0.1 s of CPU (its start, its own
+opening of the bag, the chunk both read at the border), about what it saves in wall time
+on this many messages."""
+
+
+def _load_yaml(text: str) -> Any:
+    """``yaml.safe_load`` through libyaml where PyYAML was built with it: a run's
+    ``metadata.yaml`` loads in 3 ms instead of 26."""
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
 
 
 @dataclass(frozen=True)
@@ -141,15 +165,18 @@ class BagContents:
 
 @dataclass
 class _Channel:
-    """A channel and its messages, before decoding."""
+    """A channel and its messages: ``times`` and ``sequence`` are lists as the stream
+    reader appends to them, int64 arrays from :func:`_read_window`, which also decodes
+    ``values`` (:func:`_decode`)."""
 
     topic: str
     msgtype: str
     msgdef: str
     offered_qos: list[dict[str, Any]]
-    times: list[int] = field(default_factory=list)
-    sequence: list[int] = field(default_factory=list)
+    times: list[int] | np.ndarray = field(default_factory=list)
+    sequence: list[int] | np.ndarray = field(default_factory=list)
     data: list[bytes] = field(default_factory=list)
+    values: np.ndarray | None = None
 
     def extend(self, other: _Channel) -> None:
         """Append the messages of the same topic from a later file."""
@@ -168,24 +195,102 @@ class _Scan:
     rosbag2_metadata: dict[str, Any] | None = None
 
 
-def _read_complete(bag: Path) -> _Scan:
-    """Read a complete bag with rosbags' ``AnyReader``, in log-time order.
+@contextmanager
+def _without_cyclic_gc() -> Iterator[None]:
+    """Pause the cyclic garbage collector while a bag is read: the readers make a few
+    objects per message and no reference cycles, yet the collector's passes over those
+    held (a chunk's worth by rosbags, the whole window by :func:`_read_window`) cost a
+    fifth of the read (about 0.5 s of a 60-s run's 2.5 s)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _read_window(bag: Path, start: int | None, stop: int | None,
+                 keep_raw: bool) -> dict[str, _Channel]:
+    """The messages of a complete bag with log time in [``start``, ``stop``) (None: no
+    bound), read with rosbags' ``AnyReader`` in log-time order, per topic, decoded
+    (:func:`_decode`): in the process that reads them, whence a few arrays cost far less
+    to send back than a list of messages.
+
+    ``sequence`` counts from the window's first message. Raises one of :data:`REFUSED`
+    when rosbags cannot read the bag whole.
+    """
+    channels: dict[str, _Channel] = {}
+    ids: dict[str, list[int]] = {}
+    with _without_cyclic_gc(), AnyReader([bag]) as reader:
+        for connection in reader.connections:
+            channels.setdefault(connection.topic, _Channel(
+                connection.topic, connection.msgtype, connection.msgdef.data,
+                [qos_profile(qos) for qos in connection.ext.offered_qos_profiles]))
+            ids.setdefault(connection.topic, []).append(connection.id)
+        messages = list(reader.messages(start=start, stop=stop))
+        # Grouped into arrays by numpy and the C loops of map: a Python loop appending to
+        # lists, turned into arrays afterwards, costs 0.1 s more on a 60-s run.
+        count = len(messages)
+        owner = np.fromiter(map(attrgetter("id"), map(itemgetter(0), messages)), np.int64, count)
+        times = np.fromiter(map(itemgetter(1), messages), np.int64, count)
+        for topic, channel in channels.items():
+            where = np.flatnonzero(np.isin(owner, ids[topic]))
+            channel.times, channel.sequence = times[where], where
+            channel.data = list(map(itemgetter(2), map(messages.__getitem__, where.tolist())))
+            _decode(channel, keep_raw)
+    return channels
+
+
+def _read_complete(bag: Path, info: dict[str, Any], processes: int, keep_raw: bool) -> _Scan:
+    """Read a complete bag with rosbags' ``AnyReader``, in log-time order, in up to
+    ``processes`` windows of its time span at once (:func:`_windows`).
+
+    rosbags parses every message in Python (about 2.5 µs each), which no use of its
+    public API makes cheaper, so a large bag's wall time shrinks only by reading parts of
+    it side by side. The other windows go to forked processes, which start with this
+    process's imports (a spawned one would repeat them: 0.3 s); forking is safe only in a
+    process without threads that could hold a lock, hence ``processes`` is the caller's
+    choice (:func:`read_bag`).
 
     Raises one of :data:`REFUSED` when rosbags cannot read the bag whole.
     """
-    scan = _Scan()
-    with AnyReader([bag]) as reader:
-        by_id = {}
-        for connection in reader.connections:
-            by_id[connection.id] = channel = scan.channels.setdefault(connection.topic, _Channel(
-                connection.topic, connection.msgtype, connection.msgdef.data,
-                [qos_profile(qos) for qos in connection.ext.offered_qos_profiles]))
-        for sequence, (connection, stamp, data) in enumerate(reader.messages()):
-            channel = by_id[connection.id]
-            channel.times.append(stamp)
-            channel.sequence.append(sequence)
-            channel.data.append(data)
-    return scan
+    windows = _windows(info, processes)
+    if len(windows) == 1:
+        return _Scan(channels=_read_window(bag, *windows[0], keep_raw))
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(len(windows) - 1, mp_context=context) as pool:
+        others = [pool.submit(_read_window, bag, *window, keep_raw) for window in windows[:-1]]
+        last = _read_window(bag, *windows[-1], keep_raw)
+        parts = [other.result() for other in others] + [last]
+    channels = parts[0]
+    for part in parts[1:]:
+        offset = sum(len(channel.times) for channel in channels.values())   # the parts before
+        for topic, channel in channels.items():
+            rest = part[topic]
+            channel.times = np.concatenate([channel.times, rest.times])
+            channel.sequence = np.concatenate([channel.sequence, rest.sequence + offset])
+            channel.data += rest.data
+            if channel.values is not None:
+                channel.values = np.concatenate([channel.values, rest.values])
+    return _Scan(channels=channels)
+
+
+def _windows(info: dict[str, Any], processes: int) -> list[tuple[int | None, int | None]]:
+    """Consecutive log-time windows that cover a bag, one per process: equal parts of
+    the time span ``info`` (its ``metadata.yaml``) gives, as many as ``processes``, the
+    CPUs this process may use and the bag's size (:data:`SPLIT_MESSAGES`) allow; the
+    first is open to the left and the last to the right, so that a ``metadata.yaml``
+    that disagrees with the file loses no message."""
+    try:
+        count = int(info["message_count"])
+        start = int(info["starting_time"]["nanoseconds_since_epoch"])
+        duration = int(info["duration"]["nanoseconds"])
+    except (KeyError, TypeError, ValueError):
+        count = start = duration = 0
+    parts = max(1, min(processes, len(os.sched_getaffinity(0)), count // SPLIT_MESSAGES))
+    bounds = [start + duration * k // parts for k in range(1, parts)]
+    return list(zip([None, *bounds], [*bounds, None]))
 
 
 def _stream_file(path: Path, scan: _Scan, first_sequence: int) -> int:
@@ -221,9 +326,9 @@ def _stream_file(path: Path, scan: _Scan, first_sequence: int) -> int:
                     channels[record.id] = _Channel(
                         record.topic, schema.name if schema else "",
                         schema.data.decode() if schema else "",
-                        yaml.safe_load(record.metadata.get("offered_qos_profiles", "")) or [])
+                        _load_yaml(record.metadata.get("offered_qos_profiles", "")) or [])
                 elif isinstance(record, Metadata) and record.name == "rosbag2":
-                    scan.rosbag2_metadata = yaml.safe_load(record.metadata["serialized_metadata"])
+                    scan.rosbag2_metadata = _load_yaml(record.metadata["serialized_metadata"])
         except InvalidMagic:   # the closing one: the opening one was checked above
             scan.problems.append(f"{path.name}: footer is not followed by the closing MCAP magic")
         except KeyError as exc:
@@ -247,8 +352,9 @@ def _stream(files: Iterable[Path]) -> _Scan:
     """Read every MCAP file of a bag with mcap's stream reader (see :func:`_stream_file`),
     then put the messages in the order :func:`_read_complete` gives them."""
     scan, sequence = _Scan(), 0
-    for file in files:
-        sequence = _stream_file(file, scan, sequence)
+    with _without_cyclic_gc():
+        for file in files:
+            sequence = _stream_file(file, scan, sequence)
     _into_log_time_order(list(scan.channels.values()))
     return scan
 
@@ -290,7 +396,7 @@ def _bag_files(path: Path) -> tuple[Path, tuple[Path, ...], dict[str, Any] | Non
             raise BagError(path, "not a bag: no metadata.yaml and no .mcap file in this directory")
         return path, files, None, ["metadata.yaml missing (the recorder did not close the bag)"]
     try:
-        info = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
+        info = _load_yaml(meta_path.read_text())["rosbag2_bagfile_information"]
         storage = info["storage_identifier"]
         names = info["relative_file_paths"]
     except (yaml.YAMLError, TypeError, KeyError) as exc:
@@ -315,20 +421,29 @@ def _count_problems(info: dict[str, Any], topics: dict[str, TopicData]) -> list[
     return problems
 
 
-def _topic(channel: _Channel, keep_raw: bool) -> TopicData:
-    """Decode a channel's messages: in bulk for Float64 and Clock, else kept as CDR."""
+def _decode(channel: _Channel, keep_raw: bool) -> None:
+    """Decode a channel's Float64 or Clock messages in bulk into ``values`` (once), and
+    drop their CDR unless ``keep_raw``; other types keep only their CDR."""
     decode = _BULK.get(channel.msgtype)
-    values = decode(channel.data) if decode is not None and channel.data else None
-    if decode is not None and values is None:
-        values = np.empty(0, np.float64 if channel.msgtype == FLOAT64 else np.int64)
+    if decode is None or channel.values is not None:
+        return
+    channel.values = decode(channel.data) if channel.data else np.empty(
+        0, np.float64 if channel.msgtype == FLOAT64 else np.int64)
+    if not keep_raw:
+        channel.data = []
+
+
+def _topic(channel: _Channel, keep_raw: bool) -> TopicData:
+    """A channel's messages as read back (:func:`_decode`)."""
+    _decode(channel, keep_raw)
     return TopicData(
         name=channel.topic,
         msgtype=channel.msgtype,
         offered_qos=channel.offered_qos,
         log_time_ns=np.asarray(channel.times, dtype=np.int64),
         sequence=np.asarray(channel.sequence, dtype=np.int64),
-        values=values,
-        raw=channel.data if decode is None or keep_raw else None,
+        values=channel.values,
+        raw=channel.data if channel.values is None or keep_raw else None,
     )
 
 
@@ -348,7 +463,7 @@ def _run_info(info: dict[str, Any] | None, channels: dict[str, _Channel]) -> dic
     return run_info
 
 
-def read_bag(path: str | Path, *, keep_raw: bool = False) -> BagContents:
+def read_bag(path: str | Path, *, keep_raw: bool = False, processes: int = 1) -> BagContents:
     """Read a bag directory or ``.mcap`` file.
 
     Parameters
@@ -358,6 +473,10 @@ def read_bag(path: str | Path, *, keep_raw: bool = False) -> BagContents:
         ``.mcap`` of a killed recorder, or an ``.mcap`` file.
     keep_raw : bool
         Also keep the CDR bytes of bulk-decoded messages (for replay).
+    processes : int
+        Read a large complete bag by up to this many processes at once, the others
+        forked from this one: for a command that runs in a process of its own, not for a
+        process with threads of its own (a node).
 
     Returns
     -------
@@ -373,7 +492,7 @@ def read_bag(path: str | Path, *, keep_raw: bool = False) -> BagContents:
     scan = None
     if info is not None:
         try:
-            scan = _read_complete(bag)
+            scan = _read_complete(bag, info, processes, keep_raw)
         except REFUSED:
             pass   # damaged: the stream reader below says how
     if scan is None:

@@ -13,6 +13,12 @@ from hysteresis_control.bag.inspect import format_report, inspect_bag
 
 __all__ = ["add_arguments", "run"]
 
+READ_PROCESSES = 2
+"""Processes that read a large bag at once: the command runs in a process of its own, whose
+only other thread is OpenBLAS's pool (which OpenBLAS stops for a fork), and on two free cores
+two read a 60-s run in about half the wall time for a few per cent more CPU
+(docs/benchmarks.md, Inspect)."""
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``inspect``'s options (the subcommand protocol of :mod:`hysteresis_control.cli`)."""
@@ -31,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
         from hysteresis_control.bag.html_report import write_html_report
 
         print(f"page: {write_html_report(args.bag, args.html, args.settle)}", file=sys.stderr)
-    report = inspect_bag(args.bag, settle=args.settle, plot_dir=args.plot)
+    report = inspect_bag(args.bag, settle=args.settle, plot_dir=args.plot,
+                         processes=READ_PROCESSES)
     print(json.dumps(report, indent=2, sort_keys=True) if args.json else format_report(report))
     return 0

@@ -5,9 +5,12 @@ from io import BytesIO
 
 import numpy as np
 import pytest
+import yaml
+from mcap.reader import make_reader
 from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 
+from hysteresis_control.bag import reader
 from hysteresis_control.bag.cdr import encode_float64
 from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.reader import read_bag
@@ -58,6 +61,38 @@ def test_complete_bag_reads_as_its_mcap_file_does_through_the_stream_reader(writ
         assert topic.sequence.tolist() == other.sequence.tolist()
         assert topic.raw == other.raw
     assert indexed.run_info == streamed.run_info
+
+
+@pytest.mark.parametrize(("processes", "span_ns"), [(2, None), (3, None), (3, 1)])
+def test_a_bag_read_by_several_processes_reads_as_by_one(tmp_path, monkeypatch, written_bag,
+                                                         processes, span_ns):
+    """Windows of the time span read side by side give what one reader gives, message for
+    message and in the same order, also when metadata.yaml's span is wrong (1 ns: all but
+    the last window empty)."""
+    bag = tmp_path / "bag"
+    shutil.copytree(written_bag, bag)
+    if span_ns is not None:
+        meta = bag / "metadata.yaml"
+        info = yaml.safe_load(meta.read_text())
+        info["rosbag2_bagfile_information"]["duration"] = {"nanoseconds": span_ns}
+        meta.write_text(yaml.safe_dump(info))
+    monkeypatch.setattr(reader, "SPLIT_MESSAGES", 1000)   # the test bag has ~32 000
+    monkeypatch.setattr(reader.os, "sched_getaffinity", lambda pid: set(range(processes)))
+    one = read_bag(bag, keep_raw=True)
+    several = read_bag(bag, keep_raw=True, processes=processes)
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert len(reader._windows(info, processes)) == processes
+    assert several.damage is None and list(several.topics) == list(one.topics)
+    for name, topic in one.topics.items():
+        other = several.topics[name]
+        assert (topic.msgtype, topic.offered_qos) == (other.msgtype, other.offered_qos)
+        assert other.log_time_ns.dtype == other.sequence.dtype == np.int64
+        assert topic.log_time_ns.tolist() == other.log_time_ns.tolist()
+        assert topic.sequence.tolist() == other.sequence.tolist()
+        assert topic.raw == other.raw
+        assert (topic.values is None and other.values is None
+                or topic.values.tobytes() == other.values.tobytes())
+    assert several.run_info == one.run_info
 
 
 def test_stamps_that_go_back_in_the_file_read_in_log_time_order_through_both_readers(tmp_path):
@@ -121,6 +156,26 @@ def test_truncated_bag_recovers_every_complete_chunk(killed_bag):
     assert "metadata.yaml missing" in problems and "without MCAP summary/footer" in problems
     assert 0 < bag.damage.lost_bytes < len(data)
     assert bag.damage.readable_until_ns == max(t.log_time_ns.max() for t in bag.topics.values())
+
+
+def test_a_chunk_rosbags_cannot_decompress_is_reported_as_damage(tmp_path, trajectory):
+    """rosbags raises its own zstd module's error on a broken chunk: the bag is read as
+    damaged, up to that chunk, instead of failing with the error."""
+    long = {name: np.tile(values, 3) for name, values in trajectory.items() if name != "t"}
+    bag = write_trajectory(tmp_path / "run", long, 1e-3, {"mode": "lock-step"})
+    mcap = next(bag.glob("*.mcap"))
+    with mcap.open("rb") as file:
+        chunks = sorted(make_reader(file).get_summary().chunk_indexes,
+                        key=lambda chunk: chunk.chunk_start_offset)
+    assert len(chunks) > 1
+    last = chunks[-1]
+    frame = last.chunk_start_offset + 1 + 8 + 8 + 8 + 8 + 4 + 4 + len(last.compression) + 8
+    data = bytearray(mcap.read_bytes())
+    data[frame : frame + 8] = b"\xff" * 8   # the zstd frame's magic number and header
+    mcap.write_bytes(bytes(data))
+    result = read_bag(bag)
+    assert 0 < result.topics["/y"].count < 7500
+    assert "ZstdError" in " ".join(result.damage.problems)
 
 
 def test_lost_footer_and_wrong_counts_are_reported(tmp_path, written_bag):
