@@ -51,8 +51,9 @@ has spanned less than ``excitation``·Θ over the current and the last block of
 state, would walk the weights along the directions it does not excite. Behind the GNNC that
 dither spans ~10⁻⁵ in a block; the default 0.002·Θ (0.008 at Θ = 4) keeps it out and lets in
 the top of a sine of 0.4 rad/s, which ten times that threshold starved (ŷ_s half the slope).
-The run-away test and its flag are the same as the other DRNN compensator's: |e| above ``diverge_residual`` ×
-min(range of w, range of v) for ``diverge_steps`` steps, or u on ``command_limit``.
+The run-away test and its flag are the same as the other DRNN compensator's: |e| above
+``diverge_residual`` × min(range of w, range of v) for ``diverge_steps`` steps, or u on
+``command_limit``.
 """
 
 from __future__ import annotations
