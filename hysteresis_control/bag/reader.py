@@ -38,11 +38,6 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-try:   # the zstd module rosbags decompresses chunks with: the standard one from Python 3.14
-    from compression.zstd import ZstdError as RosbagsZstdError
-except ImportError:
-    from backports.zstd import ZstdError as RosbagsZstdError
-
 from ..topics import CLOCK, FLOAT64, RUN_INFO_TOPIC, STRING
 from .cdr import decode_clock, decode_float64
 from .errors import BagError
@@ -54,13 +49,21 @@ MAGIC = b"\x89MCAP0\r\n"
 _BULK = {FLOAT64: decode_float64, CLOCK: decode_clock}
 CUT_OFF = (McapError, ValueError, EOFError, struct.error, zstandard.ZstdError, RuntimeError)
 """What mcap's readers raise on a file that ends inside a record (or holds a damaged one)."""
-REFUSED = (AnyReaderError, ReaderError, RosbagsZstdError, *CUT_OFF)
-"""What rosbags' reader raises on a bag it cannot read whole (read as damaged instead)."""
+REFUSED = (AnyReaderError, ReaderError, *CUT_OFF)
+"""What rosbags' reader raises on a bag it cannot read whole (read as damaged instead); and
+:func:`_refused_chunk`."""
 SPLIT_MESSAGES = 100_000
 """Messages per process at least when a complete bag is read by several
 (:func:`_read_complete`): a second process costs about 0.1 s of CPU (its start, its own
 opening of the bag, the chunk both read at the border), about what it saves in wall time
 on this many messages."""
+
+
+def _refused_chunk(exc: BaseException) -> bool:
+    """A chunk rosbags could not decompress: the ``ZstdError`` of its zstd module, which is
+    ``compression.zstd`` from Python 3.14 and the ``backports.zstd`` package before. Told by
+    name, so that neither becomes a dependency of ours."""
+    return type(exc).__name__ == "ZstdError"
 
 
 def _load_yaml(text: str) -> Any:
@@ -495,6 +498,9 @@ def read_bag(path: str | Path, *, keep_raw: bool = False, processes: int = 1) ->
             scan = _read_complete(bag, info, processes, keep_raw)
         except REFUSED:
             pass   # damaged: the stream reader below says how
+        except Exception as exc:
+            if not _refused_chunk(exc):
+                raise
     if scan is None:
         scan = _stream(files)
     problems += scan.problems
