@@ -97,6 +97,8 @@ STATE = np.dtype([
     ("u_command", "f8"),   # u(k): the command of the last step
     ("w", "f8"), ("w1", "f8"), ("w2", "f8"),   # w(k), w(k−1), w(k−2)
     ("stepped", "i8"),     # 1: a command of ours is waiting for its v
+    ("u_sent1", "f8"), ("u_sent2", "f8"),   # the two commands sent before u_command
+    ("in_flight", "i8"),   # 1: the last v answered an earlier command; u_command is on its way
     ("latched", "i8"),     # 1: on the reversal move
     ("branch", "i8"), ("y_s", "f8"), ("rise", "f8"), ("residual", "f8"),
     ("w_min", "f8"), ("w_max", "f8"), ("v_min", "f8"), ("v_max", "f8"), ("n_large", "i8"),
@@ -124,6 +126,24 @@ def roll_features(W_I, X_roll, sigma, u, v, ident, X):
     """
     hidden_layer(W_I, X_roll, sigma, u, v, ident, X)
     X_roll[:] = X
+
+
+@njit(cache=True)
+def roll_change(W_I, W_o, X_id, X, X_roll, ident, u, v, distance, step):
+    """The identifier's change of v over a move of u by ``distance`` from (u, v): its slope
+    integrated in steps of ``step`` (the last one partial), the recurrent state advancing."""
+    sigma = 1.0 if distance > 0.0 else -1.0
+    head = 0 if sigma > 0.0 else 1
+    left = abs(distance)
+    dv = 0.0
+    X_roll[:] = X_id
+    while left > 0.0:
+        h = min(step, left)
+        roll_features(W_I, X_roll, sigma, u, v + dv, ident, X)
+        dv += sigma * head_slope(W_o, head, X, ident) * h
+        u += sigma * h
+        left -= h
+    return dv
 
 
 @njit(cache=True)
@@ -221,6 +241,15 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
     st.w_max = max(st.w_max, w)
     st.stepped = 1
     u0, v0 = st.u_prev, st.v_prev
+    if st.in_flight != 0:
+        # the actuator answered an earlier command: ours is still on its way, so the move
+        # starts where it will leave v (the identifier's slope over the gap), not where the
+        # actuator is, which would drop its increment
+        gap = st.u_command - u0
+        v0 = v0 + roll_change(W_I, W_o, X_id, X, X_roll, ident, u0, v0, gap,
+                              par.roll_step * ident.theta)
+        u0 = st.u_command
+    st.u_sent2, st.u_sent1 = st.u_sent1, st.u_command
     if math.isfinite(st.w1):
         d = (w - st.w1) + par.correction * (st.w1 - v0)
     else:
@@ -299,6 +328,9 @@ def observe(W_I, W_o, P, X_id, X, Pphi, ident_words, par_words, st_words, v, u, 
     else:
         advance_state(W_I, X_id, X, ident, u - st.u_prev, st.u_prev, st.v_prev)
     st.u_prev, st.v_prev = u, v
+    # v answered u: our last command (on time), one sent before it (late: ours is in flight),
+    # or neither (a limit clipped it: the actuator's u is where the next move starts)
+    st.in_flight = 1 if (u != st.u_command and (u == st.u_sent1 or u == st.u_sent2)) else 0
     st.v_min = min(st.v_min, v)
     st.v_max = max(st.v_max, v)
     if st.stepped == 0:

@@ -190,3 +190,29 @@ def test_the_look_ahead_predicts_a_reversals_rise_within_a_factor_of_its_integra
     assert len(ratio) > 1000
     low, high = np.percentile(ratio, [10, 90])
     assert 0.8 <= low and high <= 2.5, (low, high)
+
+
+def _late(actuator, delay, w):
+    """v(k) with each command applied ``delay`` ticks after it was sent; the compensator
+    learns every v with the command the actuator applied, as in real time."""
+    from collections import deque
+
+    c, sent = ModelFreeDRNNCompensator(), deque([0.0] * delay)
+    v = np.empty_like(w)
+    for k, wk in enumerate(w.tolist()):
+        sent.append(c.step(wk))
+        v[k] = actuator.step(sent.popleft())
+        c.learn(v[k], actuator.u_applied)
+    return v
+
+
+@pytest.mark.parametrize("delay", [1, 2])
+def test_a_late_command_is_anchored_on_what_is_in_flight(delay):
+    """One or two ticks late, v(k) can at best be w(k − delay). The next move starts where the
+    command in flight will leave v, not where the actuator is, which would drop its increment:
+    within 2× the on-time error (anchored on the actuator's command: 4.2× at one tick, 7.4× at
+    two)."""
+    w = 1.5 * np.sin(T)
+    on_time = _tail_error(w, _late(PrandtlIshlinskii(), 0, w))
+    late = _late(PrandtlIshlinskii(), delay, w)
+    assert _tail_error(w[:-delay], late[delay:]) <= 2.0 * on_time
