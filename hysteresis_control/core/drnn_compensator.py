@@ -68,6 +68,7 @@ from .drnn import (
 )
 from .duhem import BRANCHES, NATURAL, solve_step
 from .duhem_rls import DuhemParameterRLS, duhem_parameters, rls_update
+from .records import check_range, field, field_views
 
 __all__ = ["DRNNCompensator", "LEARNING_RULES", "PARAMETERS", "STATE", "MEMORY"]
 
@@ -233,17 +234,6 @@ def duhem_rls_step(W_I, W_o, X, S, Q, p, P, parameters, state, w):
     return o, u, st["weight_max"]
 
 
-def _parameter(field: str, kind=float, doc: str = "") -> property:
-    """A live tunable (``drnn.mu`` etc. may change while the loop runs), kept in the
-    kernels' :data:`PARAMETERS` record."""
-    def get(self):
-        return kind(self._par[0][field])
-
-    def set_(self, value):
-        self._par[0][field] = value
-    return property(get, set_, doc=doc)
-
-
 class DRNNCompensator(Compensator):
     """DRNN hysteresis inverse compensator (fig. 5.3); rules in the module docstring.
 
@@ -299,23 +289,15 @@ class DRNNCompensator(Compensator):
             raise ValueError(f"sensitivity must be 'estimated' or 'model', got {sensitivity!r}")
         if sensitivity == "model" and model_params is None:
             raise ValueError("sensitivity='model' needs model_params=(alpha, c, b1)")
-        if not 0.0 < mu < 2.0:
-            raise ValueError(f"mu = {mu!r} is outside (0, 2) required for ΔV < 0 (5.16)")
-        for pname, value in (("weight_limit", weight_limit), ("du_max", du_max),
-                             ("command_limit", command_limit),
-                             ("diverge_residual", diverge_residual), ("eps", eps)):
-            if not value > 0.0:
-                raise ValueError(f"{pname} = {value!r} is outside (0, inf)")
-        if int(diverge_steps) != diverge_steps or diverge_steps < 1:
-            raise ValueError(f"diverge_steps = {diverge_steps!r} must be an integer >= 1")
-        if not safety >= 0.0:
-            raise ValueError(f"safety = {safety!r} is outside [0, inf)")
+        for pname, value in (("weight_limit", weight_limit), ("eps", eps)):
+            check_range(pname, value, 0.0, low_open=True)
         self.learning_rule, self.sensitivity = learning_rule, sensitivity
         self.model_params = tuple(float(x) for x in model_params) if model_params else None
         self.theta_fixed, self.omega = theta, float(omega)
         self.net = DiagonalRecurrentNet(3, n_hidden, init_weight, weight_limit=weight_limit)
         self.estimator = rls = DuhemParameterRLS()
         self._par = np.zeros(1, dtype=PARAMETERS)
+        self._fields = field_views(self._par)
         par = self._par[0]
         if self.model_params:
             par["model_alpha"], par["model_c"], par["model_b1"] = self.model_params
@@ -329,15 +311,18 @@ class DRNNCompensator(Compensator):
         self._st = np.zeros(1, dtype=STATE)
         self.reset()
 
-    mu = _parameter("mu", doc="μ of the normalised rate")
-    safety = _parameter("safety", doc="anticipation margin")
-    anticipate = _parameter("anticipate", bool, "reverse early before a turning point of w")
-    du_max = _parameter("du_max", doc="largest per-step command correction")
-    command_limit = _parameter("command_limit", doc="|u| is clipped to this")
-    diverge_residual = _parameter("diverge_residual",
-                                  doc="run-away test: residual fraction of the range")
-    diverge_steps = _parameter("diverge_steps", int, "run-away test: consecutive steps above it")
-    bias = _parameter("bias", doc="bias input")
+    # live tunables (``drnn.mu`` etc. may change while the loop runs), kept in the kernels'
+    # PARAMETERS record and checked as they are set
+    mu = field("μ of the normalised rate", low=0.0, high=2.0, low_open=True, high_open=True,
+               note=" required for ΔV < 0 (5.16)")
+    safety = field("anticipation margin", low=0.0)
+    anticipate = field("reverse early before a turning point of w", kind=bool)
+    du_max = field("largest per-step command correction", low=0.0, low_open=True)
+    command_limit = field("|u| is clipped to this", low=0.0, low_open=True)
+    diverge_residual = field("run-away test: residual fraction of the range", low=0.0,
+                             low_open=True)
+    diverge_steps = field("run-away test: consecutive steps above it", low=1, kind=int)
+    bias = field("bias input")
 
     @property
     def u(self) -> float:
@@ -498,7 +483,7 @@ class DRNNCompensator(Compensator):
                              f"got shape {memory.shape}")
         self.estimator.p, self.estimator.P = p, P
         self.net.max_abs_weight = self.net.weight_norm()
-        for field, value in zip(MEMORY, memory.tolist()):
-            st[field] = value
+        for name, value in zip(MEMORY, memory.tolist()):
+            st[name] = value
         st["weight_max"] = self.net.max_abs_weight
         st["u_applied"] = st["u_prev"]

@@ -20,13 +20,12 @@ reference that the tests pin the compiled ones to.
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Sequence
 
 import numba
 import numpy as np
 
-from .records import kernel_argument
+from .records import check_range, field, field_views, kernel_argument
 
 __all__ = ["GaussianLattice", "GaussianNetworkController", "LATTICE", "PARAMETERS", "STATE",
            "CONTROLLER"]
@@ -186,9 +185,9 @@ class GaussianLattice:
         if not 1 <= int(dimension) <= MAX_DIM or int(dimension) != dimension:
             raise ValueError(f"dimension must be an integer in [1, {MAX_DIM}], got {dimension}")
         n = int(dimension)
-        _check_range("beta", beta, 0.0, math.inf, low_open=True)
-        _check_range("theta", theta, 1.0, math.inf)
-        _check_range("c_max", c_max, 0.0, math.inf, low_open=True)
+        check_range("beta", beta, 0.0, math.inf, low_open=True)
+        check_range("theta", theta, 1.0, math.inf)
+        check_range("c_max", c_max, 0.0, math.inf, low_open=True)
         m = (region_nodes,) * n if np.ndim(region_nodes) == 0 else tuple(region_nodes)
         if len(m) != n or any(int(mi) != mi or mi < 0 for mi in m):
             raise ValueError(f"region_nodes must be {n} integers >= 0, got {region_nodes!r}")
@@ -353,27 +352,13 @@ def _gnnc_step(controller_words, lattice_words, c_hat, x_d, y, adapt):
     return w
 
 
-class _Parameter:
+def _parameter(doc: str, low: float | None = None, low_open: bool = False) -> field:
     """A field of the controller's :data:`PARAMETERS` record, as an attribute of the same name.
 
     With a lower bound it is live (a ROS parameter may set it; range-checked, effective on the
     next step); without one it is fixed at construction, as the lattice and Λ are built on it.
     """
-
-    def __init__(self, doc: str, low: float | None = None, low_open: bool = False) -> None:
-        self.__doc__, self.low, self.low_open = doc, low, low_open
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
-
-    def __get__(self, obj, objtype=None):
-        return self if obj is None else obj._parameters[self.name].item()
-
-    def __set__(self, obj, value: float) -> None:
-        if self.low is None:
-            raise AttributeError(f"{self.name} is fixed at construction")
-        _check_range(self.name, value, self.low, math.inf, low_open=self.low_open)
-        obj._parameters[self.name] = float(value)
+    return field(doc, low=low, low_open=low_open, fixed=low is None)
 
 
 class GaussianNetworkController:
@@ -471,16 +456,16 @@ class GaussianNetworkController:
         Fixed at construction.
     """
 
-    k_d = _Parameter("feedback gain k_d of (6.16)", 0.0, low_open=True)
-    k_a = _Parameter("adaptation rate k_a of (6.32)", 0.0)
-    k_sl = _Parameter("sliding gain k_sl of (6.18)", 0.0)
-    phi = _Parameter("boundary layer Φ of (6.18), (6.25)", 0.0, low_open=True)
-    gamma = _Parameter("adaptation rate γ of ĥ (6.17)", 0.0)
-    order = _Parameter("plant order n")
-    ts = _Parameter("sample time t_s, s")
-    psi = _Parameter("transition width Ψ of the modulation (6.19)")
-    h_min = _Parameter("lower projection bound of ĥ")
-    h_max = _Parameter("upper projection bound of ĥ")
+    k_d = _parameter("feedback gain k_d of (6.16)", 0.0, low_open=True)
+    k_a = _parameter("adaptation rate k_a of (6.32)", 0.0)
+    k_sl = _parameter("sliding gain k_sl of (6.18)", 0.0)
+    phi = _parameter("boundary layer Φ of (6.18), (6.25)", 0.0, low_open=True)
+    gamma = _parameter("adaptation rate γ of ĥ (6.17)", 0.0)
+    order = field("plant order n", kind=int, fixed=True)
+    ts = _parameter("sample time t_s, s")
+    psi = _parameter("transition width Ψ of the modulation (6.19)")
+    h_min = _parameter("lower projection bound of ĥ")
+    h_max = _parameter("upper projection bound of ĥ")
 
     def __init__(self, order: int = 2, k_d: float = 100.0, k_a: float = 50.0, k_sl: float = 10.0,
                  phi: float = 0.005, lam: float = 10.0, gamma: float = 1.0, psi: float = 0.2,
@@ -490,15 +475,16 @@ class GaussianNetworkController:
                  ts: float = 1e-3) -> None:
         if order not in (2, 3):
             raise ValueError(f"order must be 2 or 3, got {order}")
-        _check_range("lam", lam, 0.0, math.inf, low_open=True)
-        _check_range("psi", psi, 0.0, math.inf, low_open=True)
-        _check_range("h_min", h_min, 0.0, math.inf, low_open=True)
-        _check_range("h_max", h_max, h_min, math.inf)
-        _check_range("h_hat0", h_hat0, h_min, h_max)
-        _check_range("ts", ts, 0.0, math.inf, low_open=True)
+        check_range("lam", lam, 0.0, math.inf, low_open=True)
+        check_range("psi", psi, 0.0, math.inf, low_open=True)
+        check_range("h_min", h_min, 0.0, math.inf, low_open=True)
+        check_range("h_max", h_max, h_min, math.inf)
+        check_range("h_hat0", h_hat0, h_min, h_max)
+        check_range("ts", ts, 0.0, math.inf, low_open=True)
         n = int(order)
         self._controller = np.zeros(1, CONTROLLER)
         self._parameters, self._state = self._controller["parameters"], self._controller["state"]
+        self._fields = field_views(self._parameters)
         self._controller_words = kernel_argument(self._controller)
         self.k_d, self.k_a, self.k_sl, self.phi, self.gamma = k_d, k_a, k_sl, phi, gamma
         self.lam, self.h_hat0 = float(lam), float(h_hat0)
@@ -580,12 +566,3 @@ class GaussianNetworkController:
                              f"got h_hat = {float(h)}")
         self.lattice.weights[:] = np.clip(c, -self.lattice.c_max, self.lattice.c_max)
         self._state["h_hat"] = float(h)
-
-
-def _check_range(name: str, value: float, low: float, high: float, low_open: bool = False) -> None:
-    """Raise ValueError naming the parameter unless value is finite-or-inf within the range."""
-    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and not math.isnan(value)
-    ok = ok and (value > low if low_open else value >= low) and value <= high
-    if not ok:
-        lb = "(" if low_open else "["
-        raise ValueError(f"{name} = {value!r} is outside {lb}{low}, {high}]")

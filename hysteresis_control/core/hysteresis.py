@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from .duhem import duhem_output, one_sided_slope
-from .records import kernel_argument, record
+from .records import field, field_views, kernel_argument, record
 
 __all__ = [
     "Limits",
@@ -113,28 +113,13 @@ def _note_output_words(words, v):
     return _note_output(words.view(GUARD)[0], v)
 
 
-class _Field:
-    """The field of the actuator's record that has the attribute's name, as a float."""
-
-    def __init__(self, doc: str) -> None:
-        self.__doc__ = doc
-
-    def __set_name__(self, owner: type, name: str) -> None:
-        self.name = name
-
-    def __get__(self, obj, objtype=None):
-        return self if obj is None else obj._fields[self.name].item()
-
-    def __set__(self, obj, value: float) -> None:
-        obj._fields[self.name][0] = value
-
-
 class _LimitsFields:
     """A :class:`Limits`, kept as given and, for the kernels, as the record's fields
     ``prefix_low`` and ``prefix_high``."""
 
     def __init__(self, prefix: str, doc: str) -> None:
-        self.low, self.high, self.__doc__ = f"{prefix}_low", f"{prefix}_high", doc
+        self.low, self.high = field(name=f"{prefix}_low"), field(name=f"{prefix}_high")
+        self.__doc__ = doc
 
     def __set_name__(self, owner: type, name: str) -> None:
         self.attr = "_" + name
@@ -144,7 +129,8 @@ class _LimitsFields:
 
     def __set__(self, obj, limits: Limits) -> None:
         setattr(obj, self.attr, limits)
-        obj._fields[self.low][0], obj._fields[self.high][0] = limits.low, limits.high
+        self.low.__set__(obj, limits.low)
+        self.high.__set__(obj, limits.high)
 
 
 class HystereticActuator:
@@ -173,25 +159,22 @@ class HystereticActuator:
             raise ValueError(f"slew_limit must be > 0, got {slew_limit}")
         self._state = record(self._record)
         self._words = kernel_argument(self._state)
-        # one view per field: reading an attribute is then one item(), as cheap as from a flat
-        # array (a field looked up in the record on each read costs ~0.07 µs more, and the
-        # simulator reads the saturation every step)
-        self._fields = {name: self._state[name] for name in self._record.names}
+        self._fields = field_views(self._state)   # what the fields below read and write
         self.command_limits = command_limits or Limits()
         self.output_limits = output_limits or Limits()
         self.slew_limit = float(slew_limit)
 
-    slew_limit = _Field("largest |u(k) − u(k−1)| (may be changed while running)")
-    u_applied = _Field("the last command the model saw, after the limits")
+    slew_limit = field("largest |u(k) − u(k−1)| (may be changed while running)")
+    u_applied = field("the last command the model saw, after the limits")
 
     command_limits = _LimitsFields("u", "limits on u, applied before the model sees it (may be "
                                    "replaced while running)")
     output_limits = _LimitsFields("v", "limits on v (a saturating stage)")
 
-    saturation = _Field("the limits active at the last step as one number: 0 none (and after "
-                        "reset()), else ± the sum of the :class:`Saturation` flags, + when the "
-                        "upper limit (or the rising side of the slew limit) acted, − the lower "
-                        "one")
+    saturation = field("the limits active at the last step as one number: 0 none (and after "
+                       "reset()), else ± the sum of the :class:`Saturation` flags, + when the "
+                       "upper limit (or the rising side of the slew limit) acted, − the lower "
+                       "one")
 
     @property
     def saturated(self) -> Saturation:
@@ -267,11 +250,11 @@ class DuhemHysteresis(HystereticActuator):
         self.v0, self.u0 = float(v0), float(u0)
         self.reset()
 
-    alpha = _Field("α of (4.1)")
-    c = _Field("c of (4.1)")
-    b1 = _Field("B1 of (4.1)")
-    u_prev = _Field("u(k−1) of (4.2)")
-    v_prev = _Field("v(k−1) of (4.2)")
+    alpha = field("α of (4.1)")
+    c = field("c of (4.1)")
+    b1 = field("B1 of (4.1)")
+    u_prev = field("u(k−1) of (4.2)")
+    v_prev = field("v(k−1) of (4.2)")
 
     def reset(self) -> None:
         self.u_prev = self.u_applied = self.u0

@@ -415,36 +415,34 @@ class ModelFreeDRNNCompensator(Compensator):
         self.reset()
 
     # -- live parameters: kept in the kernel's record, checked as they are set
-    def _tunable(field: str, low: float, high: float = math.inf, kind=float, doc: str = "",
-                 closed: bool = False):
-        def get(self):
-            return kind(self._par[0][field])
+    from functools import cached_property as _cached_property
 
-        def set_(self, value):
-            inside = (low <= value if closed else low < value) and value <= high
-            if kind is not bool and not inside:
-                raise ValueError(f"{field} = {value!r} is outside {'[' if closed else '('}"
-                                 f"{low:g}, {high:g}]")
-            self._par[0][field] = value
-        return property(get, set_, doc=doc)
+    from .records import field as _tunable
 
-    s_min = _tunable("s_min", 0.0, doc="smallest |slope| a move is solved with")
-    trust = _tunable("trust", 0.0, 1.0, doc="largest uncertainty at which a slope is used")
-    safety = _tunable("safety", 0.0, doc="anticipation margin", closed=True)
-    anticipate = _tunable("anticipate", 0, kind=bool, doc="turn u before a turning point of w")
-    roll_step = _tunable("roll_step", 0.0, doc="look-ahead step, × Θ")
-    roll_steps = _tunable("roll_steps", 0, kind=int, doc="look-ahead steps")
-    move_max = _tunable("move_max", 0.0, doc="largest command change per step")
-    command_limit = _tunable("command_limit", 0.0, doc="|u| is clipped to this")
-    diverge_residual = _tunable("diverge_residual", 0.0, doc="run-away test: residual fraction")
-    diverge_steps = _tunable("diverge_steps", 0, kind=int, doc="run-away test: steps above it")
-    correction = _tunable("correction", 0.0, 1.0,
-                          doc="share of the last residual corrected per step")
-    span = _tunable("span", 0.0, doc="a solved move is at most span·|d|/k̂")
-    excitation = _tunable("excitation", 0.0, closed=True,
-                          doc="learning needs u to span this share of Θ over the last block")
-    excitation_steps = _tunable("excitation_steps", 0, kind=int, doc="samples in a block")
-    del _tunable
+    @_cached_property
+    def _fields(self):
+        """What the fields below read and write: a view of ``_par`` a field."""
+        from .records import field_views
+        return field_views(self._par)
+
+    s_min = _tunable("smallest |slope| a move is solved with", low=0.0, low_open=True)
+    trust = _tunable("largest uncertainty at which a slope is used", low=0.0, high=1.0,
+                     low_open=True)
+    safety = _tunable("anticipation margin", low=0.0)
+    anticipate = _tunable("turn u before a turning point of w", kind=bool)
+    roll_step = _tunable("look-ahead step, × Θ", low=0.0, low_open=True)
+    roll_steps = _tunable("look-ahead steps", low=0, low_open=True, kind=int)
+    move_max = _tunable("largest command change per step", low=0.0, low_open=True)
+    command_limit = _tunable("|u| is clipped to this", low=0.0, low_open=True)
+    diverge_residual = _tunable("run-away test: residual fraction", low=0.0, low_open=True)
+    diverge_steps = _tunable("run-away test: steps above it", low=0, low_open=True, kind=int)
+    correction = _tunable("share of the last residual corrected per step", low=0.0, high=1.0,
+                          low_open=True)
+    span = _tunable("a solved move is at most span·|d|/k̂", low=0.0, low_open=True)
+    excitation = _tunable("learning needs u to span this share of Θ over the last block",
+                          low=0.0)
+    excitation_steps = _tunable("samples in a block", low=0, low_open=True, kind=int)
+    del _cached_property, _tunable
 
     def reset(self) -> None:
         self.identifier.reset()

@@ -114,6 +114,7 @@ def test_every_live_parameter_of_the_rule_reaches_the_compensator():
     """``build.set_live`` sets ``drnn.<name>`` as the attribute ``<name>``: each live drnn.*
     parameter this rule reads must be one of its checked attributes, not a new one."""
     from hysteresis_control import build, params
+    from hysteresis_control.core.records import field
 
     p = params.node_parameters(None)["drnn_compensator"]
     comp = build.build_drnn(p)
@@ -122,7 +123,7 @@ def test_every_live_parameter_of_the_rule_reaches_the_compensator():
     for name in read:
         spec = params.spec_for("drnn_compensator", f"drnn.{name}")
         assert spec.live, name
-        assert isinstance(getattr(type(comp), name, None), property), name
+        assert isinstance(getattr(type(comp), name, None), field), name
         build.set_live(comp, f"drnn.{name}", spec.default)
         assert getattr(comp, name) == spec.default, name
 
