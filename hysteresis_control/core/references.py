@@ -217,8 +217,26 @@ class AmplitudeModulatedSine(Reference):
         return self.amplitude * envelope * np.sin(self.omega * t)
 
 
+class _Blend(Reference):
+    """A reference that blends into ``_target`` over ``duration`` T (> 0 s) with the C² quintic
+    smoothstep φ, and is then periodic with it."""
+
+    duration: float
+    _target: str
+    _what: str
+
+    def __post_init__(self) -> None:
+        if not self.duration > 0.0:
+            raise ValueError(f"{self._what} duration = {self.duration!r} is outside (0, inf)")
+        self.period = getattr(self, self._target).period
+
+    def _weight(self, elapsed):
+        """φ(elapsed/T): 0 before the blend, 1 after it."""
+        return _smoothstep(elapsed / self.duration)
+
+
 @dataclass
-class FadeIn(Reference):
+class FadeIn(_Blend):
     """x_d(t) = φ(t/T)·r(t) with φ the C² quintic smoothstep: a reference that starts at rest.
 
     The thesis's sin(t) starts with ẋ_d(0) = 1 against a plant at rest; the backward
@@ -229,18 +247,14 @@ class FadeIn(Reference):
 
     reference: Reference
     duration: float = 2.0
-
-    def __post_init__(self) -> None:
-        if not self.duration > 0.0:
-            raise ValueError(f"fade-in duration = {self.duration!r} is outside (0, inf)")
-        self.period = self.reference.period
+    _target, _what = "reference", "fade-in"
 
     def value(self, t):
-        return _smoothstep(np.asarray(t, dtype=float) / self.duration) * self.reference.value(t)
+        return self._weight(np.asarray(t, dtype=float)) * self.reference.value(t)
 
 
 @dataclass
-class Transition(Reference):
+class Transition(_Blend):
     """x_d(t) = r₀(t) + φ((t − t₀)/T)·(r₁(t) − r₀(t)): a running loop's change from r₀ to r₁.
 
     A reference retuned live (``ros2 param set`` of its amplitude, ω, …) must not step: a
@@ -253,15 +267,11 @@ class Transition(Reference):
     after: Reference
     start: float
     duration: float = 2.0
-
-    def __post_init__(self) -> None:
-        if not self.duration > 0.0:
-            raise ValueError(f"transition duration = {self.duration!r} is outside (0, inf)")
-        self.period = self.after.period
+    _target, _what = "after", "transition"
 
     def value(self, t):
         t = np.asarray(t, dtype=float)
-        weight = _smoothstep((t - self.start) / self.duration)
+        weight = self._weight(t - self.start)
         return self.before.value(t) + weight * (self.after.value(t) - self.before.value(t))
 
 
