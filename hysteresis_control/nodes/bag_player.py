@@ -17,17 +17,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
 
-import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 
 from hysteresis_control.bag.errors import BagError
 from hysteresis_control.bag.playback import PlaybackStats, build_plan, parse_remap, play
@@ -35,7 +32,8 @@ from hysteresis_control.bag.reader import read_bag
 from hysteresis_control.nodes.base import declare_spec
 from hysteresis_control.nodes.dds_profiles import REPLAY_HEARTBEAT_MS, heartbeat_environment
 from hysteresis_control.nodes.executor import freeze_startup_heap, set_realtime_priority
-from hysteresis_control.nodes.shutdown import flush_publishers, stop_on_signals
+from hysteresis_control.nodes.raw_intake import run_node
+from hysteresis_control.nodes.shutdown import flush_publishers
 from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.params import ParameterSpec
 from hysteresis_control.topics import message_class, qos_of
@@ -146,23 +144,12 @@ def _replay(args: list[str] | None, overrides: list[Parameter]) -> int:
     after the message in flight, and what was published still reaches its subscribers."""
     # Deep histories publish without stalls only with a short heartbeat (nodes.dds_profiles).
     os.environ.update(heartbeat_environment(REPLAY_HEARTBEAT_MS))
-    with stop_on_signals() as stop:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        node = None
-        try:
-            node = BagPlayer(parameter_overrides=overrides)
-            stats = node.run(stop.is_set)
-            print(json.dumps(stats.as_dict()))
-            return 0
-        except (BagError, ValueError, ParameterException) as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        except (KeyboardInterrupt, ExternalShutdownException):   # a second signal
-            return 0
-        finally:
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+
+    def serve(node: BagPlayer, stop: threading.Event) -> int:
+        print(json.dumps(node.run(stop.is_set).as_dict()))
+        return 0
+    return run_node(lambda: BagPlayer(parameter_overrides=overrides), serve, args,
+                    (BagError, ValueError, ParameterException))
 
 
 def main(args: list[str] | None = None) -> int:

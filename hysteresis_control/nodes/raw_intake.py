@@ -8,7 +8,8 @@ polls the middleware's receive thread merely queues an event per sample, and
 :meth:`RawIntake.take` runs every queued callback in one go (a zero-timeout
 :meth:`~rclpy.executors.Executor.spin_until_future_complete` returns once the queue is
 empty). The executor serves the node's parameter services on the way.
-:class:`BatchedNode` is such a node, :func:`run_batched` its executable's main loop.
+:class:`BatchedNode` is such a node, :func:`run_batched` its executable's main loop, on
+:func:`run_node`, which ``bag_player`` shares.
 
 Each sample comes with rclpy's message info, whose ``source_timestamp`` (publication) and
 ``received_timestamp`` (receipt by DDS) stamp it as if it had been handled the moment it
@@ -18,10 +19,13 @@ arrived, so batching moves no stamp.
 from __future__ import annotations
 
 import sys
+import threading
+from collections.abc import Callable
 from inspect import Parameter, Signature
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -37,7 +41,9 @@ from hysteresis_control.nodes.shutdown import stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
 from hysteresis_control.topics import message_class
 
-__all__ = ["POLL_PERIOD_S", "BatchedNode", "RawIntake", "Received", "run_batched"]
+__all__ = ["POLL_PERIOD_S", "BatchedNode", "RawIntake", "Received", "run_batched", "run_node"]
+
+N = TypeVar("N", bound=Node)
 
 POLL_PERIOD_S = 0.02
 """How often a :class:`BatchedNode` takes its samples (and serves its parameter services):
@@ -196,11 +202,9 @@ def run_batched(make_node: type[BatchedNode], args: list[str] | None,
     if help_requested(args):
         print(help_text(usage, [make_node.NAME]))
         return 0
-    with stop_on_signals() as stop:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        node = None
+
+    def serve(node: BatchedNode, stop: threading.Event) -> int:
         try:
-            node = make_node()
             if node.scheduling == "batch":
                 set_batch_scheduling()
             elif node.scheduling == "idle":
@@ -210,13 +214,51 @@ def run_batched(make_node: type[BatchedNode], args: list[str] | None,
                 node.poll()
             node.finish()
             return 0
+        finally:
+            node.close()
+    return run_node(make_node, serve, args, errors, f"{make_node.NAME}: ")
+
+
+def run_node(make_node: Callable[[], N], serve: Callable[[N, threading.Event], int],
+             args: list[str] | None, errors: tuple[type[Exception], ...],
+             prefix: str = "") -> int:
+    """The body of a node executable: ``serve(make_node(), stop)`` between ``rclpy.init``
+    (without rclpy's signal handlers) and ``rclpy.try_shutdown``.
+
+    SIGINT or SIGTERM sets ``stop`` (:func:`~hysteresis_control.nodes.shutdown.stop_on_signals`),
+    for ``serve`` to finish what it has taken; a second signal interrupts it. The node is
+    destroyed however ``serve`` ends.
+
+    Parameters
+    ----------
+    make_node : callable
+        Creates the node, after ``rclpy.init``.
+    serve : callable
+        Runs it; returns the exit code.
+    args : list of str or None
+        Command line (``--ros-args …``); default ``sys.argv``.
+    errors : tuple of exception types
+        Errors that end the run with exit code 2 and ``prefix`` + ``error: message`` on stderr.
+    prefix : str
+        What the error line starts with (e.g. the node's name and ``": "``).
+
+    Returns
+    -------
+    int
+        What ``serve`` returned, 0 after a second signal, 2 on one of ``errors``.
+    """
+    with stop_on_signals() as stop:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        node = None
+        try:
+            node = make_node()
+            return serve(node, stop)
         except errors as exc:
-            print(f"{make_node.NAME}: error: {exc}", file=sys.stderr)
+            print(f"{prefix}error: {exc}", file=sys.stderr)
             return 2
-        except KeyboardInterrupt:   # a second signal: close what is written
+        except (KeyboardInterrupt, ExternalShutdownException):   # a second signal
             return 0
         finally:
             if node is not None:
-                node.close()
                 node.destroy_node()
             rclpy.try_shutdown()
