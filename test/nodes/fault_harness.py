@@ -18,6 +18,10 @@ from loop_harness import Collector
 #: command holds: 7.1's own leaves for |y| ~ 5e3 in 3 s, where the ±10 command cannot bring it
 #: back, and the loop's safe state then halts the plant whatever the test is about.
 STABLE_PLANT = ("-p", "plant.denominator:=[1.0, -1.98966, 0.98968]", "-p", "plant.gain:=1.0e-6")
+#: ``actuator_plant`` arguments: real time from the start, the actuator a backlash of width 0
+#: (slope 1), so that v = clamp(u) shows exactly the command the actuator applied.
+CLAMP_PLANT = ("-p", "mode:=realtime", "-p", "start_delay:=0.0",
+               "-p", "actuator.model:=backlash", "-p", "actuator.backlash_width:=0.0")
 
 
 class Probe(Collector):

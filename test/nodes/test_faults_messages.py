@@ -8,7 +8,7 @@ peer, so the probe decides exactly what arrives on each input.
 
 import math
 
-from fault_harness import Probe, wait_until
+from fault_harness import CLAMP_PLANT, Probe, wait_until
 from loop_harness import start, stop
 
 BAD = (math.nan, math.inf, -math.inf, 1e300)
@@ -21,25 +21,17 @@ AS_PEER = ("-p", "peers.plant:=test_collector", "-p", "peers.controller:=test_co
 
 
 def test_bad_samples_are_held_counted_and_reported():
-    # Backlash of width 0 and slope 1, no slew limit: v = clamp(u), so v shows exactly what the
-    # actuator applied.
+    # v = clamp(u), no slew limit: v shows exactly what the actuator applied.
     probe = Probe(["plant/y", "plant/v", "plant/u_applied", "ctrl/w", "comp/u"])
     plant = start(
         "actuator_plant",
-        "-p",
-        "mode:=realtime",
-        "-p",
-        "actuator.model:=backlash",
-        "-p",
-        "actuator.backlash_width:=0.0",
+        *CLAMP_PLANT,
         "-p",
         f"actuator.command_max:={COMMAND_MAX}",
         "-p",
         "actuator.slew_limit:=1000.0",
         "-p",
         "command_timeout:=60.0",
-        "-p",
-        "start_delay:=0.0",
         *AS_PEER,
         namespace="/plant",
     )

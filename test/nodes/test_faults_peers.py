@@ -5,7 +5,7 @@ instead of hanging; either way the loop resumes when the node is started again."
 import os
 import signal
 
-from fault_harness import STABLE_PLANT, Probe, wait_until
+from fault_harness import CLAMP_PLANT, STABLE_PLANT, Probe, wait_until
 from loop_harness import start, stop
 
 PLANT = "/actuator_plant"
@@ -23,22 +23,9 @@ def _reported(probe, level, text):
 
 
 def test_realtime_plant_applies_safe_command_while_the_compensator_is_dead():
-    # v = clamp(u) (backlash of width 0), so v shows the command the actuator applied.
-    plant_args = (
-        "-p",
-        "mode:=realtime",
-        "-p",
-        "actuator.model:=backlash",
-        "-p",
-        "actuator.backlash_width:=0.0",
-        "-p",
-        "command_timeout:=0.2",
-        "-p",
-        f"safe_command:={SAFE}",
-        "-p",
-        "start_delay:=0.0",
-        *STABLE_PLANT,
-    )
+    # v = clamp(u) shows the command the actuator applied.
+    plant_args = (*CLAMP_PLANT, "-p", "command_timeout:=0.2", "-p", f"safe_command:={SAFE}",
+                  *STABLE_PLANT)
     # No tracking bound: seconds of safe_command take y off the reference on purpose.
     loop_args = ("-p", "mode:=realtime", "-p", "compensator.kind:=none",
                  "-p", "safety.tracking_bound:=1e6")

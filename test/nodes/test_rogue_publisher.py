@@ -9,7 +9,7 @@ from types import SimpleNamespace
 
 from std_msgs.msg import Float64
 
-from fault_harness import STABLE_PLANT, Probe, wait_until
+from fault_harness import CLAMP_PLANT, STABLE_PLANT, Probe, wait_until
 from hysteresis_control.nodes.graph_guard import SILENCE, GraphGuard
 from hysteresis_control.nodes.health import Health
 from hysteresis_control.topics import LOOP_QOS
@@ -33,15 +33,14 @@ def _rogue_commands(probe, seconds):
 
 
 def _loop(allow):
-    # v = clamp(u) (backlash of width 0), so v shows the command the actuator applied.
+    # v = clamp(u) (CLAMP_PLANT) shows the command the actuator applied.
     # No tracking bound: the rogue's 3 s of safe_command take y off the reference on purpose.
     common = ("-p", "mode:=realtime", "-p", f"allow_multiple_publishers:={str(allow).lower()}",
               "-p", "safety.tracking_bound:=1e6")
     return [start("drnn_compensator", *common, "-p", "compensator.kind:=none"),
             start("gnnc_controller", *common),
-            start("actuator_plant", *common, *STABLE_PLANT, "-p", "actuator.model:=backlash",
-                  "-p", "actuator.backlash_width:=0.0", "-p", f"safe_command:={SAFE}",
-                  "-p", "start_delay:=0.0")]
+            start("actuator_plant", *common, *STABLE_PLANT, *CLAMP_PLANT,
+                  "-p", f"safe_command:={SAFE}")]
 
 
 def _run_with_rogue(allow):
