@@ -44,6 +44,12 @@ chattering w has no turning point to anticipate.
 
 Every move is clipped to ``move_max`` and u to ``command_limit``.
 
+*A late command.* Where v(k−1) answered one of the two commands sent before the last one (a
+real-time tick late), the last one is still on its way: the move starts from it, at the v
+the identifier predicts it will give (:func:`roll_change`), not from the actuator's command,
+which would drop its increment. A command a limit clipped is not in flight; the move then
+starts at the applied one (anti-windup).
+
 Learning (in :meth:`learn`): each applied move Δu(k) = u(k) − u(k−1) with Δv(k) is one
 sample of the identifier — none while u rests, none with ``adapt=False``, and none while u
 has spanned less than ``excitation``·Θ over the current and the last block of
@@ -64,7 +70,7 @@ import numpy as np
 from numba import njit
 
 from .compensator import Compensator, predicted_travel
-from .records import kernel_argument, record
+from .records import field, field_views, kernel_argument, record
 from .slope_identifier import (
     IDENTIFIER_STATE,
     OneSidedSlopeIdentifier,
@@ -329,8 +335,12 @@ def observe(W_I, W_o, P, X_id, X, Pphi, ident_words, par_words, st_words, v, u, 
         advance_state(W_I, X_id, X, ident, u - st.u_prev, st.u_prev, st.v_prev)
     st.u_prev, st.v_prev = u, v
     # v answered u: our last command (on time), one sent before it (late: ours is in flight),
-    # or neither (a limit clipped it: the actuator's u is where the next move starts)
-    st.in_flight = 1 if (u != st.u_command and (u == st.u_sent1 or u == st.u_sent2)) else 0
+    # or neither (a limit clipped it: the actuator's u is where the next move starts). Only
+    # on a sample the loop learns from: a clipped command can equal an earlier one (moves
+    # of move_max from −9 to −10 to −11 against a limit of −10), and the loop does not
+    # adapt while the actuator is at its limit
+    st.in_flight = 1 if (adapt and u != st.u_command
+                         and (u == st.u_sent1 or u == st.u_sent2)) else 0
     st.v_min = min(st.v_min, v)
     st.v_max = max(st.v_max, v)
     if st.stepped == 0:
@@ -401,6 +411,7 @@ class ModelFreeDRNNCompensator(Compensator):
         self._par = record(PARAMETERS)
         self._st = record(STATE)
         self._par_words, self._st_words = kernel_argument(self._par), kernel_argument(self._st)
+        self._fields = field_views(self._par)   # what the live parameters read and write
         self._X = np.empty(self.identifier.n_hidden)
         self._X_roll = np.empty(self.identifier.n_hidden)
         self._Pphi = np.empty(self.identifier.n_hidden)
@@ -415,34 +426,23 @@ class ModelFreeDRNNCompensator(Compensator):
         self.reset()
 
     # -- live parameters: kept in the kernel's record, checked as they are set
-    from functools import cached_property as _cached_property
-
-    from .records import field as _tunable
-
-    @_cached_property
-    def _fields(self):
-        """What the fields below read and write: a view of ``_par`` a field."""
-        from .records import field_views
-        return field_views(self._par)
-
-    s_min = _tunable("smallest |slope| a move is solved with", low=0.0, low_open=True)
-    trust = _tunable("largest uncertainty at which a slope is used", low=0.0, high=1.0,
-                     low_open=True)
-    safety = _tunable("anticipation margin", low=0.0)
-    anticipate = _tunable("turn u before a turning point of w", kind=bool)
-    roll_step = _tunable("look-ahead step, × Θ", low=0.0, low_open=True)
-    roll_steps = _tunable("look-ahead steps", low=0, low_open=True, kind=int)
-    move_max = _tunable("largest command change per step", low=0.0, low_open=True)
-    command_limit = _tunable("|u| is clipped to this", low=0.0, low_open=True)
-    diverge_residual = _tunable("run-away test: residual fraction", low=0.0, low_open=True)
-    diverge_steps = _tunable("run-away test: steps above it", low=0, low_open=True, kind=int)
-    correction = _tunable("share of the last residual corrected per step", low=0.0, high=1.0,
-                          low_open=True)
-    span = _tunable("a solved move is at most span·|d|/k̂", low=0.0, low_open=True)
-    excitation = _tunable("learning needs u to span this share of Θ over the last block",
-                          low=0.0)
-    excitation_steps = _tunable("samples in a block", low=0, low_open=True, kind=int)
-    del _cached_property, _tunable
+    s_min = field("smallest |slope| a move is solved with", low=0.0, low_open=True)
+    trust = field("largest uncertainty at which a slope is used", low=0.0, high=1.0,
+                  low_open=True)
+    safety = field("anticipation margin", low=0.0)
+    anticipate = field("turn u before a turning point of w", kind=bool)
+    roll_step = field("look-ahead step, × Θ", low=0.0, low_open=True)
+    roll_steps = field("look-ahead steps", low=0, low_open=True, kind=int)
+    move_max = field("largest command change per step", low=0.0, low_open=True)
+    command_limit = field("|u| is clipped to this", low=0.0, low_open=True)
+    diverge_residual = field("run-away test: residual fraction", low=0.0, low_open=True)
+    diverge_steps = field("run-away test: steps above it", low=0, low_open=True, kind=int)
+    correction = field("share of the last residual corrected per step", low=0.0, high=1.0,
+                       low_open=True)
+    span = field("a solved move is at most span·|d|/k̂", low=0.0, low_open=True)
+    excitation = field("learning needs u to span this share of Θ over the last block",
+                       low=0.0)
+    excitation_steps = field("samples in a block", low=0, low_open=True, kind=int)
 
     def reset(self) -> None:
         self.identifier.reset()

@@ -217,3 +217,16 @@ def test_a_late_command_is_anchored_on_what_is_in_flight(delay):
     on_time = _tail_error(w, _late(PrandtlIshlinskii(), 0, w))
     late = _late(PrandtlIshlinskii(), delay, w)
     assert _tail_error(w[:-delay], late[delay:]) <= 2.0 * on_time
+
+
+def test_a_clipped_command_equal_to_an_earlier_one_is_not_in_flight():
+    """Moves of move_max against a command limit: 1, then 2 clipped to the limit 1, which is
+    the command sent before. The loop does not adapt at a limit, and the next move starts at
+    the applied 1 (anti-windup), not at the 2 that never reached the actuator."""
+    c = ModelFreeDRNNCompensator(move_max=1.0)
+    first = c.step(100.0)
+    c.learn(0.5, first)
+    second = c.step(100.0)
+    assert (first, second) == (1.0, 2.0)
+    c.learn(0.5, first, adapt=False)      # applied: clipped to the limit 1
+    assert c.step(100.0) == first + 1.0
