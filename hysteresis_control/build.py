@@ -190,6 +190,7 @@ def build_drnn(p: Mapping[str, Any]):
             move_max=p["drnn.move_max"], correction=p["drnn.correction"],
             excitation=p["drnn.excitation"],
             excitation_steps=max(1, round(p["drnn.excitation_window"] / p["ts"])),
+            quiet_steps=round(p["drnn.look_ahead_quiet"] / p["ts"]),
             forgetting=p["drnn.forgetting"], input_scale=p["drnn.input_scale"], **monitor)
     if rule == "identifier":
         from hysteresis_control.core.identifier_compensator import IdentifierDRNNCompensator
@@ -202,7 +203,7 @@ def build_drnn(p: Mapping[str, Any]):
     kw = {k: v for k, v in _section(p, "drnn").items()
           if k not in ("learning_rule", "identifier_hidden", "trust", "s_min", "input_scale",
                        "forgetting", "correction", "move_max", "reversal_look_ahead",
-                       "excitation", "excitation_window")}
+                       "look_ahead_quiet", "excitation", "excitation_window")}
     # the Duhem-parametric rule keeps its historical internal name
     return DRNNCompensator(learning_rule="normalised" if rule == "duhem_rls" else rule, **kw)
 

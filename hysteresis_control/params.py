@@ -309,9 +309,12 @@ _COMPENSATOR = (
     P("drnn.move_max", 1.0, "model_free: largest command change per step (a sliding-mode "
       "controller's w asks for fast moves; the actuator's own slew limit acts after it)",
       "command units", 1e-9, 1e6, live=True),
-    P("drnn.reversal_look_ahead", False, "model_free: turn u before a turning point of w where "
-      "the identifier predicts a rise of v after a reversal (needs a smooth w: open loop, not "
-      "behind the GNNC's sliding term)"),
+    P("drnn.reversal_look_ahead", True, "model_free: turn u before a turning point of w where "
+      "the identifier predicts a rise of v after a reversal; only for a smooth w (see "
+      "drnn.look_ahead_quiet)"),
+    P("drnn.look_ahead_quiet", 0.1, "model_free: the look-ahead acts only once the curvature "
+      "of w has kept its sign for this long (a sliding-mode controller's w chatters and never "
+      "does; 0: always)", "s", 0.0, 60.0),
     P("drnn.excitation", 0.002, "model_free: the identifier learns only while u has spanned at "
       "least this share of Θ within the last excitation_window (a loop at rest teaches "
       "nothing, and its dither would walk the weights)", "", 0.0, 1.0, live=True),

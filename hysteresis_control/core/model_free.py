@@ -38,9 +38,17 @@ of w: once the remaining travel of w, ẇ²/(2|ẅ|) from w(k), w(k−1), w(k−
 (1 + safety) R + 10⁻⁴, where R is the rise of v the identifier predicts along a reversal
 (its slope ŷ_s(−σ) integrated until it is no longer negative), u turns early and v follows
 w over its peak. Only on an actuator seen to move against its command
-(``MIN_NEGATIVE_SAMPLES`` samples with Δv/Δu < −0.02); latched while the reversal slope stays
-negative; no further than the look-ahead's end. Behind the GNNC it is off (the default): a
-chattering w has no turning point to anticipate.
+(``MIN_NEGATIVE_SAMPLES`` samples with Δv/Δu < −0.02); only while w moves in σ (σ is the
+residual's sense where v lags behind a w that has turned); latched while the reversal slope
+stays negative and σ holds; no further than the look-ahead's end.
+
+Only for a smooth w, one whose curvature w(k) − 2w(k−1) + w(k−2) has kept its sign for
+``quiet_steps`` samples. Behind the GNNC the sliding term makes w chatter (on examples
+7.3/7.4 Δw changes sign 150–200 times a second), ẇ²/(2|ẅ|) then predicts a turning point
+every few samples, and the turns it set off took example 7.3 with α = 3 to the safe state
+and example 7.1 at amplitude 1.4 to 4× the gain-matched error. A sine keeps the sign of its
+curvature between two zero crossings (785 samples at 4 rad/s and 1 kHz); the default 100
+lets every open-loop signal of ``evaluate`` through and keeps the loop's w out.
 
 Every move is clipped to ``move_max`` and u to ``command_limit``.
 
@@ -94,6 +102,7 @@ PARAMETERS = np.dtype([
     ("roll_step", "f8"), ("roll_steps", "i8"), ("command_limit", "f8"),
     ("diverge_residual", "f8"), ("diverge_steps", "i8"),
     ("correction", "f8"), ("span", "f8"), ("excitation", "f8"), ("excitation_steps", "i8"),
+    ("quiet_steps", "i8"),
 ])
 
 #: Step memory and the run-away test's statistics.
@@ -102,10 +111,12 @@ STATE = np.dtype([
     ("v_prev", "f8"),      # v(k−1)
     ("u_command", "f8"),   # u(k): the command of the last step
     ("w", "f8"), ("w1", "f8"), ("w2", "f8"),   # w(k), w(k−1), w(k−2)
+    ("w_sense", "f8"),     # sgn of the last non-zero w(k) − 2w(k−1) + w(k−2)
+    ("w_quiet", "i8"),     # samples since it last changed sign
     ("stepped", "i8"),     # 1: a command of ours is waiting for its v
     ("u_sent1", "f8"), ("u_sent2", "f8"),   # the two commands sent before u_command
     ("in_flight", "i8"),   # 1: the last v answered an earlier command; u_command is on its way
-    ("latched", "i8"),     # 1: on the reversal move
+    ("latched", "f8"),     # σ of the reversal move u is on (0: none)
     ("branch", "i8"), ("y_s", "f8"), ("rise", "f8"), ("residual", "f8"),
     ("w_min", "f8"), ("w_max", "f8"), ("v_min", "f8"), ("v_max", "f8"), ("n_large", "i8"),
     # excitation: the span of u in the current block of excitation_steps samples, and the last
@@ -243,6 +254,12 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
     ident = ident_words.view(IDENTIFIER_STATE)[0]
     par, st = par_words.view(PARAMETERS)[0], st_words.view(STATE)[0]
     st.w2, st.w1, st.w = st.w1, st.w, w
+    curvature = w - 2.0 * st.w1 + st.w2       # NaN without w(k−2): no sense
+    sense = 1.0 if curvature > 0.0 else (-1.0 if curvature < 0.0 else 0.0)
+    if sense != 0.0 and sense != st.w_sense:
+        st.w_sense, st.w_quiet = sense, 0
+    else:
+        st.w_quiet += 1
     st.w_min = min(st.w_min, w)
     st.w_max = max(st.w_max, w)
     st.stepped = 1
@@ -283,8 +300,11 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
     # (elsewhere a negative slope is the identifier extrapolating), and from a state the
     # identifier knows: near a command limit it has never reached, a guessed reversal made
     # the loops of examples 7.1/7.2 at 1.4× their amplitude ring until the safe state
+    # and only for a smooth w, whose curvature has kept its sign for quiet_steps: a
+    # sliding-mode controller's w chatters, and ẇ²/(2|ẅ|) of a chattering w predicts a
+    # turning point every few samples
     rev_ok = (par.anticipate != 0 and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
-              and solved)
+              and solved and st.w_quiet >= par.quiet_steps)
     s_rev = 0.0
     if rev_ok:
         s_rev, rev_known = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, par.trust,
@@ -296,17 +316,21 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
         reach, dv, _ = look_ahead(W_I, W_o, P, X_id, X, X_roll, ident, u0, v0, -sd, -par.s_min,
                                   step, par.roll_steps, par.trust)
         st.rise = dv * sd
-        take = st.latched != 0
+        # latched for the turning point it was made for: once w itself turns (σ flips) the
+        # move has done its work, and holding it would turn u back against the new motion
+        take = st.latched == sd
         # anticipation is for a v that follows w onto its turning point: with v away from w
         # by more than the rise (saturated, or after a miss) a turning point says nothing
         if not take and abs(w - v0) <= st.rise:
             travel = predicted_travel(w, st.w1, st.w2, sd)
-            take = travel <= (1.0 + par.safety) * st.rise + 1e-4
+            # travel 0: w already moves against σ (σ is the residual's sense then); its
+            # turning point is behind it, not ahead
+            take = 0.0 < travel <= (1.0 + par.safety) * st.rise + 1e-4
     if take:
         du, st.branch, st.y_s = -sd * min(abs(d / s_rev), reach), REVERSAL, s_rev
     else:
         du, st.branch, st.y_s = sd * natural, NATURAL if solved else INFEASIBLE, s_nat
-    st.latched = 1 if take else 0
+    st.latched = sd if take else 0.0
     du = min(par.move_max, max(-par.move_max, du))
     u = min(par.command_limit, max(-par.command_limit, u0 + du))
     st.u_command = u
@@ -373,8 +397,9 @@ class ModelFreeDRNNCompensator(Compensator):
         Smallest |slope| a move is solved with, > 0.
     trust : float
         Largest identifier uncertainty (φᵀPφ/(p0 φᵀφ)) at which its slope is used, in (0, 1].
-    anticipate, safety : bool, float
-        Turn u before a turning point of w (module docstring); safety >= 0.
+    anticipate, safety, quiet_steps : bool, float, int
+        Turn u before a turning point of w (module docstring); safety >= 0; only once the
+        curvature of w has kept its sign for quiet_steps >= 0 samples.
     roll_step, roll_steps : float, int
         Look-ahead step (× Θ) and largest number of steps.
     move_max : float
@@ -400,12 +425,13 @@ class ModelFreeDRNNCompensator(Compensator):
     learning_rule = "model_free"
 
     def __init__(self, n_hidden: int = 16, s_min: float = 0.02, trust: float = 0.02,
-                 anticipate: bool = False, safety: float = 0.3, roll_step: float = 0.01,
+                 anticipate: bool = True, safety: float = 0.3, roll_step: float = 0.01,
                  roll_steps: int = 64, move_max: float = 1.0, command_limit: float = 1e3,
                  diverge_residual: float = 0.5, diverge_steps: int = 200,
                  forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
                  input_scale: float = 4.0, correction: float = 0.5, span: float = 2.0,
-                 excitation: float = 0.002, excitation_steps: int = 250) -> None:
+                 excitation: float = 0.002, excitation_steps: int = 250,
+                 quiet_steps: int = 100) -> None:
         self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale,
                                                   forgetting=forgetting, p0=p0, seed=seed)
         self._par = record(PARAMETERS)
@@ -421,7 +447,8 @@ class ModelFreeDRNNCompensator(Compensator):
                             ("diverge_residual", diverge_residual),
                             ("diverge_steps", diverge_steps), ("anticipate", anticipate),
                             ("correction", correction), ("span", span),
-                            ("excitation", excitation), ("excitation_steps", excitation_steps)):
+                            ("excitation", excitation), ("excitation_steps", excitation_steps),
+                            ("quiet_steps", quiet_steps)):
             setattr(self, name, value)
         self.reset()
 
@@ -443,6 +470,8 @@ class ModelFreeDRNNCompensator(Compensator):
     excitation = field("learning needs u to span this share of Θ over the last block",
                        low=0.0)
     excitation_steps = field("samples in a block", low=0, low_open=True, kind=int)
+    quiet_steps = field("a reversal move needs w's curvature to have kept its sign this long",
+                        low=0, kind=int)
 
     def reset(self) -> None:
         self.identifier.reset()

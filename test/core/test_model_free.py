@@ -193,6 +193,41 @@ def test_the_look_ahead_predicts_a_reversals_rise_within_a_factor_of_its_integra
     assert 0.8 <= low and high <= 2.5, (low, high)
 
 
+def _branches(w, **options):
+    """The moves the compensator makes in front of the thesis's Duhem actuator, and the tail
+    error in % of the range of w."""
+    c, actuator = ModelFreeDRNNCompensator(**options), DuhemHysteresis()
+    branches, v = [], np.empty_like(w)
+    for k, wk in enumerate(w.tolist()):
+        u = c.step(wk)
+        branches.append(c.diagnostics()["branch"])
+        v[k] = actuator.step(u)
+        c.learn(v[k])
+    return set(branches), 100.0 * _tail_error(w, v) / float(np.ptp(w))
+
+
+def test_the_look_ahead_turns_u_before_the_duhem_loops_turning_points():
+    """Without the reversal move v overshoots every peak of w by the rise after a reversal
+    (24 % of the range on sin t); with it, under chapter 5's 0.5 %."""
+    w = np.sin(np.arange(0.0, 40.0, 1e-3))
+    with_it, error = _branches(w)
+    assert "reversal" in with_it and error <= 0.5, error
+    without, error_without = _branches(w, anticipate=False)
+    assert "reversal" not in without and error_without > 10.0, error_without
+
+
+def test_the_look_ahead_leaves_a_chattering_w_alone():
+    """A sine with a chatter of 10⁻⁴ (a sliding-mode controller's w): its curvature changes
+    sign every three samples, and ẇ²/(2|ẅ|) of it predicts a turning point all the time. No
+    reversal move, where the same w with the curvature test off sets off hundreds."""
+    k = np.arange(20000)
+    w = np.sin(k * 1e-3) + 1e-4 * np.where(k % 6 < 3, 1.0, -1.0)
+    quiet, _ = _branches(w)
+    assert "reversal" not in quiet
+    always, _ = _branches(w, quiet_steps=0)
+    assert "reversal" in always
+
+
 def _late(actuator, delay, w):
     """v(k) with each command applied ``delay`` ticks after it was sent; the compensator
     learns every v with the command the actuator applied, as in real time."""

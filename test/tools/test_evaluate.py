@@ -82,9 +82,9 @@ def test_ci_targets_follow_from_the_figures(ci_report):
 
 def test_the_default_meets_the_closed_loop_targets_and_beats_doing_nothing_open_loop(ci_report):
     """The acceptance check on the CI cells: behind the GNNC the default compensator meets
-    every closed-loop target; open loop it is never worse than the gain-matched pass-through
-    (the 0.5 % target itself is not met on the Duhem actuator's turning points: see
-    docs/evaluation.md)."""
+    every closed-loop target; open loop it is never worse than the gain-matched pass-through,
+    and it meets the 0.5 % target on the thesis's Duhem loop (the backlash's triangle, a
+    reversal within one sample, misses it: see docs/evaluation.md)."""
     _, out = ci_report
     doc = json.loads((out / "evaluation.json").read_text())
     for cell in doc["cells"]:
@@ -94,3 +94,5 @@ def test_the_default_meets_the_closed_loop_targets_and_beats_doing_nothing_open_
             assert set(statuses.values()) <= {targets.MET, targets.NA}, (cell["id"], statuses)
         else:
             assert error(runs["drnn"]) <= error(runs["gain_matched"]), cell["id"]
+    duhem = next(c for c in doc["cells"] if c["id"] == "open/duhem_thesis/sine_a1")
+    assert duhem["targets"]["drnn"][0]["status"] == targets.MET, duhem["targets"]["drnn"]

@@ -86,7 +86,7 @@ def _none(actuator: HystereticActuator, nodes: Nodes) -> Compensator:
 COMPENSATORS: dict[str, Factory] = {
     "drnn": _drnn(),
     "model_free": _drnn("model_free"),
-    "look_ahead": _drnn("model_free", reversal_look_ahead=True),
+    "no_look_ahead": _drnn("model_free", reversal_look_ahead=False),
     "identifier": _drnn("identifier"),
     "thesis": _drnn("thesis"),
     "duhem_rls": _drnn("duhem_rls"),
@@ -95,7 +95,7 @@ COMPENSATORS: dict[str, Factory] = {
     "none": _none,
 }
 #: The learning compensators the targets are evaluated for.
-LEARNED = ("drnn", "model_free", "look_ahead", "identifier", "thesis", "duhem_rls")
+LEARNED = ("drnn", "model_free", "no_look_ahead", "identifier", "thesis", "duhem_rls")
 
 
 def make_compensator(label: str, actuator: HystereticActuator, nodes: Nodes) -> Compensator:
