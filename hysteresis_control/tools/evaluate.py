@@ -22,8 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from hysteresis_control.core.evaluation.compensators import COMPENSATORS
 
     parser.add_argument("--subset", choices=sorted(SUBSETS), default="full",
-                        help="the whole grid, or the handful of cells CI runs (default: "
-                             "%(default)s)")
+                        help="the whole grid, the handful of cells CI runs, or the cases "
+                             "held out of all tuning (default: %(default)s)")
     parser.add_argument("--only", choices=("open", "closed"), default=None,
                         help="only the open-loop or only the closed-loop cells")
     parser.add_argument("--compensators", default=",".join(COMPENSATORS),

@@ -53,6 +53,23 @@ def test_the_full_grid_has_unique_cells_and_every_case_validates():
         cs.grid("huge")
 
 
+def test_the_held_out_cases_share_nothing_with_the_grid():
+    """No actuator, signal or reference of the hold-out is one of the tuned grid, by name or
+    by parameters, and each of its cases validates."""
+    held, full = cs.grid("holdout"), cs.grid("full")
+
+    def specs(grid):
+        return [s for c in grid for s in (c.actuator, c.signal) if s.params]
+
+    assert not {s.name for s in specs(held)} & {s.name for s in specs(full)}
+    tuned = [s.params for s in specs(full)]
+    assert not [s.name for s in specs(held) if s.params in tuned]
+    for case in held:
+        runner._nodes(case)
+    assert not {c.id for c in held} & {c.id for c in full}
+    assert {c.mode for c in held} == {"open", "closed"}
+
+
 def test_a_closed_case_changes_one_thing():
     nodes = runner._nodes(CLOSED)
     assert nodes["actuator_plant"]["actuator.model"] == "prandtl_ishlinskii"

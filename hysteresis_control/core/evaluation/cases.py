@@ -15,7 +15,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["Spec", "Case", "ACTUATORS", "OPEN_SIGNALS", "CLOSED_REFERENCES", "PLANTS", "SUBSETS",
+__all__ = ["Spec", "Case", "ACTUATORS", "OPEN_SIGNALS", "CLOSED_REFERENCES", "PLANTS",
+           "HOLDOUT_ACTUATORS", "HOLDOUT_OPEN_SIGNALS", "HOLDOUT_CLOSED_REFERENCES", "SUBSETS",
            "grid"]
 
 
@@ -189,12 +190,48 @@ def _ci() -> list[Case]:
             Case("closed", ACTUATORS["pi_default"], _SHIPPED, "example_7_3")]
 
 
+#: Held out of all tuning: actuators, signals and changes of the loop that no default of
+#: the package was chosen on. Their figures are reported apart (``--subset holdout``), as the
+#: test of whether what the full grid shows carries to cases nobody looked at.
+HOLDOUT_ACTUATORS = {s.name: s for s in (
+    _duhem("duhem_a2_c2.5", 2.0, 2.5, 0.6, "Duhem, α = 2, c = 2.5, B1 = 0.6"),
+    _duhem("duhem_a0.5_c4", 0.5, 4.0, 0.2, "Duhem, α = 0.5, c = 4, B1 = 0.2: a fat, slow loop"),
+    _pi("pi_4", (0.0, 0.25, 0.5, 1.0), (0.8, 0.4, 0.3, 0.2),
+        "Prandtl–Ishlinskii, 4 plays up to r = 1"),
+    _backlash(0.2),
+)}
+HOLDOUT_OPEN_SIGNALS = {s.name: s for s in (
+    _sine("sine_a2_w0.7", 2.0, 0.7), _sine("offset_sine_neg", 1.5, 1.3, offset=-1.5),
+    _reference("two_tone_open", "0.7 sin 0.6t + 0.3 sin 2.3t", kind="sum_of_sines", amplitude=1.0,
+               weights=(0.7, 0.3), omegas=(0.6, 2.3)),
+    _reference("chirp_0.3hz", "chirp 0.02 → 0.3 Hz over 60 s, amplitude 1.5", kind="chirp",
+               amplitude=1.5, f0=0.02, f1=0.3, duration=60.0),
+    _reference("random_b1.5", "band-limited random (12 sines up to 1.5 rad/s, seed 11), peak "
+               "<= 1.5", kind="band_limited_random", amplitude=1.5, bandwidth=1.5,
+               components=12, seed=11),
+)}
+HOLDOUT_CLOSED_REFERENCES = {s.name: s for s in (
+    _sine("sine_a0.8_w0.75", 0.8, 0.75),
+    _reference("two_tone", "0.6 sin 0.5t + 0.3 sin 1.7t", kind="sum_of_sines", amplitude=1.0,
+               weights=(0.6, 0.3), omegas=(0.5, 1.7)),
+)}
+
+
+def _holdout() -> list[Case]:
+    opened = [Case("open", a, s) for a in HOLDOUT_ACTUATORS.values()
+              for s in HOLDOUT_OPEN_SIGNALS.values()]
+    changes = ([(_SHIPPED, r) for r in HOLDOUT_CLOSED_REFERENCES.values()]
+               + [(a, _SHIPPED) for a in HOLDOUT_ACTUATORS.values()])
+    return opened + [Case("closed", a, r, plant) for plant in PLANTS for a, r in changes]
+
+
 #: Subset name -> the cases it runs.
-SUBSETS = {"full": lambda: _full_open() + _full_closed(), "ci": _ci}
+SUBSETS = {"full": lambda: _full_open() + _full_closed(), "ci": _ci, "holdout": _holdout}
 
 
 def grid(subset: str = "full", only: str | None = None) -> list[Case]:
-    """The cases of ``subset`` ("full" or "ci"), optionally only the ``open`` or ``closed`` ones."""
+    """The cases of ``subset`` ("full", "ci" or "holdout"), optionally only the ``open`` or
+    ``closed`` ones."""
     if subset not in SUBSETS:
         raise ValueError(f"unknown subset {subset!r}; choose one of {sorted(SUBSETS)}")
     if only not in (None, "open", "closed"):
