@@ -139,17 +139,21 @@ def _frozen_error(compensator, actuator, train, held):
     return 100.0 * float(np.max(np.abs(held - v)[5000:])) / float(np.ptp(held))
 
 
-@pytest.mark.xfail(strict=True, reason="open (issue 12): the trained identifier does not carry "
-                   "the inverse to a held-out signal; the inner correction loop does the work")
-def test_frozen_after_training_it_linearises_a_held_out_signal_better_than_at_its_prior():
-    """The network carries the inverse: trained on a sine and frozen, it linearises a two-tone
-    signal with nested minor loops 3× better than the same compensator frozen untrained."""
+def test_frozen_after_training_it_linearises_a_held_out_signal_and_size_matters():
+    """The network carries the inverse: trained on a sine through the thesis's Duhem model
+    and frozen, it linearises a two-tone signal with nested minor loops 3× better than the
+    same compensator frozen untrained (measured: 2.8 % against 17 % of the range), and 16
+    hidden neurons do 3× better than 1 (15 %): the reversal slopes it turns u by are learnt,
+    and one neuron cannot hold them. (On Prandtl–Ishlinskii, slopes 1–2 and none negative,
+    the inner correction loop alone gets 0.05 % and the training adds nothing.)"""
     t = np.arange(0.0, 30.0, 1e-3)
     train = 1.5 * np.sin(t) * np.minimum(t / 2.0, 1.0)
     held = 0.9 * np.sin(0.7 * t[:20000]) + 0.5 * np.sin(1.9 * t[:20000] + 1.0)
-    trained = _frozen_error(ModelFreeDRNNCompensator(), PrandtlIshlinskii(), train, held)
-    prior = _frozen_error(ModelFreeDRNNCompensator(), PrandtlIshlinskii(), train[:1], held)
+    trained = _frozen_error(ModelFreeDRNNCompensator(), DuhemHysteresis(), train, held)
+    prior = _frozen_error(ModelFreeDRNNCompensator(), DuhemHysteresis(), train[:1], held)
+    one = _frozen_error(ModelFreeDRNNCompensator(n_hidden=1), DuhemHysteresis(), train, held)
     assert trained <= prior / 3.0, (trained, prior)
+    assert trained <= one / 3.0, (trained, one)
 
 
 def _natural_steps(omega, **options):
