@@ -40,9 +40,7 @@ of w: once the remaining travel of w, ẇ²/(2|ẅ|) from w(k), w(k−1), w(k−
 w over its peak. Only on an actuator seen to move against its command
 (``MIN_NEGATIVE_SAMPLES`` samples with Δv/Δu < −0.02); only while w moves in σ (σ is the
 residual's sense where v lags behind a w that has turned); latched while the reversal slope
-stays negative and σ holds; no further than the look-ahead's end, and, as a crossing of a
-negative slope, at most ``span``·|d|/k_max a step (unbounded, a reversal move across a
-slope near zero threw v off by 12 % of the range on a flatter Duhem loop, c = 1.5).
+stays negative and σ holds; no further than the look-ahead's end.
 
 Only for a smooth w, one whose curvature w(k) − 2w(k−1) + w(k−2) has kept its sign for
 ``quiet_steps`` samples. Behind the GNNC the sliding term makes w chatter (on examples
@@ -329,8 +327,7 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
             # turning point is behind it, not ahead
             take = 0.0 < travel <= (1.0 + par.safety) * st.rise + 1e-4
     if take:
-        du = -sd * min(abs(d / s_rev), reach, crossing)
-        st.branch, st.y_s = REVERSAL, s_rev
+        du, st.branch, st.y_s = -sd * min(abs(d / s_rev), reach), REVERSAL, s_rev
     else:
         du, st.branch, st.y_s = sd * natural, NATURAL if solved else INFEASIBLE, s_nat
     st.latched = sd if take else 0.0

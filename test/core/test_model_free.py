@@ -142,7 +142,7 @@ def _frozen_error(compensator, actuator, train, held):
 def test_frozen_after_training_it_linearises_a_held_out_signal_and_size_matters():
     """The network carries the inverse: trained on a sine through the thesis's Duhem model
     and frozen, it linearises a two-tone signal with nested minor loops 3× better than the
-    same compensator frozen untrained (measured: 2.8 % against 17 % of the range), and 16
+    same compensator frozen untrained (measured: 3.3 % against 17 % of the range), and 16
     hidden neurons do 3× better than 1 (15 %): the reversal slopes it turns u by are learnt,
     and one neuron cannot hold them. (On Prandtl–Ishlinskii, slopes 1–2 and none negative,
     the inner correction loop alone gets 0.05 % and the training adds nothing.)"""
@@ -212,8 +212,8 @@ def _branches(w, **options):
 
 def test_the_look_ahead_turns_u_before_the_duhem_loops_turning_points():
     """Without the reversal move v overshoots every peak of w by the rise after a reversal
-    (24 % of the range on sin t); with it, within 1 % (0.4–1 % with the start faded in over
-    0–4 s: what the identifier sees first matters; ``evaluate``'s 2-s fade gives 0.37 %)."""
+    (24 % of the range on sin t); with it, within 1 % (0.17–0.64 % with the start faded in
+    over 0–4 s: what the identifier sees first matters)."""
     w = np.sin(np.arange(0.0, 60.0, 1e-3))
     with_it, error = _branches(w)
     assert "reversal" in with_it and error <= 1.0, error
