@@ -237,12 +237,20 @@ def test_no_controller_weight_or_estimate_drifts_over_60_s_of_a_reference_at_res
 LEARNED = ("W_o", "W_I", "P", "k_num", "k_den")
 
 
-@pytest.mark.parametrize("level", [0.5, -0.5, 0.8, 0.3])
-def test_the_compensator_learns_nothing_over_60_s_of_a_reference_at_rest(level):
-    """Example 7.1 after one smoothed step to ``level``. (Behind the GNNC of examples 7.3/7.4
-    the sliding term's chatter spans u by 3–5 at rest, and the identifier learns from it.)"""
+_CHATTER_AT_REST = pytest.mark.xfail(
+    strict=True, reason="open (issue 12): behind the GNNC of examples 7.3/7.4 the sliding "
+    "term's chatter spans u by 3-5 at rest, and the identifier learns from it")
+
+
+@pytest.mark.parametrize(("config", "level"), [
+    (EXAMPLE_7_1, 0.5), (EXAMPLE_7_1, -0.5), (EXAMPLE_7_1, 0.8), (EXAMPLE_7_1, 0.3),
+    pytest.param("config/example_7_4.yaml", 0.5, marks=_CHATTER_AT_REST),
+])
+def test_the_compensator_learns_nothing_over_60_s_of_a_reference_at_rest(config, level):
+    """After one smoothed step to ``level``, 60 s at rest move no learnt weight by more than
+    10⁻³ of its scale."""
     params = loop_params({"reference.kind": "smoothed_steps", "reference.levels": [0.0, level],
-                          "reference.dwell": 4.0, "reference.rise": 2.0})
+                          "reference.dwell": 4.0, "reference.rise": 2.0}, config=config)
     loop = build.build_loop(params)
     loop.run(duration=10.0)
 
