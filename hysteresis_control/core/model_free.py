@@ -299,10 +299,9 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
     # a reversal move only on an actuator that has been seen to move against its command
     # (elsewhere a negative slope is the identifier extrapolating), and from a state the
     # identifier knows: near a command limit it has never reached, a guessed reversal made
-    # the loops of examples 7.1/7.2 at 1.4× their amplitude ring until the safe state
-    # and only for a smooth w, whose curvature has kept its sign for quiet_steps: a
-    # sliding-mode controller's w chatters, and ẇ²/(2|ẅ|) of a chattering w predicts a
-    # turning point every few samples
+    # the loops of examples 7.1/7.2 at 1.4× their amplitude ring until the safe state; and
+    # only for a smooth w, whose curvature has kept its sign for quiet_steps (ẇ²/(2|ẅ|) of
+    # a sliding-mode controller's chattering w predicts a turning point every few samples)
     rev_ok = (par.anticipate != 0 and ident.negative_samples >= MIN_NEGATIVE_SAMPLES
               and solved and st.w_quiet >= par.quiet_steps)
     s_rev = 0.0

@@ -233,7 +233,8 @@ def test_no_controller_weight_or_estimate_drifts_over_60_s_of_a_reference_at_res
 
 #: The compensator's learned estimates in its state_dict: weights, covariances, slope sums (not
 #: its step memory, its recurrent state or its sample counters, which move with every step).
-#: The model-free DRNN as of 20:30 moved its identifier's W_o by 50 and P by up to 91 here.
+#: A model-free DRNN that learnt from the loop's dither at rest moved its identifier's W_o by
+#: 50 and P by up to 91 here.
 LEARNED = ("W_o", "W_I", "P", "k_num", "k_den")
 
 
