@@ -88,6 +88,7 @@ from .slope_identifier import (
     hidden_layer,
     learn_sample,
     mean_slope,
+    turning_point,
 )
 
 __all__ = ["ModelFreeDRNNCompensator", "BRANCHES"]
@@ -129,24 +130,24 @@ MIN_NEGATIVE_SAMPLES = 10
 
 
 @njit(cache=True)
-def roll_features(W_I, X_roll, sigma, u, v, ident, X):
-    """The hidden layer at a point (u, v) of a virtual move in direction σ, into X; the
-    recurrent state X_roll then advances to it, as a real sample there would advance it.
+def roll_features(W_I, X_roll, sigma, u, v, u_turn, ident, phi):
+    """The regressor at a point (u, v) of a virtual move in direction σ begun at ``u_turn``,
+    into φ; the recurrent state X_roll then advances to it, as a real sample there would.
 
     The hidden state is the network's memory of the way the actuator has been moving
     (3.14–3.15). The identifier learnt a reversal's slopes from samples whose state had
     already turned with the motion, so a roll that kept the state of the motion before it
     asks the reversal head about features it never saw. On the thesis's Duhem loop (sin 0.4t)
     the rise of a reversal it predicted then ranged from 0.6 to 3.9 times the analytic R(ζ)
-    (10th to 90th percentile); with the state advancing, from 1.2 to 2.3 times
+    (10th to 90th percentile); with the state advancing, from 0.37 to 1.08 times, median 0.90
     (``test_model_free``).
     """
-    hidden_layer(W_I, X_roll, sigma, u, v, ident, X)
-    X_roll[:] = X
+    hidden_layer(W_I, X_roll, sigma, u, v, u_turn, ident, phi)
+    X_roll[:] = phi[:X_roll.shape[0]]
 
 
 @njit(cache=True)
-def roll_change(W_I, W_o, X_id, X, X_roll, ident, u, v, distance, step):
+def roll_change(W_I, W_o, X_id, phi, X_roll, ident, u, v, distance, step):
     """The identifier's change of v over a move of u by ``distance`` from (u, v): its slope
     integrated in steps of ``step`` (the last one partial), the recurrent state advancing."""
     sigma = 1.0 if distance > 0.0 else -1.0
@@ -154,17 +155,18 @@ def roll_change(W_I, W_o, X_id, X, X_roll, ident, u, v, distance, step):
     left = abs(distance)
     dv = 0.0
     X_roll[:] = X_id
+    u_turn = turning_point(ident, sigma, u)
     while left > 0.0:
         h = min(step, left)
-        roll_features(W_I, X_roll, sigma, u, v + dv, ident, X)
-        dv += sigma * head_slope(W_o, head, X, ident) * h
+        roll_features(W_I, X_roll, sigma, u, v + dv, u_turn, ident, phi)
+        dv += sigma * head_slope(W_o, head, phi, ident) * h
         u += sigma * h
         left -= h
     return dv
 
 
 @njit(cache=True)
-def look_ahead(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, stop_slope, step, steps,
+def look_ahead(W_I, W_o, P, X_id, phi, X_roll, ident, u, v, sigma, stop_slope, step, steps,
                trust):
     """Roll the identifier from (u, v) in direction σ until its slope reaches ``stop_slope``
     from below (σ·stop > 0 stops on ŷ_s >= stop_slope, the other sign on ŷ_s > stop_slope).
@@ -177,12 +179,13 @@ def look_ahead(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, stop_slope, ste
     dist = 0.0
     dv = 0.0
     X_roll[:] = X_id
+    u_turn = turning_point(ident, sigma, u)
     for _ in range(steps):
-        roll_features(W_I, X_roll, sigma, u, v, ident, X)
-        s = head_slope(W_o, head, X, ident)
+        roll_features(W_I, X_roll, sigma, u, v, u_turn, ident, phi)
+        s = head_slope(W_o, head, phi, ident)
         if s >= stop_slope:
             # the uncertainty costs n_h² a query: asked only where the answer is taken
-            return dist, dv, head_uncertainty(P, head, X, ident) <= trust
+            return dist, dv, head_uncertainty(P, head, phi, ident) <= trust
         u += sigma * step
         v += s * sigma * step
         dist += step
@@ -191,17 +194,17 @@ def look_ahead(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, stop_slope, ste
 
 
 @njit(cache=True)
-def trusted_slope(W_I, W_o, P, X_id, X, ident, u, v, sigma, trust, fallback):
+def trusted_slope(W_I, W_o, P, X_id, phi, ident, u, v, sigma, trust, fallback):
     """ŷ_s(σ) at (u, v), or ``fallback`` where the head's uncertainty exceeds ``trust``."""
-    hidden_layer(W_I, X_id, sigma, u, v, ident, X)
+    hidden_layer(W_I, X_id, sigma, u, v, turning_point(ident, sigma, u), ident, phi)
     head = 0 if sigma > 0.0 else 1
-    if head_uncertainty(P, head, X, ident) > trust:
+    if head_uncertainty(P, head, phi, ident) > trust:
         return fallback, False
-    return head_slope(W_o, head, X, ident), True
+    return head_slope(W_o, head, phi, ident), True
 
 
 @njit(cache=True)
-def solve_move(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, d, step, steps, trust,
+def solve_move(W_I, W_o, P, X_id, phi, X_roll, ident, u, v, sigma, d, step, steps, trust,
                fallback, longest):
     """How far u must move in direction σ for the identifier's v to change by d.
 
@@ -219,12 +222,13 @@ def solve_move(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, d, step, steps,
     dv = 0.0                      # change of v so far, in the sense of d
     need = abs(d)
     X_roll[:] = X_id
+    u_turn = turning_point(ident, sigma, u)
     for i in range(steps):
-        roll_features(W_I, X_roll, sigma, u, v, ident, X)
+        roll_features(W_I, X_roll, sigma, u, v, u_turn, ident, phi)
         # the uncertainty costs n_h² a query: asked at the start and where the answer is taken
-        if i == 0 and head_uncertainty(P, head, X, ident) > trust:
+        if i == 0 and head_uncertainty(P, head, phi, ident) > trust:
             return need / fallback, False
-        s = head_slope(W_o, head, X, ident)
+        s = head_slope(W_o, head, phi, ident)
         if i == 0 and s >= 0.2 * mean_slope(ident):
             # a slope near the mean: the local inverse is the move (nothing to cross, and the
             # discrete Duhem model (4.2) moves by its start slope over any step)
@@ -232,7 +236,7 @@ def solve_move(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, d, step, steps,
         # d has the sign of σ here, so σ·s·step is this step's change of v towards d
         gain = s * step
         if gain > 0.0 and dv + gain >= need:
-            if i > 0 and head_uncertainty(P, head, X, ident) > trust:
+            if i > 0 and head_uncertainty(P, head, phi, ident) > trust:
                 return need / fallback, False
             return dist + (need - dv) / s, True
         u += sigma * step
@@ -246,7 +250,7 @@ def solve_move(W_I, W_o, P, X_id, X, X_roll, ident, u, v, sigma, d, step, steps,
 
 
 @njit(cache=True)
-def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words, w):
+def command_step(W_I, W_o, P, X_id, phi, X_roll, ident_words, par_words, st_words, w):
     """u(k) for w(k) (module docstring, "One step k"); the branch and slope go into the state.
 
     The records come as one-element arrays and are indexed here, so numba writes through.
@@ -269,7 +273,7 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
         # starts where it will leave v (the identifier's slope over the gap), not where the
         # actuator is, which would drop its increment
         gap = st.u_command - u0
-        v0 = v0 + roll_change(W_I, W_o, X_id, X, X_roll, ident, u0, v0, gap,
+        v0 = v0 + roll_change(W_I, W_o, X_id, phi, X_roll, ident, u0, v0, gap,
                               par.roll_step * ident.theta)
         u0 = st.u_command
     st.u_sent2, st.u_sent1 = st.u_sent1, st.u_command
@@ -291,7 +295,7 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
     # goes at most span·|d|/(largest slope seen): where the identifier is wrong about that
     # region, v is not thrown further than this
     crossing = par.span * abs(d) / k_hat
-    natural, solved = solve_move(W_I, W_o, P, X_id, X, X_roll, ident, u0, v0, sd, d, step,
+    natural, solved = solve_move(W_I, W_o, P, X_id, phi, X_roll, ident, u0, v0, sd, d, step,
                                  par.roll_steps, par.trust, k_hat, crossing)
     if natural > step:
         natural = min(natural, crossing)
@@ -306,13 +310,13 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
               and solved and st.w_quiet >= par.quiet_steps)
     s_rev = 0.0
     if rev_ok:
-        s_rev, rev_known = trusted_slope(W_I, W_o, P, X_id, X, ident, u0, v0, -sd, par.trust,
+        s_rev, rev_known = trusted_slope(W_I, W_o, P, X_id, phi, ident, u0, v0, -sd, par.trust,
                                          k_hat)
         rev_ok = rev_known and s_rev <= -par.s_min
     st.rise = 0.0
     take = False
     if rev_ok:
-        reach, dv, _ = look_ahead(W_I, W_o, P, X_id, X, X_roll, ident, u0, v0, -sd, -par.s_min,
+        reach, dv, _ = look_ahead(W_I, W_o, P, X_id, phi, X_roll, ident, u0, v0, -sd, -par.s_min,
                                   step, par.roll_steps, par.trust)
         st.rise = dv * sd
         # latched for the turning point it was made for: once w itself turns (σ flips) the
@@ -337,7 +341,7 @@ def command_step(W_I, W_o, P, X_id, X, X_roll, ident_words, par_words, st_words,
 
 
 @njit(cache=True)
-def observe(W_I, W_o, P, X_id, X, Pphi, ident_words, par_words, st_words, v, u, adapt):
+def observe(W_I, W_o, P, X_id, phi, Pphi, ident_words, par_words, st_words, v, u, adapt):
     """learn(v(k), u(k)): the identifier's sample, the step memory, the run-away code (0: none)."""
     ident = ident_words.view(IDENTIFIER_STATE)[0]
     par, st = par_words.view(PARAMETERS)[0], st_words.view(STATE)[0]
@@ -352,10 +356,10 @@ def observe(W_I, W_o, P, X_id, X, Pphi, ident_words, par_words, st_words, v, u, 
     # a loop at rest teaches nothing: its dither, all at one state, would only walk the
     # weights along what it does not excite
     if adapt and span >= par.excitation * ident.theta:
-        learn_sample(W_I, W_o, P, X_id, X, Pphi, ident, u - st.u_prev, st.u_prev, st.v_prev,
+        learn_sample(W_I, W_o, P, X_id, phi, Pphi, ident, u - st.u_prev, st.u_prev, st.v_prev,
                      v - st.v_prev)
     else:
-        advance_state(W_I, X_id, X, ident, u - st.u_prev, st.u_prev, st.v_prev)
+        advance_state(W_I, X_id, phi, ident, u - st.u_prev, st.u_prev, st.v_prev)
     st.u_prev, st.v_prev = u, v
     # v answered u: our last command (on time), one sent before it (late: ours is in flight),
     # or neither (a limit clipped it: the actuator's u is where the next move starts). Only
@@ -437,9 +441,9 @@ class ModelFreeDRNNCompensator(Compensator):
         self._st = record(STATE)
         self._par_words, self._st_words = kernel_argument(self._par), kernel_argument(self._st)
         self._fields = field_views(self._par)   # what the live parameters read and write
-        self._X = np.empty(self.identifier.n_hidden)
+        self._phi = np.empty(self.identifier.n_features)   # the regressor φ of a query
         self._X_roll = np.empty(self.identifier.n_hidden)
-        self._Pphi = np.empty(self.identifier.n_hidden)
+        self._Pphi = np.empty(self.identifier.n_features)
         for name, value in (("s_min", s_min), ("trust", trust), ("safety", safety),
                             ("roll_step", roll_step), ("roll_steps", roll_steps),
                             ("move_max", move_max), ("command_limit", command_limit),
@@ -500,7 +504,7 @@ class ModelFreeDRNNCompensator(Compensator):
             self._st[0]["stepped"] = 0
             return self._u
         idf = self.identifier
-        self._u = command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._X, self._X_roll,
+        self._u = command_step(idf.W_I, idf.W_o, idf.P, idf.X, self._phi, self._X_roll,
                                idf.state_words, self._par_words, self._st_words, w)
         return self._u
 
@@ -511,7 +515,7 @@ class ModelFreeDRNNCompensator(Compensator):
             return
         applied = float(u) if u is not None and math.isfinite(u) else self._u
         idf = self.identifier
-        code = observe(idf.W_I, idf.W_o, idf.P, idf.X, self._X, self._Pphi, idf.state_words,
+        code = observe(idf.W_I, idf.W_o, idf.P, idf.X, self._phi, self._Pphi, idf.state_words,
                        self._par_words, self._st_words, v, applied, bool(adapt))
         if code == 0:
             return

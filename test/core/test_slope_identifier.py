@@ -45,6 +45,34 @@ def test_sensitivity_of_the_travelled_direction_matches_a_finite_difference():
     assert np.percentile(np.abs(errors), 90) < 0.3
 
 
+@pytest.mark.parametrize("turn_weight, bound", [(100.0, 0.02), (1.0, None)])
+def test_sensitivity_of_a_reversal_at_a_turning_point_matches_a_finite_difference(turn_weight,
+                                                                                   bound):
+    """y_s of the direction u turns to, asked at each of the 4 turning points of 2 periods
+    after 3 periods of training, against a finite difference of the actuator: the slope of
+    the branch a reversal starts on, which each turn shows the identifier once. Weighted
+    (default), all within 2 %; unweighted (measured 8 %), not."""
+    actuator = DuhemHysteresis()
+    identifier = OneSidedSlopeIdentifier(theta=4.0, turn_weight=turn_weight)
+    _train(identifier, actuator, 1.5 * np.sin(np.arange(0, 6 * math.pi, 1e-3)))
+    u = 1.5 * np.sin(np.arange(6 * math.pi, 10 * math.pi, 1e-3))
+    errors = []
+    for k, uk in enumerate(u):
+        if 0 < k < len(u) - 1 and (u[k] - u[k - 1]) * (u[k + 1] - u[k]) < 0:
+            sigma = math.copysign(1.0, u[k + 1] - u[k])
+            true = _finite_difference(actuator, sigma)
+            predicted = identifier.sensitivity(sigma, actuator.u_applied, actuator.v_prev)
+            errors.append(abs(predicted / true - 1.0))
+        u_prev, v_prev = actuator.u_applied, actuator.v_prev
+        v = actuator.step(uk)
+        identifier.learn(uk - u_prev, u_prev, v_prev, v - v_prev)
+    assert len(errors) == 4
+    if bound is None:
+        assert max(errors) > 0.02, errors
+    else:
+        assert max(errors) <= bound, errors
+
+
 def test_nothing_moves_while_the_actuator_rests():
     identifier = OneSidedSlopeIdentifier()
     _train(identifier, Backlash(0.3), np.sin(np.arange(0, 10, 1e-3)))
@@ -76,7 +104,7 @@ def test_jit_kernel_matches_its_python_source():
     for k in range(1, len(u)):
         args = (u[k] - u[k - 1], u[k - 1], v[k - 1], v[k] - v[k - 1])
         fast.learn(*args)
-        si.learn_sample.py_func(plain.W_I, plain.W_o, plain.P, plain.X, plain._X, plain._Pphi,
+        si.learn_sample.py_func(plain.W_I, plain.W_o, plain.P, plain.X, plain._phi, plain._Pphi,
                                 plain.state.view(np.recarray)[0], *args)
     np.testing.assert_allclose(fast.W_o, plain.W_o, rtol=0, atol=1e-9)
     np.testing.assert_allclose(fast.P, plain.P, rtol=1e-9, atol=1e-9)
@@ -90,7 +118,7 @@ def test_state_round_trip_and_refusals():
     other.load_state_dict(identifier.state_dict())
     assert other.sensitivity(1.0, 0.3, 0.2) == identifier.sensitivity(1.0, 0.3, 0.2)
     bad = identifier.state_dict()
-    bad["W_o"] = np.full((2, 4), np.nan)
+    bad["W_o"] = np.full_like(bad["W_o"], np.nan)
     with pytest.raises(ValueError, match="non-finite"):
         other.load_state_dict(bad)
     with pytest.raises(ValueError, match="needs"):
