@@ -49,3 +49,4 @@
 /**/drnn_compensator:
   ros__parameters:
     compensator.kind: drnn
+    drnn.correction_chatter: 0.5   # this loop wants the inner loop fast while w chatters: at 0.1 max |e| on smoothed steps doubled

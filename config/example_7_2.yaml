@@ -50,3 +50,4 @@
 /**/drnn_compensator:
   ros__parameters:
     compensator.kind: drnn
+    drnn.correction_chatter: 0.5   # as example 7.1

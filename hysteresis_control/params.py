@@ -305,7 +305,12 @@ _COMPENSATOR = (
       "squares", "", 0.9, 1.0),
     P("drnn.correction", 0.5, "model_free: share λ of the last residual w(k−1) − v(k−1) that "
       "a move corrects besides following w(k) − w(k−1) (1: dead-beat; below 1 the inner loop "
-      "w → v is slower but does not ring with a chattering w)", "", 1e-3, 1.0, live=True),
+      "w → v is slower but does not ring with a chattering w); used while w is smooth (see "
+      "drnn.look_ahead_quiet)", "", 1e-3, 1.0, live=True),
+    P("drnn.correction_chatter", 0.1, "model_free: the share λ while w chatters (its curvature "
+      "changed sign within drnn.look_ahead_quiet): behind a sliding-mode controller the "
+      "residual is mostly the chatter's, and correcting it fast feeds it back", "", 1e-3, 1.0,
+      live=True),
     P("drnn.move_max", 1.0, "model_free: largest command change per step (a sliding-mode "
       "controller's w asks for fast moves; the actuator's own slew limit acts after it)",
       "command units", 1e-9, 1e6, live=True),

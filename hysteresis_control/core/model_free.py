@@ -18,9 +18,17 @@ the move is to make is
 
     d = [w(k) − w(k−1)] + λ [w(k−1) − v(k−1)],   σ = sgn d,
 
-the target's own change plus the share λ (``correction``) of the last residual: λ = 1 is
-dead-beat; λ < 1 makes the inner loop a first-order lag of pole 1 − λ (at an exact slope),
-which does not ring when a sliding-mode controller's w chatters.
+the target's own change plus the share λ of the last residual: λ = 1 is dead-beat; λ < 1
+makes the inner loop a first-order lag of pole 1 − λ (at an exact slope), which does not
+ring when a sliding-mode controller's w chatters. λ is ``correction_chatter`` while w
+chatters, that is while its last two reversals (sign changes of w(k) − w(k−1)) came within
+``quiet_steps`` samples of each other and the last of them within ``quiet_steps`` samples,
+and ``correction`` otherwise. Behind the GNNC the residual it corrects is mostly the
+chatter's, and a fast
+correction hands it back to the controller (λ = 0.5 there left example 7.3 with α = 3 at
+the gain-matched loop's error; 0.1 brought it to the exact inverse's, and met every
+closed-loop target of ``evaluate`` that the exact inverse meets), while open loop the
+smooth w wants the faster correction (0.25 everywhere lost 6 of 63 cells).
 
 *The natural move* (:func:`solve_move`) is the distance x >= 0 along σ at which the
 identifier's v has changed by d: ∫₀ˣ ŷ_s(σ; u(k−1) + σξ, v(ξ)) dξ = |d|, a left Riemann sum
@@ -103,7 +111,7 @@ PARAMETERS = np.dtype([
     ("roll_step", "f8"), ("roll_steps", "i8"), ("command_limit", "f8"),
     ("diverge_residual", "f8"), ("diverge_steps", "i8"),
     ("correction", "f8"), ("span", "f8"), ("excitation", "f8"), ("excitation_steps", "i8"),
-    ("quiet_steps", "i8"),
+    ("quiet_steps", "i8"), ("correction_chatter", "f8"),
 ])
 
 #: Step memory and the run-away test's statistics.
@@ -114,6 +122,9 @@ STATE = np.dtype([
     ("w", "f8"), ("w1", "f8"), ("w2", "f8"),   # w(k), w(k−1), w(k−2)
     ("w_sense", "f8"),     # sgn of the last non-zero w(k) − 2w(k−1) + w(k−2)
     ("w_quiet", "i8"),     # samples since it last changed sign
+    ("dw_sense", "f8"),    # sgn of the last non-zero w(k) − w(k−1)
+    ("dw_since", "i8"),    # samples since it last changed sign
+    ("dw_gap", "i8"),      # samples between its last two changes of sign
     ("stepped", "i8"),     # 1: a command of ours is waiting for its v
     ("u_sent1", "f8"), ("u_sent2", "f8"),   # the two commands sent before u_command
     ("in_flight", "i8"),   # 1: the last v answered an earlier command; u_command is on its way
@@ -264,6 +275,12 @@ def command_step(W_I, W_o, P, X_id, phi, X_roll, ident_words, par_words, st_word
         st.w_sense, st.w_quiet = sense, 0
     else:
         st.w_quiet += 1
+    dw = w - st.w1                            # NaN without w(k−1): no sense
+    dw_sense = 1.0 if dw > 0.0 else (-1.0 if dw < 0.0 else 0.0)
+    if dw_sense != 0.0 and dw_sense != st.dw_sense:
+        st.dw_sense, st.dw_gap, st.dw_since = dw_sense, st.dw_since, 0
+    else:
+        st.dw_since += 1
     st.w_min = min(st.w_min, w)
     st.w_max = max(st.w_max, w)
     st.stepped = 1
@@ -278,7 +295,9 @@ def command_step(W_I, W_o, P, X_id, phi, X_roll, ident_words, par_words, st_word
         u0 = st.u_command
     st.u_sent2, st.u_sent1 = st.u_sent1, st.u_command
     if math.isfinite(st.w1):
-        d = (w - st.w1) + par.correction * (st.w1 - v0)
+        chatter = st.dw_gap < par.quiet_steps and st.dw_since < par.quiet_steps
+        lam = par.correction_chatter if chatter else par.correction
+        d = (w - st.w1) + lam * (st.w1 - v0)
     else:
         d = w - v0
     if d == 0.0:
@@ -415,8 +434,9 @@ class ModelFreeDRNNCompensator(Compensator):
         The identifier's least-squares forgetting, initial covariance and weight seed.
     input_scale : float
         Initial Θ of the identifier's inputs, > 0 (it grows to the largest |u|, |v| seen).
-    correction : float
-        λ, the share of the last residual a move corrects, in (0, 1] (module docstring).
+    correction, correction_chatter : float
+        λ, the share of the last residual a move corrects, for a smooth and for a chattering
+        w, in (0, 1] (module docstring).
     span : float
         A move solved across a dead band or a negative slope goes at most span·|d|/k_max, > 0.
     excitation, excitation_steps : float, int
@@ -434,7 +454,7 @@ class ModelFreeDRNNCompensator(Compensator):
                  forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
                  input_scale: float = 4.0, correction: float = 0.5, span: float = 2.0,
                  excitation: float = 0.002, excitation_steps: int = 250,
-                 quiet_steps: int = 100) -> None:
+                 quiet_steps: int = 100, correction_chatter: float = 0.1) -> None:
         self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale,
                                                   forgetting=forgetting, p0=p0, seed=seed)
         self._par = record(PARAMETERS)
@@ -451,7 +471,8 @@ class ModelFreeDRNNCompensator(Compensator):
                             ("diverge_steps", diverge_steps), ("anticipate", anticipate),
                             ("correction", correction), ("span", span),
                             ("excitation", excitation), ("excitation_steps", excitation_steps),
-                            ("quiet_steps", quiet_steps)):
+                            ("quiet_steps", quiet_steps),
+                            ("correction_chatter", correction_chatter)):
             setattr(self, name, value)
         self.reset()
 
@@ -469,6 +490,8 @@ class ModelFreeDRNNCompensator(Compensator):
     diverge_steps = field("run-away test: steps above it", low=0, low_open=True, kind=int)
     correction = field("share of the last residual corrected per step", low=0.0, high=1.0,
                        low_open=True)
+    correction_chatter = field("the same behind a chattering w", low=0.0, high=1.0,
+                               low_open=True)
     span = field("a solved move is at most span·|d|/k̂", low=0.0, low_open=True)
     excitation = field("learning needs u to span this share of Θ over the last block",
                        low=0.0)
@@ -481,6 +504,7 @@ class ModelFreeDRNNCompensator(Compensator):
         self._st[:] = 0
         st = self._st[0]
         st["w"] = st["w1"] = st["w2"] = math.nan   # no w history: no look-ahead yet
+        st["dw_gap"] = st["dw_since"] = 1 << 40      # no reversal of w seen: not chattering
         st["y_s"] = 1.0
         st["w_min"] = st["v_min"] = st["block_low"] = math.inf
         st["w_max"] = st["v_max"] = st["block_high"] = -math.inf

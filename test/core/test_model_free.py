@@ -118,8 +118,8 @@ def test_every_live_parameter_of_the_rule_reaches_the_compensator():
 
     p = params.node_parameters(None)["drnn_compensator"]
     comp = build.build_drnn(p)
-    read = ("trust", "s_min", "correction", "move_max", "excitation", "safety", "command_limit",
-            "diverge_residual", "diverge_steps")
+    read = ("trust", "s_min", "correction", "correction_chatter", "move_max", "excitation",
+            "safety", "command_limit", "diverge_residual", "diverge_steps")
     for name in read:
         spec = params.spec_for("drnn_compensator", f"drnn.{name}")
         assert spec.live, name

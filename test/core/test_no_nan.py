@@ -100,6 +100,8 @@ COMPENSATOR = {
             "drnn.du_max",
             "drnn.command_limit",
             "drnn.diverge_residual",
+            "drnn.correction",
+            "drnn.correction_chatter",
         )
     },
     "drnn.learning_rule": st.sampled_from(("duhem_rls", "model_free", "identifier", "thesis")),
