@@ -136,8 +136,11 @@ STATE = np.dtype([
 ])
 
 RUNAWAY_RESIDUAL, RUNAWAY_COMMAND = 1, 2
-MIN_NEGATIVE_SAMPLES = 10
-"""Negative-slope samples the identifier must have seen before a reversal move is made."""
+MIN_NEGATIVE_SAMPLES = 3
+"""Negative-slope samples the identifier must have seen before a reversal move is made. A
+missed turn of the thesis's Duhem loop crossed in a few large steps gives 9; with the turn
+weighted (``slope_identifier``) one turn teaches the reversal's slope, and 10 here left the
+second turn of a 0.4 rad/s sine unanticipated (its max |w − v| 0.44 against 0.03)."""
 
 
 @njit(cache=True)
