@@ -280,3 +280,24 @@ def test_a_clipped_command_equal_to_an_earlier_one_is_not_in_flight():
     assert (first, second) == (1.0, 2.0)
     c.learn(0.5, first, adapt=False)      # applied: clipped to the limit 1
     assert c.step(100.0) == first + 1.0
+
+
+@pytest.mark.xfail(strict=True, reason="open (issue 12): the identifier learns a slope from "
+                   "every move, and with noise on v the small moves' slopes are noise")
+def test_noise_on_the_measured_v_is_no_reason_to_run_away():
+    """Gaussian noise of 10⁻⁴ of the range on the v the compensator learns from (a 16-bit
+    sensor's), open loop on the thesis's Duhem model: the compensator should neither flag a
+    run-away nor do worse than the noise-free one by more than the noise. Measured: the
+    run-away flag within 0.4 s (|w − v| 0.065 during the fade-in), with this identifier and
+    the one before it."""
+    t = np.arange(0.0, 20.0, 1e-3)
+    w = np.sin(t) * np.minimum(t / 2.0, 1.0)
+    rng = np.random.default_rng(1)
+    compensator, actuator = ModelFreeDRNNCompensator(), DuhemHysteresis()
+    v = np.empty_like(w)
+    for k, wk in enumerate(w.tolist()):
+        u = compensator.step(wk)
+        v[k] = actuator.step(u)
+        compensator.learn(v[k] + 2e-4 * rng.standard_normal(), u)
+    assert not compensator.diverged, compensator.diverge_reason
+    assert float(np.max(np.abs(w - v)[t >= 12.0])) <= 0.01
