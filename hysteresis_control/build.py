@@ -188,7 +188,7 @@ def build_drnn(p: Mapping[str, Any]):
             n_hidden=p["drnn.identifier_hidden"], s_min=p["drnn.s_min"], trust=p["drnn.trust"],
             anticipate=p["drnn.reversal_look_ahead"], safety=p["drnn.safety"],
             move_max=p["drnn.move_max"], correction=p["drnn.correction"],
-            correction_chatter=p["drnn.correction_chatter"],
+            correction_chatter=p["drnn.correction_chatter"], v_noise=p["drnn.v_noise"],
             excitation=p["drnn.excitation"],
             excitation_steps=max(1, round(p["drnn.excitation_window"] / p["ts"])),
             quiet_steps=round(p["drnn.look_ahead_quiet"] / p["ts"]),
@@ -203,7 +203,7 @@ def build_drnn(p: Mapping[str, Any]):
     from hysteresis_control.core.drnn_compensator import DRNNCompensator
     kw = {k: v for k, v in _section(p, "drnn").items()
           if k not in ("learning_rule", "identifier_hidden", "trust", "s_min", "input_scale",
-                       "forgetting", "correction", "correction_chatter", "move_max",
+                       "forgetting", "correction", "correction_chatter", "v_noise", "move_max",
                        "reversal_look_ahead",
                        "look_ahead_quiet", "excitation", "excitation_window")}
     # the Duhem-parametric rule keeps its historical internal name

@@ -307,6 +307,10 @@ _COMPENSATOR = (
       "a move corrects besides following w(k) − w(k−1) (1: dead-beat; below 1 the inner loop "
       "w → v is slower but does not ring with a chattering w); used while w is smooth (see "
       "drnn.look_ahead_quiet)", "", 1e-3, 1.0, live=True),
+    P("drnn.v_noise", 0.0, "model_free: standard deviation of the noise on the measured v: the "
+      "identifier learns from strides of moves whose change of v is 10× above it, and the "
+      "inner loop leaves residuals within 3× of it alone (0: every move is a sample)",
+      "output units", 0.0, 1e3, live=True),
     P("drnn.correction_chatter", 0.1, "model_free: the share λ while w chatters (its curvature "
       "changed sign within drnn.look_ahead_quiet): behind a sliding-mode controller the "
       "residual is mostly the chatter's, and correcting it fast feeds it back", "", 1e-3, 1.0,

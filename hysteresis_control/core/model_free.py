@@ -111,7 +111,7 @@ PARAMETERS = np.dtype([
     ("roll_step", "f8"), ("roll_steps", "i8"), ("command_limit", "f8"),
     ("diverge_residual", "f8"), ("diverge_steps", "i8"),
     ("correction", "f8"), ("span", "f8"), ("excitation", "f8"), ("excitation_steps", "i8"),
-    ("quiet_steps", "i8"), ("correction_chatter", "f8"),
+    ("quiet_steps", "i8"), ("correction_chatter", "f8"), ("v_noise", "f8"),
 ])
 
 #: Step memory and the run-away test's statistics.
@@ -133,9 +133,15 @@ STATE = np.dtype([
     ("w_min", "f8"), ("w_max", "f8"), ("v_min", "f8"), ("v_max", "f8"), ("n_large", "i8"),
     # excitation: the span of u in the current block of excitation_steps samples, and the last
     ("block_low", "f8"), ("block_high", "f8"), ("block_steps", "i8"), ("last_span", "f8"),
+    # the stride a sample is learnt over: its start and direction
+    ("stride_u", "f8"), ("stride_v", "f8"), ("stride_sigma", "f8"),
 ])
 
 RUNAWAY_RESIDUAL, RUNAWAY_COMMAND = 1, 2
+STRIDE_SNR = 10.0
+"""A stride is learnt once its expected change of v is this many times the noise on v."""
+RESIDUAL_NOISE = 3.0
+"""Residuals within this many times the noise on v are not corrected."""
 MIN_NEGATIVE_SAMPLES = 3
 """Negative-slope samples the identifier must have seen before a reversal move is made. A
 missed turn of the thesis's Duhem loop crossed in a few large steps gives 9; with the turn
@@ -300,7 +306,11 @@ def command_step(W_I, W_o, P, X_id, phi, X_roll, ident_words, par_words, st_word
     if math.isfinite(st.w1):
         chatter = st.dw_gap < par.quiet_steps and st.dw_since < par.quiet_steps
         lam = par.correction_chatter if chatter else par.correction
-        d = (w - st.w1) + lam * (st.w1 - v0)
+        # a residual within the noise on v is not corrected (it is the noise's)
+        r = st.w1 - v0
+        r = 0.0 if abs(r) <= RESIDUAL_NOISE * par.v_noise else r - math.copysign(
+            RESIDUAL_NOISE * par.v_noise, r)
+        d = (w - st.w1) + lam * r
     else:
         d = w - v0
     if d == 0.0:
@@ -377,11 +387,21 @@ def observe(W_I, W_o, P, X_id, phi, Pphi, ident_words, par_words, st_words, v, u
         st.block_steps = 0
     # a loop at rest teaches nothing: its dither, all at one state, would only walk the
     # weights along what it does not excite
-    if adapt and span >= par.excitation * ident.theta:
-        learn_sample(W_I, W_o, P, X_id, phi, Pphi, ident, u - st.u_prev, st.u_prev, st.v_prev,
-                     v - st.v_prev)
+    # a sample is a stride of moves in one direction whose change of v stands above the
+    # noise on v: with v_noise = 0 every move is one
+    du = u - st.u_prev
+    if du != 0.0 and (st.stride_sigma == 0.0 or (du > 0.0) != (st.stride_sigma > 0.0)):
+        st.stride_u, st.stride_v, st.stride_sigma = st.u_prev, st.v_prev, 1.0 if du > 0.0 else -1.0
+    stride = u - st.stride_u
+    above = abs(stride) * max(abs(mean_slope(ident)), par.s_min) >= STRIDE_SNR * par.v_noise
+    if adapt and span >= par.excitation * ident.theta and above:
+        learn_sample(W_I, W_o, P, X_id, phi, Pphi, ident, stride, st.stride_u, st.stride_v,
+                     v - st.stride_v)
+        st.stride_u, st.stride_v = u, v
     else:
-        advance_state(W_I, X_id, phi, ident, u - st.u_prev, st.u_prev, st.v_prev)
+        advance_state(W_I, X_id, phi, ident, du, st.u_prev, st.v_prev)
+        if not adapt or span < par.excitation * ident.theta:
+            st.stride_u, st.stride_v = u, v
     st.u_prev, st.v_prev = u, v
     # v answered u: our last command (on time), one sent before it (late: ours is in flight),
     # or neither (a limit clipped it: the actuator's u is where the next move starts). Only
@@ -457,7 +477,8 @@ class ModelFreeDRNNCompensator(Compensator):
                  forgetting: float = 0.99999, p0: float = 100.0, seed: int = 0,
                  input_scale: float = 4.0, correction: float = 0.5, span: float = 2.0,
                  excitation: float = 0.002, excitation_steps: int = 250,
-                 quiet_steps: int = 100, correction_chatter: float = 0.1) -> None:
+                 quiet_steps: int = 100, correction_chatter: float = 0.1,
+                 v_noise: float = 0.0) -> None:
         self.identifier = OneSidedSlopeIdentifier(n_hidden, theta=input_scale,
                                                   forgetting=forgetting, p0=p0, seed=seed)
         self._par = record(PARAMETERS)
@@ -475,7 +496,8 @@ class ModelFreeDRNNCompensator(Compensator):
                             ("correction", correction), ("span", span),
                             ("excitation", excitation), ("excitation_steps", excitation_steps),
                             ("quiet_steps", quiet_steps),
-                            ("correction_chatter", correction_chatter)):
+                            ("correction_chatter", correction_chatter),
+                            ("v_noise", v_noise)):
             setattr(self, name, value)
         self.reset()
 
@@ -495,6 +517,7 @@ class ModelFreeDRNNCompensator(Compensator):
                        low_open=True)
     correction_chatter = field("the same behind a chattering w", low=0.0, high=1.0,
                                low_open=True)
+    v_noise = field("standard deviation of the noise on the measured v", low=0.0)
     span = field("a solved move is at most span·|d|/k̂", low=0.0, low_open=True)
     excitation = field("learning needs u to span this share of Θ over the last block",
                        low=0.0)
@@ -580,4 +603,5 @@ class ModelFreeDRNNCompensator(Compensator):
             raise ValueError(f"memory must be 3 finite values, got {mem!r}")
         st = self._st[0]
         st["u_prev"], st["v_prev"], st["u_command"] = mem
+        st["stride_sigma"] = 0.0      # the next move starts a stride
         self._u = float(mem[2])

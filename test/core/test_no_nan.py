@@ -102,6 +102,7 @@ COMPENSATOR = {
             "drnn.diverge_residual",
             "drnn.correction",
             "drnn.correction_chatter",
+            "drnn.v_noise",
         )
     },
     "drnn.learning_rule": st.sampled_from(("duhem_rls", "model_free", "identifier", "thesis")),
