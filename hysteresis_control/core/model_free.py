@@ -45,7 +45,8 @@ or at the end exceeds ``trust`` the move is the cautious |d|/k_max.
 of w: once the remaining travel of w, ẇ²/(2|ẅ|) from w(k), w(k−1), w(k−2), is at most
 (1 + safety) R + 10⁻⁴, where R is the rise of v the identifier predicts along a reversal
 (its slope ŷ_s(−σ) integrated until it is no longer negative), u turns early and v follows
-w over its peak. Only on an actuator seen to move against its command
+w over its peak; each step goes at most ``REACH_SHARE`` of the remaining
+reach. Only on an actuator seen to move against its command
 (``MIN_NEGATIVE_SAMPLES`` samples with Δv/Δu < −0.02); only while w moves in σ (σ is the
 residual's sense where v lags behind a w that has turned); latched while the reversal slope
 stays negative and σ holds; no further than the look-ahead's end.
@@ -142,6 +143,11 @@ STRIDE_SNR = 10.0
 """A stride is learnt once its expected change of v is this many times the noise on v."""
 RESIDUAL_NOISE = 3.0
 """Residuals within this many times the noise on v are not corrected."""
+REACH_SHARE = 0.25
+"""A reversal move goes at most this share of the look-ahead's remaining reach per step. Near
+the end of the negative slope the local inverse d/ŷ_s grows without bound, and a reach the
+identifier overestimates then threw u past it in one step (Duhem α = 3 at sin 4t: v fell by
+1.2 % of the range); in quarters, each step asks the identifier again from where u is."""
 MIN_NEGATIVE_SAMPLES = 3
 """Negative-slope samples the identifier must have seen before a reversal move is made. A
 missed turn of the thesis's Duhem loop crossed in a few large steps gives 9; with the turn
@@ -159,7 +165,7 @@ def roll_features(W_I, X_roll, sigma, u, v, u_turn, ident, phi):
     already turned with the motion, so a roll that kept the state of the motion before it
     asks the reversal head about features it never saw. On the thesis's Duhem loop (sin 0.4t)
     the rise of a reversal it predicted then ranged from 0.6 to 3.9 times the analytic R(ζ)
-    (10th to 90th percentile); with the state advancing, from 0.37 to 1.08 times, median 0.90
+    (10th to 90th percentile); with the state advancing, from 1.09 to 1.53 times, median 1.13
     (``test_model_free``).
     """
     hidden_layer(W_I, X_roll, sigma, u, v, u_turn, ident, phi)
@@ -362,7 +368,7 @@ def command_step(W_I, W_o, P, X_id, phi, X_roll, ident_words, par_words, st_word
             # turning point is behind it, not ahead
             take = 0.0 < travel <= (1.0 + par.safety) * st.rise + 1e-4
     if take:
-        du, st.branch, st.y_s = -sd * min(abs(d / s_rev), reach), REVERSAL, s_rev
+        du, st.branch, st.y_s = -sd * min(abs(d / s_rev), REACH_SHARE * reach), REVERSAL, s_rev
     else:
         du, st.branch, st.y_s = sd * natural, NATURAL if solved else INFEASIBLE, s_nat
     st.latched = sd if take else 0.0
