@@ -24,11 +24,12 @@ ring when a sliding-mode controller's w chatters. λ is ``correction_chatter`` w
 chatters, that is while its last two reversals (sign changes of w(k) − w(k−1)) came within
 ``quiet_steps`` samples of each other and the last of them within ``quiet_steps`` samples,
 and ``correction`` otherwise. Behind the GNNC the residual it corrects is mostly the
-chatter's, and a fast
-correction hands it back to the controller (λ = 0.5 there left example 7.3 with α = 3 at
-the gain-matched loop's error; 0.1 brought it to the exact inverse's, and met every
-closed-loop target of ``evaluate`` that the exact inverse meets), while open loop the
-smooth w wants the faster correction (0.25 everywhere lost 6 of 63 cells).
+chatter's, and a fast correction hands it back to the controller (λ = 0.5 there left
+example 7.3 with α = 3 at the gain-matched loop's error; 0.1 brought it to the exact
+inverse's, and met every closed-loop target of ``evaluate`` that the exact inverse meets),
+while open loop the smooth w wants the faster correction (0.25 everywhere lost 6 of 63
+cells). With noise of standard deviation ``v_noise`` on the measured v, a residual within
+``RESIDUAL_NOISE``·v_noise is not corrected (it is the noise's).
 
 *The natural move* (:func:`solve_move`) is the distance x >= 0 along σ at which the
 identifier's v has changed by d: ∫₀ˣ ŷ_s(σ; u(k−1) + σξ, v(ξ)) dξ = |d|, a left Riemann sum
@@ -68,10 +69,13 @@ which would drop its increment. A command a limit clipped is not in flight; the 
 starts at the applied one (anti-windup).
 
 Learning (in :meth:`learn`): each applied move Δu(k) = u(k) − u(k−1) with Δv(k) is one
-sample of the identifier — none while u rests, none with ``adapt=False``, and none while u
-has spanned less than ``excitation``·Θ over the current and the last block of
-``excitation_steps`` samples: a loop at rest teaches nothing, and its dither, all at one
-state, would walk the weights along the directions it does not excite. Behind the GNNC that
+sample of the identifier (with ``v_noise`` > 0: each stride of moves in one direction whose
+expected change of v, |Δu|·k̂, reaches ``STRIDE_SNR``·v_noise; at 1 kHz a single move of a
+slow signal is below a sensor's noise, and its Δv/Δu is noise) — none while u rests, none
+with ``adapt=False``, and none while u has spanned less than ``excitation``·Θ over the
+current and the last block of ``excitation_steps`` samples: a loop at rest teaches nothing,
+and its dither, all at one state, would walk the weights along the directions it does not
+excite. Behind the GNNC that
 dither spans ~10⁻⁵ in a block; the default 0.002·Θ (0.008 at Θ = 4) keeps it out and lets in
 the top of a sine of 0.4 rad/s, which ten times that threshold starved (ŷ_s half the slope).
 The run-away test and its flag are the same as the other DRNN compensator's: |e| above
