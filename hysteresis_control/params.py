@@ -323,7 +323,8 @@ _COMPENSATOR = (
       "drnn.look_ahead_quiet)"),
     P("drnn.look_ahead_quiet", 0.1, "model_free: the look-ahead acts only once the curvature "
       "of w has kept its sign for this long (a sliding-mode controller's w chatters and never "
-      "does; 0: always)", "s", 0.0, 60.0),
+      "does; 0: always); w counts as chattering (drnn.correction_chatter) while its last two "
+      "reversals came within this long of each other and of now", "s", 0.0, 60.0),
     P("drnn.excitation", 0.002, "model_free: the identifier learns only while u has spanned at "
       "least this share of Θ within the last excitation_window (a loop at rest teaches "
       "nothing, and its dither would walk the weights)", "", 0.0, 1.0, live=True),

@@ -280,6 +280,12 @@ def solve_move(W_I, W_o, P, X_id, phi, X_roll, ident, u, v, sigma, d, step, step
 
 
 @njit(cache=True)
+def _sense(x):
+    """sgn x, 0 for 0 and NaN."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit(cache=True)
 def command_step(W_I, W_o, P, X_id, phi, X_roll, ident_words, par_words, st_words, w):
     """u(k) for w(k) (module docstring, "One step k"); the branch and slope go into the state.
 
@@ -288,16 +294,14 @@ def command_step(W_I, W_o, P, X_id, phi, X_roll, ident_words, par_words, st_word
     ident = ident_words.view(IDENTIFIER_STATE)[0]
     par, st = par_words.view(PARAMETERS)[0], st_words.view(STATE)[0]
     st.w2, st.w1, st.w = st.w1, st.w, w
-    curvature = w - 2.0 * st.w1 + st.w2       # NaN without w(k−2): no sense
-    sense = 1.0 if curvature > 0.0 else (-1.0 if curvature < 0.0 else 0.0)
+    sense = _sense(w - 2.0 * st.w1 + st.w2)   # of the curvature; NaN without w(k−2): 0
     if sense != 0.0 and sense != st.w_sense:
         st.w_sense, st.w_quiet = sense, 0
     else:
         st.w_quiet += 1
-    dw = w - st.w1                            # NaN without w(k−1): no sense
-    dw_sense = 1.0 if dw > 0.0 else (-1.0 if dw < 0.0 else 0.0)
-    if dw_sense != 0.0 and dw_sense != st.dw_sense:
-        st.dw_sense, st.dw_gap, st.dw_since = dw_sense, st.dw_since, 0
+    sense = _sense(w - st.w1)                 # of the motion: a reversal where it flips
+    if sense != 0.0 and sense != st.dw_sense:
+        st.dw_sense, st.dw_gap, st.dw_since = sense, st.dw_since, 0
     else:
         st.dw_since += 1
     st.w_min = min(st.w_min, w)
@@ -400,17 +404,18 @@ def observe(W_I, W_o, P, X_id, phi, Pphi, ident_words, par_words, st_words, v, u
     # a sample is a stride of moves in one direction whose change of v stands above the
     # noise on v: with v_noise = 0 every move is one
     du = u - st.u_prev
-    if du != 0.0 and (st.stride_sigma == 0.0 or (du > 0.0) != (st.stride_sigma > 0.0)):
-        st.stride_u, st.stride_v, st.stride_sigma = st.u_prev, st.v_prev, 1.0 if du > 0.0 else -1.0
+    if du != 0.0 and _sense(du) != st.stride_sigma:
+        st.stride_u, st.stride_v, st.stride_sigma = st.u_prev, st.v_prev, _sense(du)
     stride = u - st.stride_u
+    learning = adapt and span >= par.excitation * ident.theta
     above = abs(stride) * max(abs(mean_slope(ident)), par.s_min) >= STRIDE_SNR * par.v_noise
-    if adapt and span >= par.excitation * ident.theta and above:
+    if learning and above:
         learn_sample(W_I, W_o, P, X_id, phi, Pphi, ident, stride, st.stride_u, st.stride_v,
                      v - st.stride_v)
         st.stride_u, st.stride_v = u, v
     else:
         advance_state(W_I, X_id, phi, ident, du, st.u_prev, st.v_prev)
-        if not adapt or span < par.excitation * ident.theta:
+        if not learning:
             st.stride_u, st.stride_v = u, v
     st.u_prev, st.v_prev = u, v
     # v answered u: our last command (on time), one sent before it (late: ours is in flight),
@@ -454,7 +459,10 @@ class ModelFreeDRNNCompensator(Compensator):
         Largest identifier uncertainty (φᵀPφ/(p0 φᵀφ)) at which its slope is used, in (0, 1].
     anticipate, safety, quiet_steps : bool, float, int
         Turn u before a turning point of w (module docstring); safety >= 0; only once the
-        curvature of w has kept its sign for quiet_steps >= 0 samples.
+        curvature of w has kept its sign for quiet_steps >= 0 samples (also the window of
+        the chatter test that picks correction_chatter).
+    v_noise : float
+        Standard deviation of the noise on the measured v, >= 0 (module docstring).
     roll_step, roll_steps : float, int
         Look-ahead step (× Θ) and largest number of steps.
     move_max : float
@@ -532,8 +540,8 @@ class ModelFreeDRNNCompensator(Compensator):
     excitation = field("learning needs u to span this share of Θ over the last block",
                        low=0.0)
     excitation_steps = field("samples in a block", low=0, low_open=True, kind=int)
-    quiet_steps = field("a reversal move needs w's curvature to have kept its sign this long",
-                        low=0, kind=int)
+    quiet_steps = field("w is smooth once its curvature has kept its sign this long, and "
+                        "chatters while its reversals come faster", low=0, kind=int)
 
     def reset(self) -> None:
         self.identifier.reset()
