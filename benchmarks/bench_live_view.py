@@ -6,9 +6,15 @@ Foxglove protocol client (:mod:`hysteresis_control.view.client`) has subscribed,
 without; which goes first alternates, so a machine that gets busier or quieter moves both
 alike. Per pair: lock-step speed (steps/s) and real-time jitter p99 and stale-tick fraction
 (``hysteresis-control bench``'s figures), the viewer's messages per second, and the
-viewer's CPU. Prints one JSON object; the medians and ratios go to docs/benchmarks.md.
+viewer's and the client's CPU, and the loop processes' CPU per step. Prints one JSON
+object; the medians and ratios go to docs/benchmarks.md.
 Everything stays on this machine (localhost discovery, :data:`DOMAIN`, the server on
 127.0.0.1).
+
+The viewer takes the loop nodes' view feeds (``--source feed``, live_view's default) or every
+sample of the topics (``--source raw``). The client runs in this process at normal priority,
+as a Foxglove on this machine would; ``--client-idle`` runs it under SCHED_IDLE instead, a
+stand-in for a Foxglove on another machine.
 
 With ``--sink`` the viewer is replaced by a process that only subscribes (raw, best effort,
 as live_view does) and never takes a sample, under SCHED_IDLE: what one more DDS participant
@@ -93,13 +99,16 @@ class Viewer:
     """live_view (or a recorder serving it) plus a client subscribed to all its channels,
     counting what arrives."""
 
-    def __init__(self, process: subprocess.Popen | None = None) -> None:
+    def __init__(self, process: subprocess.Popen | None = None, source: str = "feed",
+                 client_idle: bool = False) -> None:
         self.process = process or subprocess.Popen(
             [sys.executable, "-m", "hysteresis_control.nodes.live_view", "--ros-args",
-             "-p", f"port:={PORT}"], env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             "-p", f"port:={PORT}", "-p", f"source:={source}"],
+            env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.client = FoxgloveClient.when_up("127.0.0.1", PORT)
         self.client.subscribe_all(10)
         self.received = 0
+        self._client_idle = client_idle
         self._stop = False
         self._thread = threading.Thread(target=self._count)
         self._thread.start()
@@ -107,6 +116,16 @@ class Viewer:
         self.topics = len(self.client.channels)
 
     def _count(self) -> None:
+        if self._client_idle:   # this thread only: a remote viewer costs this machine nothing
+            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+        self.client_cpu_s = 0.0
+        start = time.thread_time()
+        try:
+            self._receive()
+        finally:
+            self.client_cpu_s = time.thread_time() - start
+
+    def _receive(self) -> None:
         while not self._stop:
             try:
                 self.received += isinstance(self.client.receive(), MessageData)
@@ -129,15 +148,16 @@ class Viewer:
         self.process.wait(timeout=30)
         return {"viewer_messages": self.received,
                 "viewer_hz_per_topic": self.received / self.topics / loop_wall_s,
-                "viewer_cpu_percent": 100 * cpu / wall}
+                "viewer_cpu_percent": 100 * cpu / wall,
+                "client_cpu_percent": 100 * self.client_cpu_s / wall}
 
 
 def run_case(config: Path, mode: str, duration: float, viewed: bool, bag_dir: str | None,
-             sink: bool = False) -> dict:
+             sink: bool = False, source: str = "feed", client_idle: bool = False) -> dict:
     """One run of the loop, viewed or not; beside a recorder writing into ``bag_dir`` if given;
-    with ``sink``, "viewed" by a :class:`Sink`."""
+    with ``sink``, "viewed" by a :class:`Sink`; a live_view of its own takes ``source``."""
     recorder = start_recorder(bag_dir, viewed) if bag_dir else None
-    viewer = (Sink() if sink else Viewer(recorder)) if viewed else None
+    viewer = (Sink() if sink else Viewer(recorder, source, client_idle)) if viewed else None
     if recorder and not viewed:
         time.sleep(3.0)   # as a viewer's start: the recorder's readers exist before the loop's
     row: dict = {}
@@ -152,7 +172,10 @@ def run_case(config: Path, mode: str, duration: float, viewed: bool, bag_dir: st
             "x_real_time": row.get("x_real_time"),
             "steps_per_s": 1000 * row.get("x_real_time", 0.0),
             "jitter_p99_us": row.get("jitter_p99_us"),
-            "stale_fraction": row.get("stale_fraction"), **extra}
+            "stale_fraction": row.get("stale_fraction"),
+            # start-up (imports, discovery) included, alike in both runs of a pair
+            "loop_cpu_us_per_step": 1e6 * sum(row.get("cpu_seconds", {}).values())
+            / max(1, row.get("steps", 0)), **extra}
 
 
 def main() -> None:
@@ -165,6 +188,13 @@ def main() -> None:
                         help="a recorder in both runs; the viewer is the recorder's (view:=true)")
     parser.add_argument("--sink", action="store_true",
                         help="a process that subscribes and never takes instead of the viewer")
+    parser.add_argument("--source", choices=("feed", "raw"), default="feed",
+                        help="what a live_view of its own takes: the loop nodes' view feeds "
+                             "(its default) or every sample of the topics")
+    parser.add_argument("--client-idle", action="store_true",
+                        help="run the protocol client's thread under SCHED_IDLE, as a stand-in "
+                             "for a Foxglove on another machine (without it, the client is a "
+                             "Foxglove on this one, at normal priority)")
     parser.add_argument("--no-tracking-bound", action="store_true",
                         help="run a copy of --config with safety.tracking_bound 1e6, as the node "
                              "tests do: a start-up stall of a small VM would otherwise send a "
@@ -181,7 +211,8 @@ def main() -> None:
             for mode in args.modes.split(","):
                 for viewed in ((True, False) if pair % 2 == 0 else (False, True)):
                     row = run_case(args.config, mode, args.duration, viewed,
-                                   bags if args.beside_recorder else None, args.sink)
+                                   bags if args.beside_recorder else None, args.sink,
+                                   args.source, args.client_idle)
                     runs.append({"pair": pair, "load": os.getloadavg()[0], **row})
                     print(json.dumps(runs[-1]), file=sys.stderr)
     summary = {}
@@ -196,6 +227,7 @@ def main() -> None:
             "with_viewer": with_view, "without": without}
     print(json.dumps({"pairs": args.pairs, "duration_s": args.duration,
                       "beside_recorder": args.beside_recorder, "sink": args.sink,
+                      "source": args.source, "client_idle": args.client_idle,
                       "summary": summary,
                       "runs": runs}, indent=2))
 

@@ -133,6 +133,10 @@ _COMMON = (
       "y, v, u_applied, stale_tick): off, a second one — another loop in the namespace, a stray "
       "tool — is reported on /diagnostics and the plant applies safe_command while it is there, "
       "rather than a mix of two command streams"),
+    P("view_rate", 100.0, "rate of the view feed: of each loop topic this node publishes, the "
+      "first sample in every 1/view_rate period of the wall clock also goes to view/<topic>, "
+      "while someone (live_view) listens there, so a viewer in another process is handed "
+      "view_rate samples a second rather than every step's (0: no feed)", "Hz", 0.0, 1000.0),
     P("stall_gap", 0.02, "real time: a gap of at least this long between two plant ticks, or "
       "between two samples of a loop input, is a stall; the backlog that arrives back to back "
       "behind it is passed over (no command, no learning from it) until samples come at the "
@@ -384,9 +388,13 @@ LIVE_VIEW_PARAMETERS = (
       "machine only; 0.0.0.0 (or one interface's address) lets other machines connect"),
     P("port", 8765, "TCP port of the Foxglove WebSocket server (Foxglove's default; 0: any free "
       "port)", "", 0, 65535),
-    P("rate", 100.0, "viewer rate: of every topic, the first sample in each 1/rate period is "
-      "forwarded (the periods of one time grid for all topics), so a slow link never backs up the "
-      "1 kHz loop", "Hz", 0.1, 1000.0),
+    P("source", "feed", "where the loop topics' samples come from: feed, the view feeds the "
+      "loop nodes publish at their view_rate (view/<topic>; what costs the loop least), or raw, "
+      "every sample of the topics themselves, decimated here to rate (for topics no loop node "
+      "of this package publishes: a replayed bag, another driver)", choices=("feed", "raw")),
+    P("rate", 100.0, "viewer rate with source raw: of every topic, the first sample in each "
+      "1/rate period is forwarded (the periods of one time grid for all topics), so a slow link "
+      "never backs up the 1 kHz loop", "Hz", 0.1, 1000.0),
     P("topics", (*LOOP_TOPICS, "/diagnostics"), "topics to serve (relative names resolve in the "
       "node's namespace): the loop topics and the nodes' /diagnostics", item=str),
 )

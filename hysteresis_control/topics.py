@@ -36,8 +36,8 @@ if TYPE_CHECKING:
 __all__ = ["AFTER_THE_STEP", "APPLIED_TOPIC", "CDR_LE_HEADER", "CLOCK", "CLOCK_QOS",
            "CLOCK_TOPIC", "DIAGNOSTICS", "DIAGNOSTICS_TOPIC", "FLOAT64", "LATCHED_QOS", "LOOP_QOS",
            "LOOP_STATS_TOPIC", "LOOP_TOPICS", "RUN_INFO_TOPIC", "SAFE_STATE_TOPIC",
-           "SATURATION_TOPIC", "STRING", "TopicQos", "decode", "encode", "message_class", "qos_of",
-           "topic_type"]
+           "SATURATION_TOPIC", "STRING", "VIEW_FEED_QOS", "TopicQos", "decode", "encode",
+           "message_class", "qos_of", "topic_type", "view_feed_topic"]
 
 FLOAT64 = "std_msgs/msg/Float64"
 CLOCK = "rosgraph_msgs/msg/Clock"
@@ -169,6 +169,19 @@ def qos_of(msgtype: str) -> TopicQos:
     """QoS under which the bag tools record and replay a topic of this type: :data:`LATCHED_QOS`
     for the :data:`STRING` run descriptions and summaries, else :data:`LOOP_QOS`."""
     return LATCHED_QOS if msgtype == STRING else LOOP_QOS
+
+VIEW_FEED_QOS = TopicQos(depth=100)
+"""QoS of a loop topic's view feed (:func:`view_feed_topic`): keep-last, so a slow viewer never
+holds its writer back; one second of a 100 Hz feed."""
+
+
+def view_feed_topic(topic: str) -> str:
+    """The view feed of a loop topic: ``view/<name>`` beside it (``u`` → ``view/u``, ``/ns/u`` →
+    ``/ns/view/u``), where the node publishing the topic also publishes its samples decimated
+    to ``view_rate`` (:mod:`hysteresis_control.nodes.view_feed`)."""
+    namespace, _, name = topic.rpartition("/")
+    return f"{namespace}/view/{name}" if namespace or topic.startswith("/") else f"view/{name}"
+
 
 CDR_LE_HEADER = b"\x00\x01\x00\x00"
 """Encapsulation header of a little-endian CDR message."""

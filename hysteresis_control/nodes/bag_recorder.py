@@ -45,6 +45,7 @@ from pathlib import Path
 from typing import Any
 
 from rclpy.exceptions import ParameterException
+from rclpy.parameter import Parameter
 
 from hysteresis_control.bag.cdr import clock_ns
 from hysteresis_control.bag.errors import BagError
@@ -152,7 +153,10 @@ class BagRecorder(BatchedNode):
         if values["view"]:
             from hysteresis_control.nodes.live_view import LiveView  # foxglove only when asked
 
-            self._view = LiveView(context=self.context)
+            # raw: this process takes every sample anyway, and the loop delivers it once for
+            # the recorder and the viewer alike
+            self._view = LiveView(context=self.context,
+                                  parameter_overrides=[Parameter("source", value="raw")])
 
     def record(self, final: bool = False) -> int:
         """Take every message that has arrived and write it, in order.

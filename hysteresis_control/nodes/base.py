@@ -32,6 +32,7 @@ from hysteresis_control.nodes.graph_guard import GraphGuard, Watched
 from hysteresis_control.nodes.local_bus import LocalBus, LoopPublisher
 from hysteresis_control.nodes.shutdown import close_deadline, flush_publishers, stop_on_signals
 from hysteresis_control.nodes.usage import help_requested, help_text
+from hysteresis_control.nodes.view_feed import FeedingPublisher
 from hysteresis_control.params import (
     NODE_PARAMETERS,
     ParameterError,
@@ -39,6 +40,7 @@ from hysteresis_control.params import (
     load_parameter_file,
     validate,
 )
+from hysteresis_control.topics import LOOP_TOPICS, VIEW_FEED_QOS, view_feed_topic
 
 __all__ = ["LoopNode", "run_nodes", "finite", "check_command_line", "declare_spec"]
 
@@ -118,6 +120,7 @@ class LoopNode(Node):
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
         self.graph_guard: GraphGuard | None = None
+        self._feeds: list[FeedingPublisher] = []
 
     def create_timer(
         self,
@@ -139,12 +142,23 @@ class LoopNode(Node):
         )
 
     def create_loop_publisher(self, topic: str, qos: Any) -> Any:
-        """A Float64 loop edge's publisher: rclpy's, or composed on a bus, a
-        :class:`LoopPublisher`."""
+        """A Float64 loop topic's publisher: rclpy's, or composed on a bus, a
+        :class:`LoopPublisher`; one of :data:`LOOP_TOPICS` with a ``view_rate`` also feeds its
+        view feed (:class:`FeedingPublisher`, whether anyone listens there looked up every
+        0.1 s)."""
         publisher = self.create_publisher(Float64, topic, qos)
-        if self.bus is None:
+        if self.bus is not None:
+            publisher = LoopPublisher(publisher, self.bus, self.resolve_topic_name(topic))
+        rate = self.values.get("view_rate", 0.0)
+        if topic not in LOOP_TOPICS or not rate:
             return publisher
-        return LoopPublisher(publisher, self.bus, self.resolve_topic_name(topic))
+        feed = self.create_publisher(Float64, view_feed_topic(topic), VIEW_FEED_QOS.to_rclpy())
+        publisher = FeedingPublisher(publisher, feed, rate)
+        if not self._feeds:
+            self.create_timer(0.1, lambda: [f.refresh() for f in self._feeds])
+        self._feeds.append(publisher)
+        publisher.refresh()
+        return publisher
 
     def create_loop_subscription(
         self, topic: str, callback: Callable[[bytes], None], qos: Any

@@ -67,7 +67,7 @@ class DRNNCompensatorNode(LoopNode):
         self.setup_checkpoint(self.compensator, p["compensator.kind"])
         qos = LOOP_QOS.to_rclpy()
         self.pub_u = self.create_loop_publisher("u", qos)
-        self.pub_e = self.create_publisher(Float64, "compensation_error", qos)
+        self.pub_e = self.create_loop_publisher("compensation_error", qos)
         self.listened = self.track_listeners({"compensation_error": self.pub_e})
         # Join the loop only when the plant and any observer hear both outputs.
         n = p["observers"]

@@ -77,8 +77,7 @@ class GNNCController(LoopNode):
         self.health.figures["steps_without_adaptation"] = 0
         self.setup_checkpoint(self.controller, p["controller.kind"])
         qos = LOOP_QOS.to_rclpy()
-        self.pub = {name: self.create_loop_publisher(name, qos) if name == "w" else
-                    self.create_publisher(Float64, name, qos) for name in OUTPUTS}
+        self.pub = {name: self.create_loop_publisher(name, qos) for name in OUTPUTS}
         self.listened = self.track_listeners(self.pub)
         self.pub_safe_state = self.create_publisher(Float64, SAFE_STATE_TOPIC,
                                                     LATCHED_QOS.to_rclpy())

@@ -171,6 +171,7 @@ def bench_ros(
         # start-up (imports, discovery) is in the CPU seconds too; over the process lifetime
         "cpu_percent": {n: 100.0 * c / elapsed for n, c in cpu.items()},
         "cpu_percent_total": 100.0 * sum(cpu.values()) / elapsed,
+        "cpu_seconds": cpu,
     }
 
 

@@ -124,8 +124,8 @@ def run(args: argparse.Namespace) -> int:
     recording = None
     try:
         # Before the loop, so a viewer already connected sees it from the start. A recorder
-        # serves the viewer itself (view:=true): one more DDS participant on the loop topics
-        # slows a lock-step loop by about a quarter (docs/benchmarks.md, Live view).
+        # serves the viewer itself (view:=true, from the samples it takes anyway); without one,
+        # live_view takes the loop nodes' view feeds (docs/benchmarks.md, Live view).
         if args.view and not args.record:
             procs["live_view"] = _start("live_view", [], env)
         for node in nodes:

@@ -24,21 +24,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "0.0.0.0: every interface)")
     parser.add_argument("--port", type=int, default=_DEFAULTS["port"],
                         help="TCP port (default %(default)s)")
-    parser.add_argument("--rate", type=float, default=_DEFAULTS["rate"],
-                        help="viewer rate in Hz: each topic's newest sample this often "
+    parser.add_argument("--source", choices=("feed", "raw"), default=_DEFAULTS["source"],
+                        help="feed: the loop nodes' view feeds, decimated where they are "
+                             "published (the loop's view_rate); raw: every sample of the topics, "
+                             "decimated here to --rate, e.g. for a replayed bag "
                              "(default %(default)s)")
+    parser.add_argument("--rate", type=float, default=_DEFAULTS["rate"],
+                        help="viewer rate in Hz with --source raw: each topic's first sample "
+                             "in every 1/rate period (default %(default)s)")
     parser.add_argument("--topics", nargs="+", default=list(_DEFAULTS["topics"]),
                         help="topics to serve (default: the loop topics and /diagnostics)")
     parser.add_argument("--layout", action="store_true",
                         help="print the path of the shipped Foxglove layout and exit")
 
 
-def live_view_arguments(host: str, port: int, rate: float, topics: list[str]) -> list[str]:
+def live_view_arguments(host: str, port: int, rate: float, topics: list[str],
+                        source: str) -> list[str]:
     """The ROS arguments that give ``live_view`` these parameters.
 
     Parameters
     ----------
-    host, port, rate, topics
+    host, port, rate, topics, source
         See :data:`~hysteresis_control.params.LIVE_VIEW_PARAMETERS`.
 
     Returns
@@ -48,7 +54,7 @@ def live_view_arguments(host: str, port: int, rate: float, topics: list[str]) ->
     """
     quoted = ",".join(f"'{topic}'" for topic in topics)
     return ["-p", f"host:={host}", "-p", f"port:={port}", "-p", f"rate:={float(rate)}",
-            "-p", f"topics:=[{quoted}]"]
+            "-p", f"topics:=[{quoted}]", "-p", f"source:={source}"]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,5 +67,5 @@ def run(args: argparse.Namespace) -> int:
         return 0
     from hysteresis_control.nodes import live_view
 
-    ros_args = live_view_arguments(args.host, args.port, args.rate, args.topics)
+    ros_args = live_view_arguments(args.host, args.port, args.rate, args.topics, args.source)
     return live_view.main(["live_view", "--ros-args", *ros_args])

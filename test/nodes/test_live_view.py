@@ -1,6 +1,7 @@
 """live_view serves a running loop over the Foxglove WebSocket protocol, as Foxglove sees it.
 
-One real-time composed loop (1 kHz, as a user watches it), the live_view process and a test
+One real-time composed loop (1 kHz, as a user watches it) for each source of the viewer (the
+loop nodes' view feeds, the raw topics), the live_view process and a test
 client speaking the protocol; a ROS subscriber hears the same topics directly. The loop
 waits until live_view hears its outputs (``observers:=1``), so the viewer sees it from the
 start.
@@ -119,19 +120,25 @@ class Watcher:
         self._thread.join(timeout=15)
 
 
-@pytest.fixture(scope="module")
-def live_run():
-    """Run the loop once with the viewer: (watcher, direct samples, live_view's output, port,
-    the address it listened on, the loop's stats, the scheduling policy of each viewer thread
-    after the run)."""
+@pytest.fixture(scope="module", params=["feed", "raw"])
+def live_run(request):
+    """Run the loop once with the viewer, taking the loop topics from the view feeds or raw:
+    (watcher, direct samples, live_view's output, port, the address it listened on, the loop's
+    stats, the scheduling policy of each viewer thread after the run). Whichever of the two
+    rates does not apply to the source is set far off RATE_HZ, so that a viewer which took its
+    samples the other way would miss the rate test."""
+    source = request.param
     port = free_port()
     direct = DirectListener()
-    view = start("live_view", "-p", f"port:={port}", "-p", f"rate:={RATE_HZ}")
+    view_rate, rate = (RATE_HZ, RATE_HZ / 4) if source == "feed" else (RATE_HZ / 4, RATE_HZ)
+    view = start("live_view", "-p", f"port:={port}", "-p", f"rate:={rate}",
+                 "-p", f"source:={source}")
     try:
         watcher = Watcher(FoxgloveClient.when_up("127.0.0.1", port), len(VIEW_TOPICS))
         address = listening_address(port)
         loop = start("composed_loop", "--params-file", str(CONFIG / "example_7_1.yaml"),
-                     "-p", "mode:=realtime", "-p", "observers:=1", "-p", f"duration:={RUN_S}")
+                     "-p", "mode:=realtime", "-p", "observers:=1", "-p", f"duration:={RUN_S}",
+                     "-p", f"view_rate:={view_rate}")
         try:
             loop.wait(timeout=300)
         finally:
