@@ -185,13 +185,8 @@ class ActuatorPlant(LoopNode):
             return
         silent = time.perf_counter() - max(self.last_command_time, self.timing.started_at)
         if silent > self.values["lockstep_timeout"]:
-            self.timed_out = True
-            self.health.set_state(
-                Health.ERROR,
-                f"loop stalled at step {self.k}: no command for "
-                f"{silent:.2f} s (is drnn_compensator running?); waiting",
-            )
-            self.health.count("command_timeout", f"step {self.k}")
+            self._time_out(f"loop stalled at step {self.k}: no command for {silent:.2f} s "
+                           "(is drnn_compensator running?); waiting")
 
     def _hold(self) -> None:
         """Real time, a tick without a fresh command: after ``command_timeout`` of the loop's own
@@ -199,14 +194,15 @@ class ActuatorPlant(LoopNode):
         itself has missed no command and must not switch to safe_command when it wakes."""
         silent = self.timing.stale_run * self.ts
         if not self.timed_out and silent >= self.values["command_timeout"]:
-            self.timed_out = True
             self.command = self.values["safe_command"]
-            self.health.set_state(
-                Health.ERROR,
-                f"no command for {silent * 1e3:.0f} ms at step {self.k}: "
-                f"applying safe_command = {self.command}",
-            )
-            self.health.count("command_timeout", f"step {self.k}")
+            self._time_out(f"no command for {silent * 1e3:.0f} ms at step {self.k}: "
+                           f"applying safe_command = {self.command}")
+
+    def _time_out(self, message: str) -> None:
+        """Report a command timeout (ERROR until the next command) and count it."""
+        self.timed_out = True
+        self.health.set_state(Health.ERROR, message)
+        self.health.count("command_timeout", f"step {self.k}")
 
     def _resend_state(self) -> None:
         """A restarted controller missed y(k): send the pending state again (lock-step)."""
