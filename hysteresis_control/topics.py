@@ -170,6 +170,7 @@ def qos_of(msgtype: str) -> TopicQos:
     for the :data:`STRING` run descriptions and summaries, else :data:`LOOP_QOS`."""
     return LATCHED_QOS if msgtype == STRING else LOOP_QOS
 
+
 VIEW_FEED_QOS = TopicQos(depth=100)
 """QoS of a loop topic's view feed (:func:`view_feed_topic`): keep-last, so a slow viewer never
 holds its writer back; one second of a 100 Hz feed."""
@@ -179,8 +180,8 @@ def view_feed_topic(topic: str) -> str:
     """The view feed of a loop topic: ``view/<name>`` beside it (``u`` → ``view/u``, ``/ns/u`` →
     ``/ns/view/u``), where the node publishing the topic also publishes its samples decimated
     to ``view_rate`` (:mod:`hysteresis_control.nodes.view_feed`)."""
-    namespace, _, name = topic.rpartition("/")
-    return f"{namespace}/view/{name}" if namespace or topic.startswith("/") else f"view/{name}"
+    namespace, slash, name = topic.rpartition("/")
+    return f"{namespace}{slash}view/{name}"
 
 
 CDR_LE_HEADER = b"\x00\x01\x00\x00"

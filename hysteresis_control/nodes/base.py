@@ -155,10 +155,14 @@ class LoopNode(Node):
         feed = self.create_publisher(Float64, view_feed_topic(topic), VIEW_FEED_QOS.to_rclpy())
         publisher = FeedingPublisher(publisher, feed, rate)
         if not self._feeds:
-            self.create_timer(0.1, lambda: [f.refresh() for f in self._feeds])
+            self.create_timer(0.1, self._refresh_feeds)
         self._feeds.append(publisher)
         publisher.refresh()
         return publisher
+
+    def _refresh_feeds(self) -> None:
+        for feed in self._feeds:
+            feed.refresh()
 
     def create_loop_subscription(
         self, topic: str, callback: Callable[[bytes], None], qos: Any

@@ -46,22 +46,26 @@ class FeedingPublisher:
         would cost a call into the middleware every step).
     """
 
-    __slots__ = ("_publisher", "_publish", "_feed", "_keep", "listened")
+    __slots__ = ("_publisher", "_feed", "_keep", "listened", "publish")
 
     def __init__(self, publisher: Any, feed: Any, rate_hz: float) -> None:
-        self._publisher, self._publish, self._feed = publisher, publisher.publish, feed
+        self._publisher, self._feed = publisher, feed
         self._keep = Decimator(rate_hz, 1).keep
         self.listened = False
+        self.publish = publisher.publish
+        """Publish one serialized sample (and feed it, while listened, if the decimation keeps
+        it): the wrapped publisher's own ``publish`` while nobody listens, so an unwatched
+        loop pays nothing per sample."""
 
-    def publish(self, data: bytes) -> None:
-        """Publish one serialized sample, and feed it if the decimation keeps it."""
-        self._publish(data)
-        if self.listened and self._keep(0, time.time_ns()):
+    def _publish_and_feed(self, data: bytes) -> None:
+        self._publisher.publish(data)
+        if self._keep(0, time.time_ns()):
             self._feed.publish(data)
 
     def refresh(self) -> None:
-        """Look up whether the feed has a subscriber now."""
+        """Look up whether the feed has a subscriber now, and publish accordingly."""
         self.listened = self._feed.get_subscription_count() > 0
+        self.publish = self._publish_and_feed if self.listened else self._publisher.publish
 
     def get_subscription_count(self) -> int:
         """Subscriptions of the topic plus those of its feed."""
